@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.22)
+project(octrace VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(OCTRACE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
+option(OCTRACE_TESTS "Build the GoogleTest suite" ON)
+
+# Every backend must give bit-identical answers (tests compare them ray by ray), so the
+# compiler may not fuse a*b+c differently in different inlining contexts.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(OCTRACE_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
+find_library(STB_LIBRARY stb REQUIRED)
+
+add_library(octrace STATIC
+  src/error.cpp
+  src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp src/io/image.cpp
+  src/scene/procedural.cpp
+  src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/validate.cpp
+  src/octree/octree_file.cpp src/octree/statistics.cpp
+  src/cpu/parallel.cpp src/cpu/trace.cpp
+  src/render/camera.cpp src/render/shade.cpp)
+target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR})
+target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader ${STB_LIBRARY})
+
+add_executable(octrace_cli
+  apps/main.cpp apps/common.cpp apps/cmd_build.cpp apps/cmd_render.cpp apps/cmd_trace.cpp apps/cmd_info.cpp
+  apps/cmd_scene.cpp)
+set_target_properties(octrace_cli PROPERTIES OUTPUT_NAME octrace)
+target_include_directories(octrace_cli PRIVATE src)
+target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)
+
+if(OCTRACE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,42 @@
+// octrace build MESH -o scene.oct
+#include <fmt/core.h>
+
+#include "commands.h"
+#include "common.h"
+#include "octrace/error.h"
+
+namespace octrace::cli {
+
+void add_build_command(CLI::App& app) {
+  struct Args {
+    SceneArgs scene;
+    std::string output;
+    bool no_balance = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("build", "Build the octree of a mesh (or of the built-in scene) and save it as .oct");
+  add_scene_options(cmd, args->scene);
+  cmd->add_option("-o,--output", args->output, "Output .oct file");
+  cmd->add_flag("--no-balance", args->no_balance,
+                "Only count the leaves without the 2:1 constraint (paper Table 1) and with it; writes nothing");
+  cmd->callback([args] {
+    if (is_octree_file(args->scene.input)) throw Error(args->scene.input + ": already an octree; build takes a mesh");
+    if (args->no_balance) {
+      const Mesh mesh = load_mesh_or_scene(args->scene);
+      const uint64_t free_leaves = count_unbalanced_leaves(mesh, args->scene.build);
+      const Octree o = build_octree(mesh, args->scene.build);
+      fmt::print("leaves without 2:1: {}\nleaves with 2:1:    {}\nratio:              {:.0f}%\n", free_leaves, o.leaf_count(),
+                 100.0 * o.leaf_count() / static_cast<double>(free_leaves));
+      return;
+    }
+    if (args->output.empty()) throw CLI::RequiredError("--output");
+    if (!is_octree_file(args->output)) throw Error(args->output + ": the output file must end in .oct");
+    refuse_overwrite(args->output, {args->scene.input});
+    const Octree o = load_scene(args->scene);
+    save_octree(o, args->output);
+    fmt::print("wrote {} ({} leaves, {:.1f} MB)\n", args->output, o.leaf_count(),
+               (o.cells.size() * 4 + o.tris.size() * sizeof(Triangle) + o.boxes.size() * sizeof(LeafBox) + o.cube_map.size() * 4) / 1e6);
+  });
+}
+
+}  // namespace octrace::cli

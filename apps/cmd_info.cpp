@@ -1,0 +1,45 @@
+// octrace info SCENE: the structure's statistics (paper Tables 1 and 4) and build times.
+#include <fmt/core.h>
+
+#include "commands.h"
+#include "common.h"
+#include "octrace/statistics.h"
+
+namespace octrace::cli {
+
+void add_info_command(CLI::App& app) {
+  auto args = std::make_shared<SceneArgs>();
+  CLI::App* cmd = app.add_subcommand("info", "Print the octree's statistics: leaves, depths, triangles and neighbors per leaf, memory");
+  add_scene_options(cmd, *args);
+  cmd->callback([args] {
+    const Octree o = load_scene(*args);
+    const OctreeStatistics s = compute_statistics(o);
+    const auto mb = [](uint64_t b) { return b / 1e6; };
+    fmt::print("triangles:            {} ({} skipped: NaN/inf vertices)\n", o.source_triangles, o.stats.skipped_triangles);
+    fmt::print("options:              max depth {}, leaf size {}, cube map 2^{} per face\n", o.stats.max_depth, o.stats.leaf_size, o.map_level);
+    fmt::print("root cube:            lo ({:g}, {:g}, {:g}), size {:g}\n", o.root_lo.x, o.root_lo.y, o.root_lo.z, o.root_size);
+    fmt::print("leaves:               {} ({} empty, {} with triangles)\n", s.leaves, s.empty_leaves, s.leaves - s.empty_leaves);
+    fmt::print("leaves without 2:1:   {} (2:1 adds {:.0f}%)\n", o.stats.leaves_unbalanced,
+               o.stats.leaves_unbalanced ? 100.0 * (static_cast<double>(s.leaves) / o.stats.leaves_unbalanced - 1.0) : 0.0);
+    fmt::print("leaves per depth:    ");
+    for (size_t d = 0; d < s.leaves_per_depth.size(); ++d)
+      if (s.leaves_per_depth[d]) fmt::print(" {}:{}", d, s.leaves_per_depth[d]);
+    fmt::print("\ntriangles per leaf:   mean {:.2f} (over non-empty leaves {:.2f}), max {}\n", s.tris_per_leaf, s.tris_per_full_leaf, s.max_tris_per_leaf);
+    fmt::print("  histogram:         ");
+    for (size_t k = 0; k < s.tris_per_leaf_histogram.size(); ++k)
+      if (s.tris_per_leaf_histogram[k]) fmt::print(" {}{}:{}", k, k + 1 == s.tris_per_leaf_histogram.size() ? "+" : "", s.tris_per_leaf_histogram[k]);
+    fmt::print("\nneighbors per leaf:   mean {:.2f}\n  histogram:         ", s.neighbors_per_leaf);
+    for (size_t k = 0; k < s.neighbors_histogram.size(); ++k)
+      if (s.neighbors_histogram[k]) fmt::print(" {}:{}", k, s.neighbors_histogram[k]);
+    fmt::print("\nreferences/triangle:  {:.2f} ({} references)\n", s.references_per_triangle, s.references);
+    fmt::print("memory (MB):          cube map {:.2f}, cells {:.2f}, triangles {:.2f}, boxes {:.2f}, total {:.2f} "
+               "(+ {:.2f} derived locator), {:.1f} bytes/triangle\n",
+               mb(s.cube_map_bytes), mb(s.cells_bytes), mb(s.tris_bytes), mb(s.boxes_bytes),
+               mb(s.cube_map_bytes + s.cells_bytes + s.tris_bytes + s.boxes_bytes), mb(s.locator_bytes),
+               o.source_triangles ? static_cast<double>(s.total_bytes()) / o.source_triangles : 0.0);
+    fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats.subdivide_ms,
+               o.stats.balance_ms, o.stats.link_ms, o.stats.pack_ms);
+  });
+}
+
+}  // namespace octrace::cli

@@ -1,0 +1,100 @@
+// octrace render [SCENE] -o image.png: primary rays through a pinhole camera, flat shading or
+// the heat map of leaves visited; prints rays/s.
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <thread>
+
+#include "commands.h"
+#include "common.h"
+#include "octrace/error.h"
+#include "octrace/trace.h"
+#include "render/camera.h"
+#include "render/shade.h"
+
+namespace octrace::cli {
+
+namespace {
+void scene_bounds(const Octree& o, Vec3& lo, Vec3& hi) {
+  lo = {kInf, kInf, kInf};
+  hi = {-kInf, -kInf, -kInf};
+  for (const Triangle& t : o.tris)
+    for (const Vec3& v : {t.v0, t.v1, t.v2})
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], v[a]);
+        hi[a] = std::max(hi[a], v[a]);
+      }
+  if (!(lo.x <= hi.x)) {  // nothing to frame: look at the root
+    lo = o.root_lo;
+    hi = o.root_lo + Vec3{o.root_size, o.root_size, o.root_size};
+  }
+}
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  struct Args {
+    SceneArgs scene;
+    std::string output = "octrace.png", shade = "flat";
+    uint32_t width = 1024, height = 1024, repeat = 3;
+    std::vector<float> eye, target, up;
+    float fov = 40.0f;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("render", "Render a mesh, an .oct file or the built-in scene to a PNG and print rays/s");
+  add_scene_options(cmd, args->scene);
+  cmd->add_option("-o,--output", args->output, "Output PNG")->capture_default_str();
+  cmd->add_option("--width", args->width, "Image width")->capture_default_str()->check(CLI::Range(1u, 16384u));
+  cmd->add_option("--height", args->height, "Image height")->capture_default_str()->check(CLI::Range(1u, 16384u));
+  cmd->add_option("--eye", args->eye, "Camera position x y z (default: framing the object)")->expected(3);
+  cmd->add_option("--target", args->target, "Point looked at x y z (default: the object's center)")->expected(3);
+  cmd->add_option("--up", args->up, "Up vector x y z")->expected(3);
+  cmd->add_option("--fov", args->fov, "Vertical field of view, degrees")->capture_default_str()->check(CLI::Range(1.0f, 170.0f));
+  cmd->add_option("--shade", args->shade, "flat: shaded surface (Figure 5); cells: leaves visited per ray (Figure 6)")
+      ->check(CLI::IsMember({"flat", "cells"}))->capture_default_str();
+  cmd->add_option("--repeat", args->repeat, "Times the frame is traced; the median time is reported")->capture_default_str()->check(CLI::Range(1u, 1000u));
+  cmd->callback([args] {
+    refuse_overwrite(args->output, {args->scene.input});
+    const Octree octree = load_scene(args->scene);
+    Vec3 lo, hi;
+    scene_bounds(octree, lo, hi);
+    Camera cam = frame_box(lo, hi, args->fov, args->width, args->height);
+    auto vec = [](const std::vector<float>& v) { return Vec3{v[0], v[1], v[2]}; };
+    if (!args->target.empty()) cam.target = vec(args->target);
+    if (!args->eye.empty()) cam.eye = vec(args->eye);
+    if (!args->up.empty()) cam.up = vec(args->up);
+    const std::vector<Ray> rays = primary_rays(cam);
+    std::vector<Hit> hits(rays.size());
+    const bool heat = args->shade == "cells";
+    std::vector<RayStats> stats(heat ? rays.size() : 0);
+    const TraceOptions options{Query::Closest, args->scene.build.threads};
+    std::vector<double> times;
+    for (uint32_t r = 0; r < args->repeat; ++r) {
+      Stopwatch clock;
+      trace(octree, rays.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr);
+      times.push_back(clock.ms());
+    }
+    std::sort(times.begin(), times.end());
+    const double ms = times[times.size() / 2];
+    size_t hit = 0;
+    for (const Hit& h : hits) hit += h.hit();
+    if (heat) {
+      std::vector<uint32_t> cells(stats.size());
+      for (size_t i = 0; i < stats.size(); ++i) cells[i] = stats[i].cells;
+      std::sort(cells.begin(), cells.end());
+      const float scale = std::max(1u, cells[cells.size() * 99 / 100]);
+      double mean = 0;
+      for (uint32_t c : cells) mean += c;
+      io::write_png(args->output, shade_cells(stats, scale, args->width, args->height));
+      fmt::print("leaves visited per ray: mean {:.1f}, median {}, 99th percentile {} (full color), max {}\n", mean / cells.size(),
+                 cells[cells.size() / 2], cells[cells.size() * 99 / 100], cells.back());
+    } else {
+      io::write_png(args->output, shade_flat(rays, hits, face_normals(octree), args->width, args->height));
+    }
+    const unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    fmt::print("{}x{}: {} rays, {} hits, {:.1f} ms per frame (median of {}), {:.2f} Mrays/s on {} threads{}\n", args->width,
+               args->height, rays.size(), hit, ms, times.size(), rays.size() / (ms * 1e3), threads, heat ? " (with counters)" : "");
+    fmt::print("wrote {}\n", args->output);
+  });
+}
+
+}  // namespace octrace::cli

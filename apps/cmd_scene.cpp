@@ -1,0 +1,26 @@
+// octrace scene -o blob.ply: the built-in scene as a mesh file.
+#include <fmt/core.h>
+
+#include "commands.h"
+#include "common.h"
+
+namespace octrace::cli {
+
+void add_scene_command(CLI::App& app) {
+  struct Args {
+    SceneArgs scene;
+    std::string output;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("scene", "Write the built-in procedural scene as a binary PLY");
+  cmd->add_option("--triangles", args->scene.triangles, "Number of triangles (10k to 10M)")->capture_default_str();
+  cmd->add_option("--seed", args->scene.seed, "Seed")->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "Output .ply file")->required();
+  cmd->callback([args] {
+    const Mesh mesh = load_mesh_or_scene(args->scene);
+    save_ply(mesh, args->output);
+    fmt::print("wrote {} ({} triangles)\n", args->output, mesh.triangle_count());
+  });
+}
+
+}  // namespace octrace::cli

@@ -1,0 +1,42 @@
+// octrace trace SCENE --rays R.npy --out H.npy (the interface of DEVELOPERS.md)
+#include <fmt/core.h>
+
+#include "io/npy.h"
+#include "commands.h"
+#include "common.h"
+#include "octrace/trace.h"
+
+namespace octrace::cli {
+
+void add_trace_command(CLI::App& app) {
+  struct Args {
+    SceneArgs scene;
+    std::string rays, out;
+    bool any = false;
+    unsigned threads = 0;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("trace", "Trace rays from a .npy file; write the hits as a .npy file\n"
+                                              "  rays: float32 (N,8) ox oy oz tmin dx dy dz tmax\n"
+                                              "  hits: [('t','<f4'),('prim','<i4'),('u','<f4'),('v','<f4')], t=inf, prim=-1 on a miss\n"
+                                              "  Rays with a NaN/inf origin or direction, a zero direction or tmin > tmax miss.");
+  add_scene_options(cmd, args->scene);
+  cmd->add_option("--rays", args->rays, "Input rays (.npy)")->required();
+  cmd->add_option("--out", args->out, "Output hits (.npy)")->required();
+  cmd->add_flag("--any", args->any, "Any-hit (occlusion) query instead of the nearest hit");
+  cmd->callback([args] {
+    refuse_overwrite(args->out, {args->rays, args->scene.input});
+    const std::vector<Ray> rays = io::read_rays_npy(args->rays);
+    const Octree octree = load_scene(args->scene);
+    std::vector<Hit> hits(rays.size());
+    Stopwatch clock;
+    trace(octree, rays.data(), hits.data(), rays.size(), {args->any ? Query::Any : Query::Closest, args->scene.build.threads});
+    const double ms = clock.ms();
+    io::write_hits_npy(args->out, hits);
+    size_t hit = 0;
+    for (const Hit& h : hits) hit += h.hit();
+    note(fmt::format("traced {} rays ({} hits) in {:.1f} ms: {:.2f} Mrays/s", rays.size(), hit, ms, rays.size() / (ms * 1e3)));
+  });
+}
+
+}  // namespace octrace::cli

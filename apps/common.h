@@ -1,0 +1,42 @@
+// What the subcommands share: choosing and loading a scene, and timing.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <string>
+
+#include "octrace/octree.h"
+
+namespace octrace::cli {
+
+struct SceneArgs {
+  std::string input;  ///< a mesh, an .oct file, or empty for the built-in scene
+  uint64_t triangles = 350000;
+  uint32_t seed = 1;
+  OctreeOptions build;
+};
+
+/// Adds the positional SCENE argument and the options that choose how a mesh is built.
+void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options = true);
+void add_build_options(CLI::App* cmd, OctreeOptions& options);
+
+/// Loads an .oct file, or loads a mesh and builds its octree, or makes the built-in scene;
+/// reports each stage on stderr.
+Octree load_scene(const SceneArgs& args);
+Mesh load_mesh_or_scene(const SceneArgs& args);
+
+bool is_octree_file(const std::string& path);
+/// Throws when `output` names the same file as one of the inputs.
+void refuse_overwrite(const std::string& output, std::initializer_list<std::string> inputs);
+
+class Stopwatch {
+ public:
+  double ms() const { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count(); }
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+/// Prints one line to stderr: the progress channel, kept apart from results on stdout.
+void note(const std::string& line);
+
+}  // namespace octrace::cli

@@ -1,0 +1,74 @@
+// The octree as the walk sees it: plain pointers to the paper's four arrays (§3) plus two
+// arrays derived from them at build or load time for rays that start inside the root.
+#pragma once
+#include <cstdint>
+
+#include "config.h"
+#include "triangle.h"
+#include "vec.h"
+
+namespace octrace {
+
+/// Words of a leaf record in `cells` (paper eq. 3): tCount | tOffset | i | nCount | N...
+/// nCount packs the neighbor count of face f (0, 1 or 4) in bits [4f, 4f+4); the neighbor
+/// addresses follow face by face, in quadrant order for a face with four.
+namespace cell {
+constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3;
+constexpr uint32_t kHeaderWords = 4;
+
+OCTRACE_HD inline uint32_t neighbor_count(uint32_t counts, int face) {
+  return (counts >> (4 * face)) & 0xFu;
+}
+/// Sum of the counts of the faces before `face`: where that face's addresses start.
+/// Branch-free nibble sum (counts are at most 4, so byte sums cannot overflow).
+OCTRACE_HD inline uint32_t neighbor_offset(uint32_t counts, int face) {
+  uint32_t below = counts & ((1u << (4 * face)) - 1u);
+  below = (below & 0x0F0F0Fu) + ((below >> 4) & 0x0F0F0Fu);
+  return (below * 0x010101u >> 16) & 0xFFu;
+}
+OCTRACE_HD inline uint32_t total_neighbors(uint32_t counts) { return neighbor_offset(counts, 6); }
+}  // namespace cell
+
+/// Axis-aligned box of a leaf in the local frame, where the root is [0,1]^3: corners and
+/// sizes are dyadic (k / 2^level) and so exact in float.
+struct LeafBox {
+  float lo[3];
+  float size;
+};
+static_assert(sizeof(LeafBox) == 16, "serialized box record");
+
+constexpr uint32_t kNoCell = 0xFFFFFFFFu;
+
+struct OctreeView {
+  // Paper §3, the four arrays.
+  const uint32_t* cells = nullptr;  ///< leaf records, addressed by word offset
+  const Triangle* tris = nullptr;   ///< triangle references in leaf order
+  const LeafBox* boxes = nullptr;   ///< one per leaf, indexed by a record's `i`
+  const uint32_t* cube_map = nullptr;  ///< 6 faces x map_res^2 cell addresses, or kNoCell
+  // Derived: leaves in Morton order, for locating the leaf of a point inside the root.
+  const uint64_t* leaf_keys = nullptr;    ///< Morton key at `key_level` of each leaf's low corner
+  const uint32_t* leaf_cells = nullptr;   ///< address in `cells` of each leaf's record
+  uint32_t leaf_count = 0;
+  uint32_t map_res = 0;    ///< cube map cells per side of a root face (2^map_level)
+  uint32_t key_level = 0;  ///< the deepest leaf level: resolution of `leaf_keys`
+  // Local frame: p_local = (p_world - root_lo) * inv_root_size.
+  Vec3 root_lo{0, 0, 0};
+  float root_size = 1.0f;
+  float inv_root_size = 1.0f;
+};
+
+/// Interleaves the low 21 bits of x, y and z (x in bit 0): the Morton order of the leaves.
+OCTRACE_HD inline uint64_t morton3(uint32_t x, uint32_t y, uint32_t z) {
+  auto spread = [](uint64_t v) {
+    v &= 0x1FFFFFu;
+    v = (v | v << 32) & 0x1F00000000FFFFull;
+    v = (v | v << 16) & 0x1F0000FF0000FFull;
+    v = (v | v << 8) & 0x100F00F00F00F00Full;
+    v = (v | v << 4) & 0x10C30C30C30C30C3ull;
+    v = (v | v << 2) & 0x1249249249249249ull;
+    return v;
+  };
+  return spread(x) | spread(y) << 1 | spread(z) << 2;
+}
+
+}  // namespace octrace

@@ -1,0 +1,173 @@
+// The leaf-to-leaf walk of the paper (§4): entry leaf from the cube map (§4.1), exit face from
+// three Plücker signs (§4.2.1), the neighbor among four from two more (§4.2.2), one code path
+// for one or four neighbors (§4.2.3). Host and device share this code.
+//
+// Why the walk always ends: every exit face lies on the side of the direction's sign (tables.h)
+// and faces are 2:1 balanced, so each step raises sum_a s_a * center_a of the current leaf by at
+// least a quarter of its size: no leaf is visited twice, and `leaf_count` bounds the steps even
+// on a corrupt structure.
+#pragma once
+#include <cstdint>
+
+#include "config.h"
+#include "octree_view.h"
+#include "query.h"
+#include "ray.h"
+#include "tables.h"
+#include "triangle.h"
+
+namespace octrace {
+
+/// The ray in the octree's local frame, reparameterized for the walk: p(tau) = org + tau * dir
+/// with tau = (t - t_start) * scale, the origin moved to where the walk starts (so that
+/// differences to nearby cell corners are small and exact), and the largest direction component
+/// scaled to 1.
+struct WalkRay {
+  float org[3];
+  float dir[3];
+  float high[3];  ///< 1 on axes where the exit corner is the high one, else 0
+  float sign[3];  ///< +1 or -1: the side the walk moves to on each axis
+  int corner;     ///< exit corner index, see tables.h
+  float t_start, scale;
+  uint32_t cell;  ///< address of the first leaf, kNoCell on a miss of the root
+};
+
+namespace detail {
+
+// A zero (or vanishing) direction component is replaced by +-2^-60: an infinitesimal tilt that
+// keeps every Plücker product meaningful and every sign decision consistent, which makes rays
+// along an axis or inside a cell face ordinary. The tilt moves the walk ray by 2^-60 per unit
+// of travel, far below float resolution of any hit.
+constexpr float kTilt = 8.6736174e-19f;  // 2^-60
+
+OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
+  const float res = static_cast<float>(1u << v.key_level);
+  const uint32_t last = (1u << v.key_level) - 1u;
+  uint32_t q[3];
+  for (int a = 0; a < 3; ++a) {
+    const float x = p[a] * res;
+    const uint32_t i = x > 0.0f ? static_cast<uint32_t>(x) : 0u;
+    q[a] = i < last ? i : last;
+  }
+  const uint64_t key = morton3(q[0], q[1], q[2]);
+  // Leaves tile the root in Morton order: the last leaf whose key is <= key contains the point.
+  uint32_t lo = 0, n = v.leaf_count;
+  while (n > 1) {
+    const uint32_t half = n / 2;
+    if (v.leaf_keys[lo + half] <= key) lo += half;
+    n -= half;
+  }
+  return v.leaf_cells[lo];
+}
+
+}  // namespace detail
+
+/// Prepares the walk; `cell` is kNoCell when the ray misses the root box or is invalid.
+OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
+  WalkRay w;
+  w.cell = kNoCell;
+  if (!is_valid(ray) || v.leaf_count == 0) return w;
+  float o[3], d[3], big = 0.0f;
+  for (int a = 0; a < 3; ++a) {
+    o[a] = (ray.org[a] - v.root_lo[a]) * v.inv_root_size;
+    d[a] = ray.dir[a] * v.inv_root_size;
+    big = max_f(big, abs_f(d[a]));
+  }
+  if (!(big > 0.0f) || !is_finite_f(big)) return w;
+  w.scale = big;
+  const float inv_big = 1.0f / big;
+  w.corner = 0;
+  float t_in = -kInf, t_out = kInf;
+  int in_axis = 0;
+  for (int a = 0; a < 3; ++a) {
+    float da = d[a] * inv_big;
+    if (abs_f(da) < detail::kTilt) da = da < 0.0f ? -detail::kTilt : detail::kTilt;
+    w.dir[a] = da;
+    const bool up = da > 0.0f;
+    w.high[a] = up ? 1.0f : 0.0f;
+    w.sign[a] = up ? 1.0f : -1.0f;
+    w.corner |= (up ? 1 : 0) << a;
+    // Root slab [0,1] on this axis, in units of tau.
+    const float inv = 1.0f / da;
+    const float near = ((up ? 0.0f : 1.0f) - o[a]) * inv, far = ((up ? 1.0f : 0.0f) - o[a]) * inv;
+    if (near > t_in) { t_in = near; in_axis = a; }
+    t_out = min_f(t_out, far);
+  }
+  const float tau_min = ray.tmin * big, tau_max = ray.tmax * big;
+  const bool from_inside = tau_min >= t_in;
+  const float tau = from_inside ? tau_min : t_in;
+  if (!(tau <= t_out) || !(tau <= tau_max)) return w;
+  for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + tau * w.dir[a], 0.0f), 1.0f);
+  w.t_start = tau / big;
+  if (!from_inside) {
+    // Paper §4.1: the entry point on the root's face indexes the cube map.
+    const int b = in_axis == 2 ? 0 : in_axis + 1, c = b == 2 ? 0 : b + 1;
+    const int face = 2 * in_axis + (w.high[in_axis] > 0.0f ? 0 : 1);
+    const float res = static_cast<float>(v.map_res);
+    const uint32_t last = v.map_res - 1u;
+    const uint32_t ub = static_cast<uint32_t>(w.org[b] * res), uc = static_cast<uint32_t>(w.org[c] * res);
+    w.cell = v.cube_map[(static_cast<uint64_t>(face) * v.map_res + (uc < last ? uc : last)) * v.map_res +
+                        (ub < last ? ub : last)];
+  }
+  // A cube-map texel covered by several leaves (or a ray starting inside) is located exactly.
+  if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org);
+  return w;
+}
+
+template <Query Q = Query::Closest, class Stats = NoStats>
+OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
+  Hit best;
+  const WalkRay w = start_walk(v, ray);
+  if (w.cell == kNoCell) return best;
+  const RayShear shear = make_shear(ray);
+  uint32_t address = w.cell;
+  for (uint32_t step = 0; step < v.leaf_count; ++step) {
+    const uint32_t* rec = v.cells + address;
+    stats.cell();
+    const Triangle* tri = v.tris + rec[cell::kTriOffset];
+    for (uint32_t i = 0, n = rec[cell::kTriCount]; i < n; ++i) {
+      stats.tri();
+      if (intersect(shear, tri[i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best;
+    }
+    const LeafBox box = v.boxes[rec[cell::kLeafIndex]];
+
+    // §4.2.1: orientation of the ray against the three box edges through the exit corner.
+    float r[3];
+    for (int a = 0; a < 3; ++a) r[a] = w.org[a] - (box.lo[a] + w.high[a] * box.size);
+    const float px = r[1] * w.dir[2] - r[2] * w.dir[1];
+    const float py = r[2] * w.dir[0] - r[0] * w.dir[2];
+    const float pz = r[0] * w.dir[1] - r[1] * w.dir[0];
+    const int face = tables::kExit.face[w.corner][(px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2];
+    const int a = face >> 1, b = a == 2 ? 0 : a + 1, c = b == 2 ? 0 : b + 1;
+
+    // The paper returns the first hit found in a leaf, but a triangle that spans several
+    // leaves can be hit beyond this one, behind a nearer triangle of a later leaf (DIGEST,
+    // "traps"). So the nearest hit so far -- or tmax -- ends the walk only when it lies
+    // strictly before the exit plane. Wrongly continuing is harmless: every triangle nearer
+    // than `best` overlaps a leaf already visited or still ahead.
+    const float t_stop = min_f(best.t, ray.tmax);
+    const float along = (w.org[a] + (t_stop - w.t_start) * w.scale * w.dir[a] - (box.lo[a] + w.high[a] * box.size));
+    if (along * w.sign[a] < 0.0f) break;
+
+    const uint32_t counts = rec[cell::kNeighborCounts];
+    const uint32_t n = cell::neighbor_count(counts, face);
+    if (n == 0) break;  // left the root
+    // §4.2.2: the ray against the two median lines of the exit face picks the quadrant.
+    const float half = 0.5f * box.size;
+    const float rb = w.org[b] - (box.lo[b] + half), rc = w.org[c] - (box.lo[c] + half);
+    const float pb = rc * w.dir[a] - r[a] * w.dir[c];
+    const float pc = r[a] * w.dir[b] - rb * w.dir[a];
+    const int q = tables::kQuadrant.quadrant[face][(pb > 0.0f) | (pc > 0.0f) << 1];
+    // §4.2.3: n/4 is 0 for one neighbor and 1 for four, so both share this line.
+    address = rec[cell::kHeaderWords + cell::neighbor_offset(counts, face) + (n >> 2) * q];
+  }
+  return best;
+}
+
+template <Query Q = Query::Closest>
+OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray) {
+  NoStats none;
+  return trace_octree<Q>(v, ray, none);
+}
+
+}  // namespace octrace

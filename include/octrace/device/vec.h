@@ -1,0 +1,27 @@
+// Minimal 3-vectors for host+device code: no std containers, no allocation.
+#pragma once
+#include "config.h"
+
+namespace octrace {
+
+struct Vec3 {
+  float x, y, z;
+  OCTRACE_HD float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
+  OCTRACE_HD float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+};
+
+OCTRACE_HD inline Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+OCTRACE_HD inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+OCTRACE_HD inline Vec3 operator*(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
+OCTRACE_HD inline float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+OCTRACE_HD inline Vec3 cross(Vec3 a, Vec3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+OCTRACE_HD inline float abs_f(float a) { return a < 0.0f ? -a : a; }
+OCTRACE_HD inline float min_f(float a, float b) { return a < b ? a : b; }
+OCTRACE_HD inline float max_f(float a, float b) { return a > b ? a : b; }
+// True for finite values; written without <cmath> so it compiles everywhere.
+OCTRACE_HD inline bool is_finite_f(float a) { return a - a == 0.0f; }
+OCTRACE_HD inline bool is_finite(Vec3 a) { return is_finite_f(a.x) && is_finite_f(a.y) && is_finite_f(a.z); }
+
+}  // namespace octrace

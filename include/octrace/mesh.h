@@ -1,0 +1,44 @@
+// Triangle meshes in: files (PLY, OBJ) and the built-in procedural scene.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "device/triangle.h"
+
+namespace octrace {
+
+/// An indexed triangle mesh; polygons are fan-triangulated on load, so triangle i is the
+/// `prim` index every hit reports.
+struct Mesh {
+  std::vector<float> positions;   ///< x y z per vertex
+  std::vector<uint32_t> indices;  ///< three vertex indices per triangle
+  std::string name;               ///< file name or scene description, for messages
+
+  size_t vertex_count() const { return positions.size() / 3; }
+  size_t triangle_count() const { return indices.size() / 3; }
+  Vec3 vertex(uint32_t i) const { return {positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]}; }
+  /// Triangle i as a traversal record (with prim = i).
+  Triangle triangle(uint32_t i) const {
+    return {vertex(indices[3 * i]), vertex(indices[3 * i + 1]), vertex(indices[3 * i + 2]), i};
+  }
+};
+
+/// Reads a PLY (ASCII, binary little or big endian, optionally gzip-compressed) or OBJ file.
+/// Throws octrace::Error naming the file and the place on malformed input.
+Mesh load_mesh(const std::string& path);
+Mesh load_ply(const std::string& path);
+Mesh load_obj(const std::string& path);
+
+/// Writes a binary little-endian PLY (float x y z, `list uchar int` faces).
+void save_ply(const Mesh& mesh, const std::string& path);
+
+struct ProceduralOptions {
+  uint64_t triangles = 350000;  ///< approximate; the result is within a few percent
+  uint32_t seed = 1;
+};
+/// A closed, bumpy, scanned-looking surface (a star-shaped blob displaced by a sum of waves);
+/// deterministic for a given seed and size. Allowed sizes: 10k to 10M triangles.
+Mesh make_procedural_scene(const ProceduralOptions& options = {});
+
+}  // namespace octrace

@@ -1,0 +1,69 @@
+// The octree of Portalez & Duguet 2016: build from a mesh (§2.2), 2:1 balance and face links,
+// the four serialized arrays (§3), and its file.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "device/octree_view.h"
+#include "mesh.h"
+
+namespace octrace {
+
+struct OctreeOptions {
+  /// Deepest level a leaf may reach (root = 0). 0: chosen from the triangle count, about
+  /// 1 + log4(triangles), which gives the paper's depths on the Stanford meshes.
+  uint32_t max_depth = 0;
+  /// A node holding more triangles than this is split. 0: automatic (the paper's leaves hold
+  /// about 6 triangles on average).
+  uint32_t leaf_size = 0;
+  /// Cube map resolution 2^map_level texels per root face. 0: automatic (as fine as the
+  /// finest boundary leaf, at most 2^9 so the map stays at most 6 MiB).
+  uint32_t map_level = 0;
+  uint32_t threads = 0;   ///< 0: every core
+  bool progress = false;  ///< report stages on stderr as they run
+};
+
+/// Milliseconds per stage and the numbers the paper's Table 1 compares.
+struct BuildStats {
+  double subdivide_ms = 0, balance_ms = 0, link_ms = 0, pack_ms = 0;
+  uint64_t leaves_unbalanced = 0;   ///< leaves before the 2:1 constraint (Table 1)
+  uint64_t skipped_triangles = 0;   ///< triangles with a NaN or infinite vertex: never hit
+  uint32_t max_depth = 0, leaf_size = 0;  ///< the values used
+};
+
+/// The four arrays of §3 and the frame they live in, plus two derived lookup arrays. Owns its
+/// memory; `view()` is what the traversal (CPU or GPU) reads.
+struct Octree {
+  std::vector<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
+  std::vector<Triangle> tris;      ///< triangle references in leaf order
+  std::vector<LeafBox> boxes;      ///< one box per leaf
+  std::vector<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
+  std::vector<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
+  std::vector<uint32_t> leaf_cells;  ///< derived: record address of each leaf
+  Vec3 root_lo{0, 0, 0};
+  float root_size = 1.0f;
+  uint32_t map_level = 0;
+  uint32_t key_level = 0;          ///< deepest leaf level
+  uint32_t source_triangles = 0;   ///< triangles in the mesh it was built from
+  BuildStats stats;
+
+  uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
+  OctreeView view() const;
+  /// Recomputes leaf_keys and leaf_cells from cells and boxes.
+  void derive_locator();
+};
+
+Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});
+
+/// Leaves of the octree subdivided as by build_octree but without the 2:1 constraint, for
+/// Table 1 (such a tree cannot be walked: a face may have any number of neighbors).
+uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options = {});
+
+/// `.oct` file: magic, version, sizes, CRC-32 of each array; written atomically.
+void save_octree(const Octree& octree, const std::string& path);
+/// Validates every count, address, neighbor and checksum; throws octrace::Error naming the
+/// file and what is wrong.
+Octree load_octree(const std::string& path);
+
+}  // namespace octrace

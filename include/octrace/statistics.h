@@ -1,0 +1,26 @@
+// What `octrace info` reports: the structure's shape and memory (paper Tables 1 and 4).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "octree.h"
+
+namespace octrace {
+
+struct OctreeStatistics {
+  uint64_t leaves = 0, empty_leaves = 0;
+  std::vector<uint64_t> leaves_per_depth;       ///< index = depth
+  uint64_t references = 0;                       ///< triangle references (triangles in leaf order)
+  double tris_per_leaf = 0, tris_per_full_leaf = 0;
+  uint32_t max_tris_per_leaf = 0;
+  std::vector<uint64_t> tris_per_leaf_histogram;  ///< buckets 0,1,2,...,15, 16+
+  double neighbors_per_leaf = 0;
+  std::vector<uint64_t> neighbors_histogram;     ///< leaves by total neighbor count, 0..24
+  double references_per_triangle = 0;            ///< over the triangles that were placed
+  uint64_t cells_bytes = 0, tris_bytes = 0, boxes_bytes = 0, cube_map_bytes = 0, locator_bytes = 0;
+  uint64_t total_bytes() const { return cells_bytes + tris_bytes + boxes_bytes + cube_map_bytes + locator_bytes; }
+};
+
+OctreeStatistics compute_statistics(const Octree& octree);
+
+}  // namespace octrace

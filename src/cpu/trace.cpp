@@ -1,0 +1,45 @@
+// CPU drivers: the same trace_octree() the GPU will call, over chunks of rays per thread.
+#include "octrace/trace.h"
+
+#include "octrace/device/brute_force.h"
+#include "octrace/device/traverse_octree.h"
+#include "parallel.h"
+
+namespace octrace {
+
+namespace {
+constexpr size_t kGrain = 1024;  // rays per chunk: small enough to balance, large enough to amortize
+
+template <Query Q>
+void trace_chunk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+  if (stats) {
+    for (size_t i = begin; i < end; ++i) {
+      stats[i] = RayStats{};
+      hits[i] = trace_octree<Q>(v, rays[i], stats[i]);
+    }
+  } else {
+    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q>(v, rays[i]);
+  }
+}
+}  // namespace
+
+void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
+  const OctreeView v = octree.view();
+  parallel_for(count, kGrain, [&](size_t begin, size_t end) {
+    if (options.query == Query::Any) trace_chunk<Query::Any>(v, rays, hits, stats, begin, end);
+    else trace_chunk<Query::Closest>(v, rays, hits, stats, begin, end);
+  }, options.threads);
+}
+
+void trace_brute_force(const Mesh& mesh, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options) {
+  std::vector<Triangle> tris(mesh.triangle_count());
+  for (uint32_t i = 0; i < tris.size(); ++i) tris[i] = mesh.triangle(i);
+  const auto n = static_cast<uint32_t>(tris.size());
+  parallel_for(count, 64, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i)
+      hits[i] = options.query == Query::Any ? octrace::trace_brute_force<Query::Any>(tris.data(), n, rays[i])
+                                            : octrace::trace_brute_force<Query::Closest>(tris.data(), n, rays[i]);
+  }, options.threads);
+}
+
+}  // namespace octrace

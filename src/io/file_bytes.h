@@ -1,0 +1,14 @@
+// Whole-file reading, transparently gunzipping .gz files, with errors that name the file.
+#pragma once
+#include <string>
+
+namespace octrace::io {
+
+/// Reads the file into memory; a gzip stream (magic 1f 8b) is decompressed.
+std::string read_file_bytes(const std::string& path);
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
+/// interrupted write never leaves a half file.
+void write_file_atomic(const std::string& path, const std::string& bytes);
+
+}  // namespace octrace::io

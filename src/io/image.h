@@ -1,0 +1,18 @@
+// RGB images and PNG output (stb_image_write, Debian's libstb-dev).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace octrace::io {
+
+struct Image {
+  uint32_t width = 0, height = 0;
+  std::vector<uint8_t> rgb;  ///< row-major, top row first
+  Image(uint32_t w, uint32_t h) : width(w), height(h), rgb(static_cast<size_t>(w) * h * 3, 0) {}
+  void set(uint32_t x, uint32_t y, float r, float g, float b);
+};
+
+void write_png(const std::string& path, const Image& image);
+
+}  // namespace octrace::io

@@ -1,0 +1,41 @@
+// Format dispatch by extension, and the PLY writer.
+#include <algorithm>
+#include <cstring>
+
+#include "file_bytes.h"
+#include "octrace/error.h"
+#include "octrace/mesh.h"
+
+namespace octrace {
+
+namespace {
+bool ends_with(std::string s, const std::string& suffix) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
+Mesh load_mesh(const std::string& path) {
+  if (ends_with(path, ".ply") || ends_with(path, ".ply.gz")) return load_ply(path);
+  if (ends_with(path, ".obj")) return load_obj(path);
+  throw Error(path + ": unknown mesh format (expected .ply, .ply.gz or .obj)");
+}
+
+void save_ply(const Mesh& mesh, const std::string& path) {
+  std::string out = "ply\nformat binary_little_endian 1.0\ncomment written by octrace\n";
+  out += "element vertex " + std::to_string(mesh.vertex_count()) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  out += "element face " + std::to_string(mesh.triangle_count()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  const size_t header = out.size();
+  out.resize(header + mesh.positions.size() * 4 + mesh.triangle_count() * 13);
+  char* p = out.data() + header;
+  std::memcpy(p, mesh.positions.data(), mesh.positions.size() * 4);
+  p += mesh.positions.size() * 4;
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    *p++ = 3;
+    std::memcpy(p, &mesh.indices[3 * t], 12);
+    p += 12;
+  }
+  io::write_file_atomic(path, out);
+}
+
+}  // namespace octrace

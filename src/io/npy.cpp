@@ -1,0 +1,90 @@
+// The .npy format (NumPy NEP 1): magic, version, a Python-literal header dict, raw data.
+#include "npy.h"
+
+#include <cstring>
+#include <regex>
+
+#include "file_bytes.h"
+#include "octrace/error.h"
+
+namespace octrace::io {
+
+namespace {
+
+std::string header_field(const std::string& header, const std::string& key) {
+  const size_t k = header.find("'" + key + "'");
+  if (k == std::string::npos) return {};
+  size_t colon = header.find(':', k);
+  if (colon == std::string::npos) return {};
+  ++colon;
+  while (colon < header.size() && header[colon] == ' ') ++colon;
+  const char open = header[colon];
+  const char close = open == '(' ? ')' : open == '[' ? ']' : open == '\'' ? '\'' : ',';
+  const size_t end = header.find(close, colon + 1);
+  if (end == std::string::npos) return {};
+  return header.substr(colon, end - colon + (open == '(' || open == '[' || open == '\'' ? 1 : 0));
+}
+
+std::string write_npy(const std::string& descr, const std::string& shape, const void* data, size_t bytes) {
+  std::string dict = "{'descr': " + descr + ", 'fortran_order': False, 'shape': " + shape + ", }";
+  const size_t unpadded = 10 + dict.size() + 1;
+  dict.append((64 - unpadded % 64) % 64, ' ');
+  dict += '\n';
+  std::string out("\x93NUMPY\x01\x00", 8);
+  const auto len = static_cast<uint16_t>(dict.size());
+  out.push_back(static_cast<char>(len & 0xFF));
+  out.push_back(static_cast<char>(len >> 8));
+  out += dict;
+  out.append(static_cast<const char*>(data), bytes);
+  return out;
+}
+
+}  // namespace
+
+std::vector<Ray> read_rays_npy(const std::string& path) {
+  const std::string bytes = read_file_bytes(path);
+  auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
+  if (bytes.size() < 10 || std::memcmp(bytes.data(), "\x93NUMPY", 6) != 0) fail("not a .npy file (bad magic)");
+  const int major = static_cast<unsigned char>(bytes[6]);
+  size_t header_len = 0, offset = 0;
+  if (major == 1) {
+    header_len = static_cast<unsigned char>(bytes[8]) | static_cast<unsigned char>(bytes[9]) << 8;
+    offset = 10;
+  } else if (major == 2 || major == 3) {
+    if (bytes.size() < 12) fail("truncated .npy header");
+    uint32_t n;
+    std::memcpy(&n, bytes.data() + 8, 4);
+    header_len = n;
+    offset = 12;
+  } else {
+    fail("unsupported .npy version " + std::to_string(major));
+  }
+  if (header_len > bytes.size() - offset) fail("truncated .npy header");
+  const std::string header = bytes.substr(offset, header_len);
+  const std::string descr = header_field(header, "descr");
+  if (descr != "'<f4'") fail("rays must be float32 little-endian ('<f4'), found dtype " + (descr.empty() ? "?" : descr));
+  if (header_field(header, "fortran_order").find("False") == std::string::npos) fail("rays must be C-ordered (fortran_order False)");
+  const std::string shape = header_field(header, "shape");
+  std::smatch m;
+  if (!std::regex_match(shape, m, std::regex(R"(\(\s*(\d+)\s*,\s*(\d+)\s*\))")) || m[2] != "8")
+    fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax; found shape " + shape);
+  if (m[1].str().size() > 15) fail("absurd ray count in shape " + shape);
+  const size_t n = std::stoull(m[1]);
+  const size_t data = offset + header_len;
+  if (bytes.size() - data != n * sizeof(Ray))
+    fail("shape " + shape + " needs " + std::to_string(n * sizeof(Ray)) + " data bytes, file has " + std::to_string(bytes.size() - data));
+  std::vector<Ray> rays(n);
+  std::memcpy(rays.data(), bytes.data() + data, n * sizeof(Ray));
+  return rays;
+}
+
+void write_hits_npy(const std::string& path, const std::vector<Hit>& hits) {
+  write_file_atomic(path, write_npy("[('t', '<f4'), ('prim', '<i4'), ('u', '<f4'), ('v', '<f4')]",
+                                    "(" + std::to_string(hits.size()) + ",)", hits.data(), hits.size() * sizeof(Hit)));
+}
+
+void write_rays_npy(const std::string& path, const std::vector<Ray>& rays) {
+  write_file_atomic(path, write_npy("'<f4'", "(" + std::to_string(rays.size()) + ", 8)", rays.data(), rays.size() * sizeof(Ray)));
+}
+
+}  // namespace octrace::io

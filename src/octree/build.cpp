@@ -1,0 +1,157 @@
+// build_octree: frame, subdivision, balance, links, arrays -- each stage timed.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "build_tree.h"
+#include "octrace/error.h"
+#include "octrace/octree.h"
+#include "pack.h"
+
+namespace octrace {
+
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+constexpr uint32_t kMaxDepthLimit = 20;  // leaf keys hold 21 bits per axis; cells stay exact
+
+struct Prepared {
+  std::vector<Triangle> world;
+  std::vector<TriangleD> local;
+  std::vector<uint8_t> valid;
+  Vec3 root_lo{0, 0, 0};
+  float root_size = 1.0f;
+  uint64_t skipped = 0;
+  OctreeOptions options;
+};
+
+/// The root cube (§2.2: the scene's bounding box, made a cube) and the triangles in its frame.
+Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
+  if (mesh.triangle_count() > 0x7FFFFFFFull) throw Error(mesh.name + ": more than 2^31 triangles");
+  Prepared p;
+  const auto n = static_cast<uint32_t>(mesh.triangle_count());
+  p.world.resize(n);
+  p.valid.assign(n, 0);
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (uint32_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k)
+      if (mesh.indices[3 * i + k] >= mesh.vertex_count())
+        throw Error(mesh.name + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(mesh.indices[3 * i + k]) +
+                    " of " + std::to_string(mesh.vertex_count()));
+    p.world[i] = mesh.triangle(i);
+    const Triangle& t = p.world[i];
+    // A triangle with a NaN or infinite vertex cannot be hit; it is left out of the structure
+    // (and the brute force never hits it either, since every edge test fails on NaN).
+    if (!is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2)) {
+      ++p.skipped;
+      continue;
+    }
+    p.valid[i] = 1;
+    for (const Vec3& v : {t.v0, t.v1, t.v2})
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], static_cast<double>(v[a]));
+        hi[a] = std::max(hi[a], static_cast<double>(v[a]));
+      }
+  }
+  if (p.skipped == n) {  // empty scene: a unit root with no triangles; every ray misses
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = 0.0;
+  }
+  double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  const double center[3] = {0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
+  if (!(extent > 0.0)) extent = std::max(1.0, std::fabs(center[0]) + std::fabs(center[1]) + std::fabs(center[2]));
+  // A margin of 2^-6 keeps every triangle strictly inside the root (no hit on its boundary,
+  // where a ray could be rounded out of the structure).
+  p.root_size = static_cast<float>(extent * (1.0 + 1.0 / 64));
+  for (int a = 0; a < 3; ++a) p.root_lo[a] = static_cast<float>(center[a] - 0.5 * p.root_size);
+  p.local.resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    if (!p.valid[i]) continue;
+    const Vec3 v[3] = {p.world[i].v0, p.world[i].v1, p.world[i].v2};
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a)
+        p.local[i].v[k][a] = (static_cast<double>(v[k][a]) - p.root_lo[a]) / static_cast<double>(p.root_size);
+  }
+
+  p.options = options;
+  const double tris = std::max<double>(1.0, static_cast<double>(n - p.skipped));
+  if (p.options.leaf_size == 0) p.options.leaf_size = 8;
+  if (p.options.max_depth == 0)
+    p.options.max_depth = static_cast<uint32_t>(std::clamp(1.0 + std::ceil(0.5 * std::log2(tris)), 4.0, 16.0));
+  if (p.options.max_depth > kMaxDepthLimit)
+    throw Error("--max-depth " + std::to_string(p.options.max_depth) + " is above the limit of " + std::to_string(kMaxDepthLimit));
+  if (p.options.map_level == 0) p.options.map_level = 9;
+  if (p.options.map_level > 12) throw Error("--map-level " + std::to_string(p.options.map_level) + " is above the limit of 12 (600 MiB)");
+  return p;
+}
+
+}  // namespace
+
+Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
+  Prepared p = prepare(mesh, options);
+  Octree out;
+  out.root_lo = p.root_lo;
+  out.root_size = p.root_size;
+  out.source_triangles = static_cast<uint32_t>(mesh.triangle_count());
+  out.stats.skipped_triangles = p.skipped;
+  out.stats.max_depth = p.options.max_depth;
+  out.stats.leaf_size = p.options.leaf_size;
+
+  auto t0 = std::chrono::steady_clock::now();
+  BuildTree tree(std::move(p.local), p.valid);
+  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress);
+  out.stats.subdivide_ms = ms_since(t0);
+  out.stats.leaves_unbalanced = count_leaves(tree);
+
+  t0 = std::chrono::steady_clock::now();
+  balance_2to1(tree);
+  out.stats.balance_ms = ms_since(t0);
+  if (p.options.progress) std::fprintf(stderr, "  balance: %llu -> %llu leaves\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
+                                       static_cast<unsigned long long>(count_leaves(tree)));
+
+  link_and_pack(tree, p.world, p.options.map_level, p.options.threads, out, &out.stats.link_ms, &out.stats.pack_ms);
+  return out;
+}
+
+uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options) {
+  Prepared p = prepare(mesh, options);
+  BuildTree tree(std::move(p.local), p.valid);
+  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress);
+  return count_leaves(tree);
+}
+
+OctreeView Octree::view() const {
+  OctreeView v;
+  v.cells = cells.data();
+  v.tris = tris.data();
+  v.boxes = boxes.data();
+  v.cube_map = cube_map.data();
+  v.leaf_keys = leaf_keys.data();
+  v.leaf_cells = leaf_cells.data();
+  v.leaf_count = leaf_count();
+  v.map_res = 1u << map_level;
+  v.key_level = key_level;
+  v.root_lo = root_lo;
+  v.root_size = root_size;
+  v.inv_root_size = 1.0f / root_size;
+  return v;
+}
+
+void Octree::derive_locator() {
+  const size_t n = boxes.size();
+  leaf_keys.resize(n);
+  leaf_cells.resize(n);
+  const float res = static_cast<float>(1u << key_level);
+  size_t address = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const LeafBox& b = boxes[i];
+    leaf_keys[i] = morton3(static_cast<uint32_t>(b.lo[0] * res), static_cast<uint32_t>(b.lo[1] * res), static_cast<uint32_t>(b.lo[2] * res));
+    leaf_cells[i] = static_cast<uint32_t>(address);
+    address += cell::kHeaderWords + cell::total_neighbors(cells[address + cell::kNeighborCounts]);
+  }
+}
+
+}  // namespace octrace

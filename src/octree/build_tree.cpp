@@ -1,0 +1,124 @@
+#include "build_tree.h"
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <unistd.h>
+
+#include "../cpu/parallel.h"
+#include "octrace/error.h"
+
+namespace octrace {
+
+BuildTree::BuildTree(std::vector<TriangleD> tris, const std::vector<uint8_t>& valid) : tris_(std::move(tris)) {
+  nodes.emplace_back();
+  for (uint32_t i = 0; i < tris_.size(); ++i)
+    if (valid[i]) nodes[0].tris.push_back(i);
+}
+
+std::vector<uint32_t> BuildTree::child_triangles(const BuildNode& parent, int child) const {
+  const double size = 1.0 / static_cast<double>(1ull << (parent.level + 1));
+  const double center[3] = {(2.0 * parent.x + (child & 1) + 0.5) * size, (2.0 * parent.y + ((child >> 1) & 1) + 0.5) * size,
+                            (2.0 * parent.z + ((child >> 2) & 1) + 0.5) * size};
+  std::vector<uint32_t> out;
+  for (uint32_t t : parent.tris)
+    if (overlaps_box(tris_[t], center, 0.5 * size + kOverlapPad)) out.push_back(t);
+  return out;
+}
+
+namespace {
+void add_children(BuildTree& tree, uint32_t node, std::array<std::vector<uint32_t>, 8>& lists) {
+  const BuildNode parent = {tree.nodes[node].x, tree.nodes[node].y, tree.nodes[node].z, tree.nodes[node].level, -1, {}};
+  tree.nodes[node].first_child = static_cast<int64_t>(tree.nodes.size());
+  tree.nodes[node].tris.clear();
+  tree.nodes[node].tris.shrink_to_fit();
+  for (int c = 0; c < 8; ++c) {
+    BuildNode child;
+    child.x = 2 * parent.x + (c & 1);
+    child.y = 2 * parent.y + ((c >> 1) & 1);
+    child.z = 2 * parent.z + ((c >> 2) & 1);
+    child.level = parent.level + 1;
+    child.tris = std::move(lists[c]);
+    tree.nodes.push_back(std::move(child));
+  }
+}
+}  // namespace
+
+void BuildTree::split(uint32_t node) {
+  OCTRACE_CHECK(nodes[node].leaf());
+  std::array<std::vector<uint32_t>, 8> lists;
+  for (int c = 0; c < 8; ++c) lists[c] = child_triangles(nodes[node], c);
+  add_children(*this, node, lists);
+}
+
+uint32_t BuildTree::descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const {
+  uint32_t n = 0;
+  while (!nodes[n].leaf() && nodes[n].level < level) {
+    const uint32_t shift = level - nodes[n].level - 1;
+    const uint32_t child = ((x >> shift) & 1) | ((y >> shift) & 1) << 1 | ((z >> shift) & 1) << 2;
+    n = static_cast<uint32_t>(nodes[n].first_child) + child;
+  }
+  return n;
+}
+
+void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress) {
+  std::vector<uint32_t> frontier = {0};
+  const auto start = std::chrono::steady_clock::now();
+  for (uint32_t level = 0; level < max_depth && !frontier.empty(); ++level) {
+    std::vector<uint32_t> to_split;
+    for (uint32_t n : frontier)
+      if (tree.nodes[n].tris.size() > leaf_size) to_split.push_back(n);
+    std::vector<std::array<std::vector<uint32_t>, 8>> lists(to_split.size());
+    parallel_for(to_split.size(), 64, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i)
+        for (int c = 0; c < 8; ++c) lists[i][c] = tree.child_triangles(tree.nodes[to_split[i]], c);
+    }, threads);
+    frontier.clear();
+    for (size_t i = 0; i < to_split.size(); ++i) {
+      const size_t first = tree.nodes.size();
+      add_children(tree, to_split[i], lists[i]);
+      for (size_t c = 0; c < 8; ++c) frontier.push_back(static_cast<uint32_t>(first + c));
+    }
+    if (progress && isatty(2)) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::fprintf(stderr, "\r  subdivide: level %u, %zu nodes split, %.1f s   ", level + 1, to_split.size(), s);
+    }
+  }
+  if (progress && isatty(2)) std::fprintf(stderr, "\n");
+}
+
+void balance_2to1(BuildTree& tree) {
+  std::vector<uint32_t> work;
+  for (uint32_t n = 0; n < tree.nodes.size(); ++n)
+    if (tree.nodes[n].leaf()) work.push_back(n);
+  while (!work.empty()) {
+    const uint32_t n = work.back();
+    work.pop_back();
+    if (!tree.nodes[n].leaf()) continue;
+    const uint32_t level = tree.nodes[n].level;
+    if (level < 2) continue;
+    const uint32_t c[3] = {tree.nodes[n].x, tree.nodes[n].y, tree.nodes[n].z};
+    const uint32_t last = (1u << level) - 1u;
+    for (int face = 0; face < 6; ++face) {
+      const int a = face >> 1;
+      if ((face & 1) ? c[a] == last : c[a] == 0) continue;
+      uint32_t q[3] = {c[0], c[1], c[2]};
+      q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
+      for (;;) {
+        const uint32_t m = tree.descend(level, q[0], q[1], q[2]);
+        if (!tree.nodes[m].leaf() || tree.nodes[m].level + 1 >= level) break;
+        tree.split(m);
+        const auto first = static_cast<uint32_t>(tree.nodes[m].first_child);
+        for (uint32_t k = 0; k < 8; ++k) work.push_back(first + k);
+      }
+    }
+  }
+}
+
+uint64_t count_leaves(const BuildTree& tree) {
+  uint64_t n = 0;
+  for (const auto& node : tree.nodes) n += node.leaf();
+  return n;
+}
+
+}  // namespace octrace

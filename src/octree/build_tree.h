@@ -1,0 +1,54 @@
+// The pointer octree the build works on before it is packed into the paper's arrays.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "triangle_box.h"
+
+namespace octrace {
+
+struct BuildNode {
+  uint32_t x = 0, y = 0, z = 0;  ///< integer coordinates of the cell at its level
+  uint32_t level = 0;
+  int64_t first_child = -1;      ///< the 8 children are contiguous, in Morton child order
+  std::vector<uint32_t> tris;    ///< triangles overlapping a leaf (empty for inner nodes)
+  bool leaf() const { return first_child < 0; }
+};
+
+/// Padding of every cell in the overlap test, in root units (root = [0,1]^3). A triangle
+/// within this distance of a cell belongs to it. This absorbs float rounding in the walk,
+/// where a ray near a cell boundary may be taken to the other side of it: its error there is
+/// about |origin - root| * 2^-24 in root units, below the pad for origins within about 30
+/// root sizes (start_walk also moves the walk's origin to the root's surface).
+constexpr double kOverlapPad = 1.0 / (1 << 18);
+
+class BuildTree {
+ public:
+  /// `tris` are in the local frame; entries with `valid[i] == 0` are left out.
+  BuildTree(std::vector<TriangleD> tris, const std::vector<uint8_t>& valid);
+
+  std::vector<BuildNode> nodes;  ///< nodes[0] is the root
+
+  const TriangleD& triangle(uint32_t i) const { return tris_[i]; }
+  /// Triangles of `parent` that overlap child `child` (Morton index 0..7) of it.
+  std::vector<uint32_t> child_triangles(const BuildNode& parent, int child) const;
+  /// Turns leaf `node` into an inner node with 8 leaf children.
+  void split(uint32_t node);
+  /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
+  uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const;
+
+ private:
+  std::vector<TriangleD> tris_;
+};
+
+/// Paper §2.2: splits nodes level by level while shallower than max_depth and holding more
+/// than leaf_size triangles, in parallel over the nodes of a level.
+void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress);
+
+/// The regularity constraint (§2.2): splits leaves until face neighbors differ by at most
+/// one level, so every leaf face has 0, 1 or 4 neighbors.
+void balance_2to1(BuildTree& tree);
+
+uint64_t count_leaves(const BuildTree& tree);
+
+}  // namespace octrace

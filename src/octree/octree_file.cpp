@@ -1,0 +1,152 @@
+// The `.oct` file: a fixed header (magic, version, sizes, frame, build statistics, CRC-32 of
+// the header and of each array) followed by the paper's four arrays, little-endian.
+// Loading trusts nothing: sizes are checked against the file's length before anything is
+// allocated, checksums before anything is parsed, and then every record, address, box,
+// neighbor and cube-map entry is validated (validate.cpp), so a corrupt file is rejected
+// with a message instead of walking into a loop or out of bounds.
+#include <zlib.h>
+
+#include <cstring>
+#include <string>
+
+#include "../io/file_bytes.h"
+#include "octrace/error.h"
+#include "octrace/octree.h"
+#include "validate.h"
+
+namespace octrace {
+
+namespace {
+
+constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
+constexpr uint32_t kVersion = 1;
+
+struct FileHeader {
+  char magic[8];
+  uint32_t version;
+  uint32_t header_bytes;
+  float root_lo[3];
+  float root_size;
+  uint32_t map_level, key_level, source_triangles, max_depth, leaf_size, reserved;
+  uint64_t cell_words, tri_count, leaf_count, map_entries;
+  uint64_t leaves_unbalanced, skipped_triangles;
+  double subdivide_ms, balance_ms, link_ms, pack_ms;
+  uint32_t crc_cells, crc_tris, crc_boxes, crc_map;
+  uint32_t crc_header;  ///< over every byte above
+  uint32_t pad;
+};
+static_assert(sizeof(FileHeader) == 160, "the .oct header layout is part of the file format");
+
+uint32_t crc_of(const void* data, size_t bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  const auto* p = static_cast<const Bytef*>(data);
+  while (bytes > 0) {  // zlib takes 32-bit lengths
+    const auto n = static_cast<uInt>(std::min<size_t>(bytes, 1u << 30));
+    crc = crc32(crc, p, n);
+    p += n;
+    bytes -= n;
+  }
+  return static_cast<uint32_t>(crc);
+}
+
+template <class T>
+void append(std::string& out, const std::vector<T>& v) {
+  out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+template <class T>
+void take(const std::string& bytes, size_t& pos, uint64_t count, std::vector<T>& v) {
+  v.resize(count);
+  std::memcpy(v.data(), bytes.data() + pos, count * sizeof(T));
+  pos += count * sizeof(T);
+}
+
+}  // namespace
+
+void save_octree(const Octree& o, const std::string& path) {
+  FileHeader h{};
+  std::memcpy(h.magic, kMagic, 8);
+  h.version = kVersion;
+  h.header_bytes = sizeof(FileHeader);
+  for (int a = 0; a < 3; ++a) h.root_lo[a] = o.root_lo[a];
+  h.root_size = o.root_size;
+  h.map_level = o.map_level;
+  h.key_level = o.key_level;
+  h.source_triangles = o.source_triangles;
+  h.max_depth = o.stats.max_depth;
+  h.leaf_size = o.stats.leaf_size;
+  h.cell_words = o.cells.size();
+  h.tri_count = o.tris.size();
+  h.leaf_count = o.boxes.size();
+  h.map_entries = o.cube_map.size();
+  h.leaves_unbalanced = o.stats.leaves_unbalanced;
+  h.skipped_triangles = o.stats.skipped_triangles;
+  h.subdivide_ms = o.stats.subdivide_ms;
+  h.balance_ms = o.stats.balance_ms;
+  h.link_ms = o.stats.link_ms;
+  h.pack_ms = o.stats.pack_ms;
+  h.crc_cells = crc_of(o.cells.data(), o.cells.size() * 4);
+  h.crc_tris = crc_of(o.tris.data(), o.tris.size() * sizeof(Triangle));
+  h.crc_boxes = crc_of(o.boxes.data(), o.boxes.size() * sizeof(LeafBox));
+  h.crc_map = crc_of(o.cube_map.data(), o.cube_map.size() * 4);
+  h.crc_header = crc_of(&h, offsetof(FileHeader, crc_header));
+  std::string out(reinterpret_cast<const char*>(&h), sizeof h);
+  append(out, o.cells);
+  append(out, o.tris);
+  append(out, o.boxes);
+  append(out, o.cube_map);
+  io::write_file_atomic(path, out);
+}
+
+Octree load_octree(const std::string& path) {
+  const std::string bytes = io::read_file_bytes(path);
+  auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
+  FileHeader h;
+  if (bytes.size() < sizeof h) fail("not an .oct file (shorter than its header)");
+  std::memcpy(&h, bytes.data(), sizeof h);
+  if (std::memcmp(h.magic, kMagic, 8) != 0) fail("not an .oct file (bad magic)");
+  if (h.version != kVersion)
+    fail("file format version " + std::to_string(h.version) + ", this octrace reads version " + std::to_string(kVersion) +
+         ": rebuild it with `octrace build`");
+  if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
+  if (crc_of(&h, offsetof(FileHeader, crc_header)) != h.crc_header) fail("corrupt header (checksum mismatch)");
+  const uint64_t avail = bytes.size() - sizeof h;
+  const uint64_t sizes[4] = {h.cell_words, h.tri_count, h.leaf_count, h.map_entries};
+  const uint64_t item[4] = {4, sizeof(Triangle), sizeof(LeafBox), 4};
+  uint64_t need = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (sizes[k] > avail / item[k]) fail("array sizes exceed the file's length (truncated or corrupt)");
+    need += sizes[k] * item[k];
+  }
+  if (need != avail)
+    fail("file is " + std::to_string(bytes.size()) + " bytes, its header describes " + std::to_string(need + sizeof h) +
+         " (truncated or corrupt)");
+  if (h.map_level > 12 || h.map_entries != 6ull << (2 * h.map_level)) fail("corrupt header (cube map size)");
+  if (h.key_level > 20) fail("corrupt header (depth " + std::to_string(h.key_level) + ")");
+  if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.tri_count >= 0xFFFFFFFFull)
+    fail("corrupt header (counts)");
+  size_t pos = sizeof h;
+  const char* names[4] = {"cells", "triangles", "boxes", "cube map"};
+  const uint32_t crcs[4] = {h.crc_cells, h.crc_tris, h.crc_boxes, h.crc_map};
+  for (int k = 0; k < 4; ++k) {
+    if (crc_of(bytes.data() + pos, sizes[k] * item[k]) != crcs[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
+    pos += sizes[k] * item[k];
+  }
+
+  Octree o;
+  pos = sizeof h;
+  take(bytes, pos, h.cell_words, o.cells);
+  take(bytes, pos, h.tri_count, o.tris);
+  take(bytes, pos, h.leaf_count, o.boxes);
+  take(bytes, pos, h.map_entries, o.cube_map);
+  for (int a = 0; a < 3; ++a) o.root_lo[a] = h.root_lo[a];
+  o.root_size = h.root_size;
+  o.map_level = h.map_level;
+  o.key_level = h.key_level;
+  o.source_triangles = h.source_triangles;
+  o.stats = {h.subdivide_ms, h.balance_ms, h.link_ms, h.pack_ms, h.leaves_unbalanced, h.skipped_triangles, h.max_depth, h.leaf_size};
+  validate_octree(o, path);
+  return o;
+}
+
+}  // namespace octrace

@@ -1,0 +1,145 @@
+#include "pack.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "../cpu/parallel.h"
+#include "octrace/error.h"
+
+namespace octrace {
+
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Leaves in depth-first Morton order: the order of `cells`, `boxes` and `leaf_keys`.
+std::vector<uint32_t> leaves_in_morton_order(const BuildTree& tree) {
+  std::vector<uint32_t> order, stack = {0};
+  while (!stack.empty()) {
+    const uint32_t n = stack.back();
+    stack.pop_back();
+    if (tree.nodes[n].leaf()) {
+      order.push_back(n);
+      continue;
+    }
+    for (int c = 7; c >= 0; --c) stack.push_back(static_cast<uint32_t>(tree.nodes[n].first_child) + c);
+  }
+  return order;
+}
+
+/// The leaves across `face` of leaf `n`, in quadrant order (tables.h). Returns their count.
+int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[4]) {
+  const BuildNode& leaf = tree.nodes[n];
+  const int a = face >> 1, b = (a + 1) % 3, c = (a + 2) % 3;
+  uint32_t q[3] = {leaf.x, leaf.y, leaf.z};
+  const uint32_t last = (1u << leaf.level) - 1u;
+  if ((face & 1) ? q[a] == last : q[a] == 0) return 0;
+  q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
+  const uint32_t m = tree.descend(leaf.level, q[0], q[1], q[2]);
+  if (tree.nodes[m].leaf()) {
+    out[0] = m;
+    return 1;
+  }
+  // A finer neighbor: the four children of m that touch the shared face. 2:1 balance makes
+  // them leaves.
+  const int near_side = (face & 1) ? 0 : 1;
+  for (int quadrant = 0; quadrant < 4; ++quadrant) {
+    const int child = near_side << a | (quadrant & 1) << b | (quadrant >> 1) << c;
+    const auto k = static_cast<uint32_t>(tree.nodes[m].first_child + child);
+    OCTRACE_CHECK(tree.nodes[k].leaf());
+    out[quadrant] = k;
+  }
+  return 4;
+}
+
+}  // namespace
+
+void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, uint32_t map_level_cap, unsigned threads,
+                   Octree& out, double* link_ms, double* pack_ms) {
+  auto t0 = std::chrono::steady_clock::now();
+  const std::vector<uint32_t> order = leaves_in_morton_order(tree);
+  const size_t leaves = order.size();
+  OCTRACE_CHECK(leaves < 0xFFFFFFFFull);
+  std::vector<uint32_t> leaf_of(tree.nodes.size(), kNoCell);
+  for (uint32_t i = 0; i < leaves; ++i) leaf_of[order[i]] = i;
+
+  // Pass 1: neighbor counts, hence record sizes and addresses.
+  std::vector<uint32_t> counts(leaves);
+  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
+    uint32_t tmp[4];
+    for (size_t i = begin; i < end; ++i) {
+      uint32_t packed = 0;
+      for (int f = 0; f < 6; ++f) packed |= static_cast<uint32_t>(face_neighbors(tree, order[i], f, tmp)) << (4 * f);
+      counts[i] = packed;
+    }
+  }, threads);
+  std::vector<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
+  for (size_t i = 0; i < leaves; ++i) {
+    address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
+    tri_offset[i + 1] = tri_offset[i] + tree.nodes[order[i]].tris.size();
+  }
+  if (address[leaves] >= kNoCell || tri_offset[leaves] >= 0xFFFFFFFFull)
+    throw Error("octree too large for 32-bit addresses: lower --max-depth or raise --leaf-size");
+
+  // Pass 2: the records, with neighbor addresses; the triangles and boxes beside them.
+  uint32_t deepest = 0;
+  for (uint32_t n : order) deepest = std::max(deepest, tree.nodes[n].level);
+  out.key_level = deepest;
+  out.cells.assign(address[leaves], 0);
+  out.tris.resize(tri_offset[leaves]);
+  out.boxes.resize(leaves);
+  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
+    uint32_t nb[4];
+    for (size_t i = begin; i < end; ++i) {
+      const BuildNode& node = tree.nodes[order[i]];
+      uint32_t* rec = out.cells.data() + address[i];
+      rec[cell::kTriCount] = static_cast<uint32_t>(node.tris.size());
+      rec[cell::kTriOffset] = static_cast<uint32_t>(tri_offset[i]);
+      rec[cell::kLeafIndex] = static_cast<uint32_t>(i);
+      rec[cell::kNeighborCounts] = counts[i];
+      uint32_t* next = rec + cell::kHeaderWords;
+      for (int f = 0; f < 6; ++f) {
+        const int k = face_neighbors(tree, order[i], f, nb);
+        for (int j = 0; j < k; ++j) *next++ = static_cast<uint32_t>(address[leaf_of[nb[j]]]);
+      }
+      for (size_t j = 0; j < node.tris.size(); ++j) out.tris[tri_offset[i] + j] = world[node.tris[j]];
+      const float size = 1.0f / static_cast<float>(1u << node.level);
+      out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
+    }
+  }, threads);
+  if (link_ms) *link_ms = ms_since(t0);
+
+  // Paper §4.1, the cube map: each texel of a root face holds the leaf behind it, or kNoCell
+  // where finer leaves share the texel (start_walk then locates the entry point exactly).
+  t0 = std::chrono::steady_clock::now();
+  uint32_t boundary_level = 0;
+  for (uint32_t n : order) {
+    const BuildNode& node = tree.nodes[n];
+    const uint32_t last = (1u << node.level) - 1u;
+    if (node.x == 0 || node.y == 0 || node.z == 0 || node.x == last || node.y == last || node.z == last)
+      boundary_level = std::max(boundary_level, node.level);
+  }
+  out.map_level = std::min(boundary_level, map_level_cap);
+  const uint32_t res = 1u << out.map_level;
+  out.cube_map.assign(static_cast<size_t>(6) * res * res, kNoCell);
+  parallel_for(6 * static_cast<size_t>(res), 16, [&](size_t begin, size_t end) {
+    for (size_t row = begin; row < end; ++row) {
+      const int face = static_cast<int>(row / res), a = face >> 1, b = (a + 1) % 3, c = (a + 2) % 3;
+      const uint32_t uc = static_cast<uint32_t>(row % res);
+      for (uint32_t ub = 0; ub < res; ++ub) {
+        uint32_t q[3];
+        q[a] = (face & 1) ? res - 1 : 0;
+        q[b] = ub;
+        q[c] = uc;
+        const uint32_t m = tree.descend(out.map_level, q[0], q[1], q[2]);
+        if (tree.nodes[m].leaf()) out.cube_map[(static_cast<size_t>(face) * res + uc) * res + ub] = static_cast<uint32_t>(address[leaf_of[m]]);
+      }
+    }
+  }, threads);
+  out.derive_locator();
+  if (pack_ms) *pack_ms = ms_since(t0);
+}
+
+}  // namespace octrace

@@ -1,0 +1,14 @@
+// From the balanced build tree to the paper's four arrays (§3), with the face links.
+#pragma once
+#include "build_tree.h"
+#include "octrace/octree.h"
+
+namespace octrace {
+
+/// Links every leaf face to its 0, 1 or 4 neighbors and writes cells, tris, boxes and the
+/// cube map into `out` (whose frame, root_lo and root_size, is already set). `world` holds the
+/// mesh's triangles as traversal records, indexed like the tree's triangles.
+void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, uint32_t map_level_cap, unsigned threads,
+                   Octree& out, double* link_ms, double* pack_ms);
+
+}  // namespace octrace

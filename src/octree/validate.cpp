@@ -1,0 +1,138 @@
+#include "validate.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "octrace/error.h"
+
+namespace octrace {
+
+namespace {
+
+struct Cell {
+  uint32_t level;
+  uint32_t q[3];  ///< integer coordinates at `level`
+};
+
+}  // namespace
+
+void validate_octree(Octree& o, const std::string& name) {
+  auto fail = [&](const std::string& what) -> void { throw Error(name + ": invalid octree: " + what); };
+  if (!is_finite(o.root_lo) || !(o.root_size > 0.0f) || !is_finite_f(o.root_size)) fail("bad root frame");
+  const size_t leaves = o.boxes.size();
+  if (leaves == 0) fail("no leaves");
+
+  // Records: contiguous, in leaf order, counts of 0, 1 or 4, triangle ranges in bounds.
+  std::vector<uint32_t> start(leaves);
+  size_t address = 0;
+  for (size_t k = 0; k < leaves; ++k) {
+    if (address + cell::kHeaderWords > o.cells.size()) fail("leaf " + std::to_string(k) + " record past the end of cells");
+    const uint32_t* rec = o.cells.data() + address;
+    if (rec[cell::kLeafIndex] != k) fail("leaf " + std::to_string(k) + " record has index " + std::to_string(rec[cell::kLeafIndex]));
+    const uint32_t counts = rec[cell::kNeighborCounts];
+    if (counts >> 24) fail("leaf " + std::to_string(k) + " neighbor counts have stray bits");
+    for (int f = 0; f < 6; ++f) {
+      const uint32_t n = cell::neighbor_count(counts, f);
+      if (n != 0 && n != 1 && n != 4) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));
+    }
+    if (static_cast<uint64_t>(rec[cell::kTriOffset]) + rec[cell::kTriCount] > o.tris.size())
+      fail("leaf " + std::to_string(k) + " triangle range out of bounds");
+    start[k] = static_cast<uint32_t>(address);
+    address += cell::kHeaderWords + cell::total_neighbors(counts);
+  }
+  if (address != o.cells.size()) fail("cells array has " + std::to_string(o.cells.size() - std::min(address, o.cells.size())) + " stray words");
+
+  // Boxes: dyadic cells that tile the root exactly, in Morton order.
+  std::vector<Cell> cells(leaves);
+  const uint32_t K = o.key_level;
+  uint64_t next_key = 0;
+  for (size_t k = 0; k < leaves; ++k) {
+    const LeafBox& b = o.boxes[k];
+    const float level_f = -std::log2(b.size);
+    if (!(b.size > 0.0f) || level_f != std::floor(level_f) || level_f > static_cast<float>(K))
+      fail("leaf " + std::to_string(k) + " box size is not 2^-level");
+    Cell& c = cells[k];
+    c.level = static_cast<uint32_t>(level_f);
+    for (int a = 0; a < 3; ++a) {
+      const float x = b.lo[a] / b.size;
+      if (!(x >= 0.0f) || x != std::floor(x) || x >= static_cast<float>(1u << c.level)) fail("leaf " + std::to_string(k) + " box is off the grid");
+      c.q[a] = static_cast<uint32_t>(x);
+    }
+    const uint32_t shift = K - c.level;
+    const uint64_t key = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
+    if (key != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
+    next_key = key + (1ull << (3 * shift));
+  }
+  if (next_key != 1ull << (3 * K)) fail("leaves do not cover the root");
+  o.derive_locator();
+
+  auto leaf_at = [&](uint32_t addr) -> int64_t {
+    const auto it = std::lower_bound(start.begin(), start.end(), addr);
+    return (it != start.end() && *it == addr) ? it - start.begin() : -1;
+  };
+
+  // Links: adjacency, 2:1, quadrant order and symmetry.
+  for (size_t k = 0; k < leaves; ++k) {
+    const uint32_t* rec = o.cells.data() + start[k];
+    const uint32_t counts = rec[cell::kNeighborCounts];
+    const Cell& c = cells[k];
+    for (int f = 0; f < 6; ++f) {
+      const int a = f >> 1, b = (a + 1) % 3, cc = (a + 2) % 3, up = f & 1;
+      const uint32_t n = cell::neighbor_count(counts, f);
+      const bool on_boundary = up ? c.q[a] + 1 == (1u << c.level) : c.q[a] == 0;
+      const std::string where = "leaf " + std::to_string(k) + " face " + std::to_string(f);
+      if (on_boundary != (n == 0)) fail(where + ": neighbor count " + std::to_string(n) + " disagrees with the root boundary");
+      for (uint32_t j = 0; j < n; ++j) {
+        const int64_t m = leaf_at(rec[cell::kHeaderWords + cell::neighbor_offset(counts, f) + j]);
+        if (m < 0) fail(where + ": neighbor address is not a leaf record");
+        const Cell& d = cells[m];
+        const bool ok_level = n == 1 ? d.level <= c.level && d.level + 1 >= c.level : d.level == c.level + 1;
+        if (!ok_level) fail(where + ": neighbor level breaks the 2:1 constraint");
+        // Compare at the finer of the two levels.
+        const uint32_t L = std::max(c.level, d.level), sc = L - c.level, sd = L - d.level;
+        const int64_t c_lo_a = int64_t(c.q[a]) << sc, c_hi_a = (int64_t(c.q[a]) + 1) << sc;
+        const int64_t d_lo_a = int64_t(d.q[a]) << sd, d_hi_a = (int64_t(d.q[a]) + 1) << sd;
+        if (up ? d_lo_a != c_hi_a : d_hi_a != c_lo_a) fail(where + ": neighbor is not across that face");
+        for (int e : {b, cc}) {
+          const int64_t clo = int64_t(c.q[e]) << sc, chi = (int64_t(c.q[e]) + 1) << sc;
+          const int64_t dlo = int64_t(d.q[e]) << sd, dhi = (int64_t(d.q[e]) + 1) << sd;
+          if (n == 1 ? !(dlo <= clo && chi <= dhi) : !(clo <= dlo && dhi <= chi)) fail(where + ": neighbor does not cover that face");
+        }
+        if (n == 4) {
+          const uint32_t quadrant = (d.q[b] & 1) | (d.q[cc] & 1) << 1;
+          if (quadrant != j) fail(where + ": neighbors out of quadrant order");
+        }
+        // Symmetry: the neighbor links back across the opposite face.
+        const uint32_t* back = o.cells.data() + start[m];
+        const int g = f ^ 1;
+        const uint32_t bn = cell::neighbor_count(back[cell::kNeighborCounts], g);
+        bool found = false;
+        for (uint32_t i = 0; i < bn; ++i)
+          found |= back[cell::kHeaderWords + cell::neighbor_offset(back[cell::kNeighborCounts], g) + i] == start[k];
+        if (!found) fail(where + ": link is not symmetric");
+      }
+    }
+  }
+
+  for (size_t i = 0; i < o.tris.size(); ++i) {
+    const Triangle& t = o.tris[i];
+    if (t.prim >= o.source_triangles || !is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2))
+      fail("triangle reference " + std::to_string(i) + " is invalid");
+  }
+
+  // Cube map: each entry is a boundary leaf on that face covering the texel, or kNoCell.
+  const uint32_t res = 1u << o.map_level;
+  for (size_t e = 0; e < o.cube_map.size(); ++e) {
+    if (o.cube_map[e] == kNoCell) continue;
+    const int64_t m = leaf_at(o.cube_map[e]);
+    if (m < 0) fail("cube map entry " + std::to_string(e) + " is not a leaf record");
+    const int f = static_cast<int>(e / (static_cast<size_t>(res) * res)), a = f >> 1, b = (a + 1) % 3, cc = (a + 2) % 3;
+    const uint32_t ub = static_cast<uint32_t>(e % res), uc = static_cast<uint32_t>((e / res) % res);
+    const Cell& d = cells[m];
+    const bool on_face = (f & 1) ? d.q[a] + 1 == (1u << d.level) : d.q[a] == 0;
+    const bool covers = d.level <= o.map_level && (ub >> (o.map_level - d.level)) == d.q[b] && (uc >> (o.map_level - d.level)) == d.q[cc];
+    if (!on_face || !covers) fail("cube map entry " + std::to_string(e) + " points to a leaf away from its texel");
+  }
+}
+
+}  // namespace octrace

@@ -1,0 +1,141 @@
+// Seeded scenes and rays for the tests, and the ray-by-ray comparison with brute force.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "octrace/device/brute_force.h"
+#include "octrace/mesh.h"
+#include "octrace/octree.h"
+#include "octrace/trace.h"
+
+namespace octrace::test {
+
+inline Mesh random_soup(uint32_t count, uint32_t seed, float max_edge = 0.2f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f), edge(-max_edge, max_edge);
+  Mesh m;
+  m.name = "soup";
+  for (uint32_t t = 0; t < count; ++t) {
+    const float c[3] = {unit(rng), unit(rng), unit(rng)};
+    for (int k = 0; k < 3; ++k) {
+      for (int a = 0; a < 3; ++a) m.positions.push_back(c[a] + edge(rng) * (t % 7 == 0 ? 3.0f : 1.0f));
+      m.indices.push_back(3 * t + k);
+    }
+  }
+  return m;
+}
+
+/// Adds degenerate triangles: zero-area slivers (collinear, repeated vertex), exact duplicates
+/// of existing triangles and duplicates with permuted vertices.
+inline void add_degenerates(Mesh& m, uint32_t count, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const auto n = static_cast<uint32_t>(m.triangle_count());
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint32_t base = static_cast<uint32_t>(m.vertex_count());
+    switch (i % 4) {
+      case 0: {  // collinear
+        const float p[3] = {unit(rng), unit(rng), unit(rng)}, d[3] = {unit(rng) - 0.5f, unit(rng) - 0.5f, unit(rng) - 0.5f};
+        for (float s : {0.0f, 0.5f, 1.0f})
+          for (int a = 0; a < 3; ++a) m.positions.push_back(p[a] + s * 0.3f * d[a]);
+        m.indices.insert(m.indices.end(), {base, base + 1, base + 2});
+        break;
+      }
+      case 1: {  // repeated vertex
+        const uint32_t t = rng() % n;
+        m.indices.insert(m.indices.end(), {m.indices[3 * t], m.indices[3 * t], m.indices[3 * t + 1]});
+        break;
+      }
+      case 2: {  // exact duplicate
+        const uint32_t t = rng() % n;
+        m.indices.insert(m.indices.end(), {m.indices[3 * t], m.indices[3 * t + 1], m.indices[3 * t + 2]});
+        break;
+      }
+      default: {  // duplicate, rotated and flipped
+        const uint32_t t = rng() % n;
+        m.indices.insert(m.indices.end(), {m.indices[3 * t + 2], m.indices[3 * t + 1], m.indices[3 * t]});
+      }
+    }
+  }
+}
+
+inline std::vector<Triangle> triangles_of(const Mesh& m) {
+  std::vector<Triangle> t(m.triangle_count());
+  for (uint32_t i = 0; i < t.size(); ++i) t[i] = m.triangle(i);
+  return t;
+}
+
+inline void mesh_bounds(const Mesh& m, Vec3& lo, Vec3& hi) {
+  lo = {kInf, kInf, kInf};
+  hi = {-kInf, -kInf, -kInf};
+  for (size_t i = 0; i < m.vertex_count(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], m.positions[3 * i + a]);
+      hi[a] = std::max(hi[a], m.positions[3 * i + a]);
+    }
+}
+
+/// Rays from a sphere around the mesh toward random points of its box, and rays from random
+/// points of the box in random directions (secondary-like, starting inside the root).
+inline std::vector<Ray> random_rays(const Mesh& m, size_t count, uint32_t seed) {
+  Vec3 lo, hi;
+  mesh_bounds(m, lo, hi);
+  const Vec3 c = (lo + hi) * 0.5f, ext = hi - lo;
+  const float r = std::sqrt(dot(ext, ext));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::normal_distribution<float> normal;
+  std::vector<Ray> rays(count);
+  for (size_t i = 0; i < count; ++i) {
+    const Vec3 inside{lo.x + unit(rng) * ext.x, lo.y + unit(rng) * ext.y, lo.z + unit(rng) * ext.z};
+    Vec3 g{normal(rng), normal(rng), normal(rng)};
+    g = g * (1.0f / std::sqrt(dot(g, g)));
+    if (i % 2 == 0) {
+      const Vec3 o = c + g * r;
+      rays[i] = {o, 0.0f, inside - o, kInf};
+    } else {
+      rays[i] = {inside, 0.0f, g * (0.5f + unit(rng)), kInf};
+    }
+    if (i % 5 == 0) rays[i].tmax = unit(rng) * 2.0f * r;  // short rays: tmax inside the scene
+    if (i % 7 == 0) rays[i].tmin = unit(rng) * 0.5f * r;  // rays starting further along
+  }
+  return rays;
+}
+
+/// Every ray must give exactly the brute force's answer: the same triangle, bit-identical t,
+/// u and v (both run the same watertight test on the same floats; the shared tie rule makes
+/// the nearest hit unique). For any-hit, the same hit/miss, and a hit that is a real one.
+inline size_t expect_same_as_brute_force(const Octree& octree, const std::vector<Triangle>& tris, const std::vector<Ray>& rays,
+                                         const std::string& label, Query query = Query::Closest) {
+  std::vector<Hit> hits(rays.size());
+  trace(octree, rays.data(), hits.data(), rays.size(), {query, 0});
+  size_t wrong = 0, hit_count = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Hit ref = trace_brute_force<Query::Closest>(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
+    hit_count += ref.hit();
+    bool ok;
+    if (query == Query::Closest) {
+      ok = ref.prim == hits[i].prim && (ref.t == hits[i].t || (!ref.hit() && std::isinf(hits[i].t))) && ref.u == hits[i].u &&
+           ref.v == hits[i].v;
+    } else {
+      ok = ref.hit() == hits[i].hit() &&
+           (!hits[i].hit() || (hits[i].t >= rays[i].tmin && hits[i].t <= rays[i].tmax && hits[i].t >= ref.t));
+    }
+    if (!ok && ++wrong <= 5) {
+      const Ray& r = rays[i];
+      ADD_FAILURE() << label << " ray " << i << " o=(" << r.org.x << "," << r.org.y << "," << r.org.z << ") d=(" << r.dir.x << ","
+                    << r.dir.y << "," << r.dir.z << ") [" << r.tmin << "," << r.tmax << "]: octree prim " << hits[i].prim << " t "
+                    << hits[i].t << ", brute force prim " << ref.prim << " t " << ref.t;
+    }
+  }
+  EXPECT_EQ(wrong, 0u) << label << ": " << wrong << " of " << rays.size() << " rays differ";
+  return hit_count;
+}
+
+inline std::string mesh_path(const std::string& file) { return std::string(OCTRACE_MESH_DIR) + "/" + file; }
+
+}  // namespace octrace::test
