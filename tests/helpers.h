@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "octrace/device/brute_force.h"
+#include "octrace/error.h"
 #include "octrace/mesh.h"
 #include "octrace/octree.h"
 #include "octrace/trace.h"

@@ -78,6 +78,14 @@ class Body {
     return static_cast<uint64_t>(v);
   }
 
+  /// Reads a list length and checks that so many items can still be in the file.
+  uint64_t read_list_length(const Property& p) {
+    const uint64_t n = read_index(p.count_type, std::numeric_limits<uint32_t>::max(), "list length");
+    const size_t item = fmt_ == Format::Ascii ? 2 : type_size(p.type);
+    if (n > remaining() / item) fail("a list of " + std::to_string(n) + " items runs past the end of the file");
+    return n;
+  }
+
   /// An ASCII record is one line: move to the next so a short record is caught where it is.
   void end_record() {
     if (fmt_ != Format::Ascii) return;
@@ -144,6 +152,8 @@ Header parse_header(const std::string& path, const std::string& bytes) {
   Header h;
   size_t pos = 0, line = 0;
   bool have_format = false;
+  if (bytes.compare(0, 4, "ply\n") != 0 && bytes.compare(0, 5, "ply\r\n") != 0)
+    throw Error(path + ": not a PLY file (no 'ply' magic line)");
   auto fail = [&](const std::string& what) -> void {
     throw Error(path + ": line " + std::to_string(line) + ": " + what);
   };
@@ -254,7 +264,7 @@ Mesh load_ply(const std::string& path) {
         for (size_t k = 0; k < e.props.size(); ++k) {
           const auto& p = e.props[k];
           if (p.list) {
-            const uint64_t n = body.read_index(p.count_type, body.remaining(), "list length");
+            const uint64_t n = body.read_list_length(p);
             for (uint64_t j = 0; j < n; ++j) body.read(p.type);
             continue;
           }
@@ -276,11 +286,11 @@ Mesh load_ply(const std::string& path) {
         for (size_t k = 0; k < e.props.size(); ++k) {
           const auto& p = e.props[k];
           if (static_cast<int>(k) != iv) {
-            const uint64_t n = p.list ? body.read_index(p.count_type, body.remaining(), "list length") : 1;
+            const uint64_t n = p.list ? body.read_list_length(p) : 1;
             for (uint64_t j = 0; j < n; ++j) body.read(p.type);
             continue;
           }
-          const uint64_t n = body.read_index(p.count_type, body.remaining(), "vertex count");
+          const uint64_t n = body.read_list_length(p);
           if (n < 3) body.fail("face " + std::to_string(f) + " has " + std::to_string(n) + " vertices (needs 3)");
           poly.resize(n);
           for (uint64_t j = 0; j < n; ++j) {
@@ -303,7 +313,7 @@ Mesh load_ply(const std::string& path) {
     } else {
       for (uint64_t r = 0; r < e.count; ++r) {
         for (const auto& p : e.props) {
-          const uint64_t n = p.list ? body.read_index(p.count_type, body.remaining(), "list length") : 1;
+          const uint64_t n = p.list ? body.read_list_length(p) : 1;
           for (uint64_t j = 0; j < n; ++j) body.read(p.type);
         }
         body.end_record();

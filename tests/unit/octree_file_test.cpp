@@ -1,1 +1,69 @@
+// Save -> load gives the same structure; damaged files are rejected with a reason.
 #include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "helpers.h"
+#include "io/file_bytes.h"
+#include "octrace/error.h"
+
+namespace octrace::test {
+namespace {
+
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+TEST(OctreeFile, SaveLoadIsIdentity) {
+  const Octree o = build_octree(make_procedural_scene({10000, 2}));
+  const std::string path = ::testing::TempDir() + "scene.oct";
+  save_octree(o, path);
+  const Octree back = load_octree(path);
+  EXPECT_TRUE(same_bytes(o.cells, back.cells));
+  EXPECT_TRUE(same_bytes(o.tris, back.tris));
+  EXPECT_TRUE(same_bytes(o.boxes, back.boxes));
+  EXPECT_TRUE(same_bytes(o.cube_map, back.cube_map));
+  EXPECT_TRUE(same_bytes(o.leaf_keys, back.leaf_keys));
+  EXPECT_TRUE(same_bytes(o.leaf_cells, back.leaf_cells));
+  EXPECT_EQ(o.root_size, back.root_size);
+  EXPECT_EQ(o.stats.leaves_unbalanced, back.stats.leaves_unbalanced);
+  EXPECT_EQ(o.source_triangles, back.source_triangles);
+}
+
+void expect_rejected(const std::string& name, const std::string& bytes, const std::string& fragment) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  try {
+    load_octree(path);
+    ADD_FAILURE() << name << " loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(OctreeFile, RejectsDamagedFiles) {
+  const std::string path = ::testing::TempDir() + "good.oct";
+  save_octree(build_octree(random_soup(300, 1)), path);
+  const std::string good = io::read_file_bytes(path);
+  auto flipped = [&](size_t at) {
+    std::string b = good;
+    b[at] ^= 0x40;
+    return b;
+  };
+  expect_rejected("short.oct", good.substr(0, 100), "shorter than its header");
+  expect_rejected("magic.oct", flipped(0), "bad magic");
+  std::string version = good;
+  version[8] = 9;
+  expect_rejected("version.oct", version, "version 9");
+  expect_rejected("header.oct", flipped(40), "checksum");
+  expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "truncated");
+  expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
+  expect_rejected("cells.oct", flipped(170), "corrupt cells");
+  expect_rejected("map.oct", flipped(good.size() - 3), "corrupt cube map");
+  expect_rejected("none.oct", "", "shorter than its header");
+}
+
+}  // namespace
+}  // namespace octrace::test

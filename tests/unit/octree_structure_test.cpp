@@ -1,1 +1,101 @@
+// The built structure: leaves tile the root, 2:1 holds, links are symmetric and in range
+// (validate_octree checks all of it), and each leaf lists exactly the triangles it overlaps.
 #include <gtest/gtest.h>
+
+#include "helpers.h"
+#include "octree/triangle_box.h"
+#include "octree/build_tree.h"
+#include "octree/validate.h"
+#include "octrace/statistics.h"
+
+namespace octrace::test {
+namespace {
+
+TEST(OctreeStructure, BuiltTreesAreValid) {
+  Mesh soup = random_soup(3000, 1);
+  add_degenerates(soup, 100, 2);
+  for (const Mesh& mesh : {soup, make_procedural_scene({20000, 3})})
+    for (const OctreeOptions& options : {OctreeOptions{}, OctreeOptions{5, 1, 0, 0, false}, OctreeOptions{9, 3, 4, 1, false}}) {
+      Octree o = build_octree(mesh, options);
+      EXPECT_NO_THROW(validate_octree(o, "built"));
+      EXPECT_LE(o.key_level, o.stats.max_depth);
+      EXPECT_LE(o.stats.leaves_unbalanced, o.leaf_count());
+      EXPECT_EQ(o.stats.leaves_unbalanced, count_unbalanced_leaves(mesh, options));
+    }
+}
+
+TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
+  const Mesh mesh = random_soup(2000, 5);
+  const Octree o = build_octree(mesh, {7, 4, 0, 0, false});
+  std::vector<uint32_t> refs(mesh.triangle_count(), 0);
+  for (uint32_t k = 0; k < o.leaf_count(); ++k) {
+    const uint32_t* rec = o.cells.data() + o.leaf_cells[k];
+    const LeafBox& b = o.boxes[k];
+    std::vector<uint8_t> listed(mesh.triangle_count(), 0);
+    for (uint32_t i = 0; i < rec[cell::kTriCount]; ++i) listed[o.tris[rec[cell::kTriOffset] + i].prim] = 1;
+    const double center[3] = {b.lo[0] + 0.5 * b.size, b.lo[1] + 0.5 * b.size, b.lo[2] + 0.5 * b.size};
+    for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
+      TriangleD d;
+      const Triangle w = mesh.triangle(t);
+      const Vec3 v[3] = {w.v0, w.v1, w.v2};
+      for (int j = 0; j < 3; ++j)
+        for (int a = 0; a < 3; ++a) d.v[j][a] = (double(v[j][a]) - o.root_lo[a]) / double(o.root_size);
+      const bool overlap = overlaps_box(d, center, 0.5 * b.size + kOverlapPad);
+      // A leaf made by the 2:1 pass may hold a superset only through its parents' lists,
+      // which are themselves exact: listed == overlap either way.
+      ASSERT_EQ(static_cast<bool>(listed[t]), overlap) << "leaf " << k << " triangle " << t;
+      refs[t] += listed[t];
+    }
+  }
+  for (uint32_t t = 0; t < mesh.triangle_count(); ++t) EXPECT_GE(refs[t], 1u) << "triangle " << t << " in no leaf";
+}
+
+TEST(OctreeStructure, OverlapTestIsExactNotBoundingBoxes) {
+  // A thin diagonal triangle whose bounding box covers the whole unit box but which only
+  // crosses near one corner.
+  TriangleD t{{{0.9, 0.0, 0.0}, {0.0, 0.9, 0.0}, {0.0, 0.0, 0.9}}};
+  const double c_far[3] = {0.75, 0.75, 0.75}, c_near[3] = {0.25, 0.25, 0.25};
+  EXPECT_FALSE(overlaps_box(t, c_far, 0.25));
+  EXPECT_TRUE(overlaps_box(t, c_near, 0.25));
+}
+
+TEST(OctreeStructure, CorruptLinksAreRejected) {
+  const Mesh mesh = random_soup(500, 7);
+  const Octree good = build_octree(mesh);
+  // Each mutation breaks one invariant the walk relies on.
+  auto expect_invalid = [&](const char* what, auto mutate) {
+    Octree o = good;
+    mutate(o);
+    EXPECT_THROW(validate_octree(o, what), Error) << what;
+  };
+  const uint32_t rec = good.leaf_cells[good.leaf_count() / 2];
+  expect_invalid("neighbor to itself", [&](Octree& o) {
+    const uint32_t counts = o.cells[rec + cell::kNeighborCounts];
+    for (int f = 0; f < 6; ++f)
+      if (cell::neighbor_count(counts, f)) { o.cells[rec + cell::kHeaderWords + cell::neighbor_offset(counts, f)] = rec; break; }
+  });
+  expect_invalid("count of 3", [&](Octree& o) { o.cells[rec + cell::kNeighborCounts] = (o.cells[rec + cell::kNeighborCounts] & ~0xFu) | 3u; });
+  expect_invalid("wrong leaf index", [&](Octree& o) { o.cells[rec + cell::kLeafIndex] += 1; });
+  expect_invalid("triangles out of range", [&](Octree& o) { o.cells[rec + cell::kTriOffset] = 0xFFFFFFF0u; });
+  expect_invalid("box off grid", [&](Octree& o) { o.boxes[3].lo[0] += 1e-3f; });
+  expect_invalid("bad prim", [&](Octree& o) { o.tris[0].prim = 1u << 30; });
+  expect_invalid("cube map", [&](Octree& o) {
+    for (auto& e : o.cube_map) if (e != kNoCell && e != rec) { e = rec; break; }
+  });
+}
+
+TEST(OctreeStructure, StatisticsAddUp) {
+  const Octree o = build_octree(make_procedural_scene({20000, 1}));
+  const OctreeStatistics s = compute_statistics(o);
+  uint64_t leaves = 0, hist = 0;
+  for (uint64_t n : s.leaves_per_depth) leaves += n;
+  for (uint64_t n : s.tris_per_leaf_histogram) hist += n;
+  EXPECT_EQ(leaves, o.leaf_count());
+  EXPECT_EQ(hist, o.leaf_count());
+  EXPECT_EQ(s.references, o.tris.size());
+  EXPECT_GE(s.references_per_triangle, 1.0);
+  EXPECT_EQ(s.cells_bytes, o.cells.size() * 4);
+}
+
+}  // namespace
+}  // namespace octrace::test
