@@ -22,7 +22,7 @@ struct Hit {
   float t = kInf;    ///< ray parameter of the hit, +inf on a miss
   int32_t prim = -1; ///< index of the triangle in the input mesh, -1 on a miss
   float u = 0.0f;    ///< barycentric weight of vertex 1: p = (1-u-v) v0 + u v1 + v v2
-  float v = 0.0f;    ///< barycentric weight of vertex 2
+  float v = 0.0f;    ///< barycentric weight of vertex 2 (u, v >= -1e-7: edges are inclusive)
   OCTRACE_HD bool hit() const { return prim >= 0; }
 };
 static_assert(sizeof(Hit) == 16, "Hit must match the structured .npy layout");

@@ -20,16 +20,25 @@ static_assert(sizeof(Triangle) == 40, "serialized triangle record");
 
 /// Per-ray constants of the watertight test (WBW 2013, §3): the dominant axis of the direction
 /// becomes z, and a shear maps the direction onto +z.
+///
+/// The test runs in double. In float, the shear of vertices taken relative to a distant origin
+/// rounds by about 2^-24 times the distance, which for a small triangle seen from afar is
+/// 1e-5 of its size in barycentric terms: rays aimed at vertices and silhouette edges of the
+/// Stanford meshes then disagreed with a float64 reference (raycheck `vertex` rays: 172 wrong
+/// in 100k). Differences of floats are exact in double and the edge functions stay exactly
+/// antisymmetric, so the test keeps WBW's watertightness and becomes exact to ~1e-16.
+constexpr double kEdgeTolerance = 1e-7;
+
 struct RayShear {
-  Vec3 org;
+  double org[3];
   int kx, ky, kz;
-  float sx, sy, sz;
+  double sx, sy, sz;
 };
 
 OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   const float ax = abs_f(ray.dir.x), ay = abs_f(ray.dir.y), az = abs_f(ray.dir.z);
   RayShear s;
-  s.org = ray.org;
+  for (int a = 0; a < 3; ++a) s.org[a] = ray.org[a];
   s.kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
   s.kx = s.kz == 2 ? 0 : s.kz + 1;
   s.ky = s.kx == 2 ? 0 : s.kx + 1;
@@ -39,42 +48,46 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
     s.kx = s.ky;
     s.ky = k;
   }
-  s.sx = ray.dir[s.kx] / ray.dir[s.kz];
-  s.sy = ray.dir[s.ky] / ray.dir[s.kz];
-  s.sz = 1.0f / ray.dir[s.kz];
+  const double dz = ray.dir[s.kz];
+  s.sx = ray.dir[s.kx] / dz;
+  s.sy = ray.dir[s.ky] / dz;
+  s.sz = 1.0 / dz;
   return s;
 }
 
-/// Tests one triangle against [tmin, best.t] and replaces `best` when the hit is closer
-/// under the shared tie rule. Returns true when it replaced it.
-OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float tmin, float tmax,
-                                 Hit& best) {
-  const Vec3 a = tri.v0 - s.org, b = tri.v1 - s.org, c = tri.v2 - s.org;
-  const float ax = a[s.kx] - s.sx * a[s.kz], ay = a[s.ky] - s.sy * a[s.kz];
-  const float bx = b[s.kx] - s.sx * b[s.kz], by = b[s.ky] - s.sy * b[s.kz];
-  const float cx = c[s.kx] - s.sx * c[s.kz], cy = c[s.ky] - s.sy * c[s.kz];
-  float u = cx * by - cy * bx;
-  float v = ax * cy - ay * cx;
-  float w = bx * ay - by * ax;
-  // WBW §3.3: an edge function that rounds to exactly zero is recomputed in double, so the
-  // sign decision on a shared edge is the same for both triangles.
-  if (u == 0.0f || v == 0.0f || w == 0.0f) {
-    u = static_cast<float>(static_cast<double>(cx) * by - static_cast<double>(cy) * bx);
-    v = static_cast<float>(static_cast<double>(ax) * cy - static_cast<double>(ay) * cx);
-    w = static_cast<float>(static_cast<double>(bx) * ay - static_cast<double>(by) * ax);
+/// Tests one triangle against [tmin, min(tmax, best)] and replaces `best` when the hit is
+/// closer under the shared tie rule. Returns true when it replaced it.
+OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float tmin, float tmax, Hit& best) {
+  double a[3], b[3], c[3];
+  for (int k = 0; k < 3; ++k) {
+    a[k] = static_cast<double>(tri.v0[k]) - s.org[k];
+    b[k] = static_cast<double>(tri.v1[k]) - s.org[k];
+    c[k] = static_cast<double>(tri.v2[k]) - s.org[k];
   }
-  if ((u < 0.0f || v < 0.0f || w < 0.0f) && (u > 0.0f || v > 0.0f || w > 0.0f)) return false;
-  const float det = u + v + w;
-  if (det == 0.0f) return false;  // degenerate in projection: zero-area or seen edge-on
-  const float az = s.sz * a[s.kz], bz = s.sz * b[s.kz], cz = s.sz * c[s.kz];
-  const float t = (u * az + v * bz + w * cz) / det;
+  const double ax = a[s.kx] - s.sx * a[s.kz], ay = a[s.ky] - s.sy * a[s.kz];
+  const double bx = b[s.kx] - s.sx * b[s.kz], by = b[s.ky] - s.sy * b[s.kz];
+  const double cx = c[s.kx] - s.sx * c[s.kz], cy = c[s.ky] - s.sy * c[s.kz];
+  const double u = cx * by - cy * bx;
+  const double v = ax * cy - ay * cx;
+  const double w = bx * ay - by * ax;
+  const double det = u + v + w;
+  if (det == 0.0) return false;  // degenerate in projection: zero-area or seen edge-on
+  // Edges are inclusive by kEdgeTolerance in barycentric terms. A ray aimed exactly at a
+  // vertex or a silhouette edge carries a float32 direction that misses it by rounding; the
+  // float64 reference (shared/tools/raycheck) counts such rays as hits with the same 1e-7, and
+  // so do we. A more inclusive test stays watertight.
+  const double slack = -kEdgeTolerance * (det > 0.0 ? det : -det);
+  const double su = det > 0.0 ? u : -u, sv = det > 0.0 ? v : -v, sw = det > 0.0 ? w : -w;
+  if (su < slack || sv < slack || sw < slack) return false;
+  const double inv_det = 1.0 / det;
+  const float t = static_cast<float>((u * a[s.kz] + v * b[s.kz] + w * c[s.kz]) * s.sz * inv_det);
   if (!(t >= tmin && t <= tmax)) return false;
   const int32_t prim = static_cast<int32_t>(tri.prim);
   if (!closer(t, prim, best)) return false;
   best.t = t;
   best.prim = prim;
-  best.u = v / det;
-  best.v = w / det;
+  best.u = static_cast<float>(v * inv_det);
+  best.v = static_cast<float>(w * inv_det);
   return true;
 }
 
