@@ -1,0 +1,109 @@
+// The command line as a user meets it: help, exit codes, messages that name the file, the
+// .npy trace interface, no overwritten inputs, no partial outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "helpers.h"
+#include "io/file_bytes.h"
+#include "io/npy.h"
+
+namespace octrace::test {
+namespace {
+
+struct CliResult {
+  int code;
+  std::string out;
+};
+
+CliResult run(const std::string& args) {
+  const std::string cmd = std::string(OCTRACE_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  CliResult r{-1, ""};
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string tmp(const std::string& name) { return ::testing::TempDir() + "cli_" + name; }
+
+TEST(Cli, HelpEverywhere) {
+  for (const char* sub : {"", "build", "render", "trace", "info", "scene"}) {
+    const CliResult r = run(std::string(sub) + " --help");
+    EXPECT_EQ(r.code, 0) << sub;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
+  }
+  EXPECT_NE(run("--help").out.find("Exit codes"), std::string::npos);
+}
+
+TEST(Cli, BadCommandLineExits2AndBadInputExits1) {
+  EXPECT_EQ(run("render --width nonsense").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+  const CliResult missing = run("info " + tmp("nothing.ply"));
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.out.find(tmp("nothing.ply")), std::string::npos) << missing.out;
+  std::ofstream(tmp("broken.ply")) << "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n";
+  const CliResult broken = run("info " + tmp("broken.ply"));
+  EXPECT_EQ(broken.code, 1);
+  EXPECT_NE(broken.out.find("end_header"), std::string::npos) << broken.out;
+}
+
+TEST(Cli, TraceWritesTheSameHitsAsTheLibrary) {
+  ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("blob.ply")).code, 0);
+  const Mesh mesh = load_mesh(tmp("blob.ply"));
+  const auto rays = random_rays(mesh, 5000, 3);
+  io::write_rays_npy(tmp("rays.npy"), rays);
+  ASSERT_EQ(run("build " + tmp("blob.ply") + " -o " + tmp("blob.oct")).code, 0);
+  for (const std::string scene : {tmp("blob.ply"), tmp("blob.oct")}) {
+    std::filesystem::remove(tmp("hits.npy"));
+    const CliResult r = run("trace " + scene + " --rays " + tmp("rays.npy") + " --out " + tmp("hits.npy"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    const std::string bytes = io::read_file_bytes(tmp("hits.npy"));
+    ASSERT_GE(bytes.size(), rays.size() * sizeof(Hit));
+    std::vector<Hit> hits(rays.size());
+    std::memcpy(hits.data(), bytes.data() + bytes.size() - hits.size() * sizeof(Hit), hits.size() * sizeof(Hit));
+    const auto tris = triangles_of(mesh);
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const Hit ref = trace_brute_force(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
+      ASSERT_EQ(hits[i].prim, ref.prim) << "ray " << i;
+      if (ref.hit()) ASSERT_EQ(hits[i].t, ref.t) << "ray " << i;
+    }
+  }
+}
+
+TEST(Cli, RefusesToOverwriteInputsAndLeavesNoPartialOutput) {
+  ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("in.ply")).code, 0);
+  const auto size = std::filesystem::file_size(tmp("in.ply"));
+  EXPECT_EQ(run("render " + tmp("in.ply") + " -o " + tmp("in.ply")).code, 1);
+  EXPECT_EQ(std::filesystem::file_size(tmp("in.ply")), size);
+  std::ofstream(tmp("bad_rays.npy")) << "garbage";
+  std::filesystem::remove(tmp("never.npy"));
+  EXPECT_EQ(run("trace " + tmp("in.ply") + " --rays " + tmp("bad_rays.npy") + " --out " + tmp("never.npy")).code, 1);
+  EXPECT_FALSE(std::filesystem::exists(tmp("never.npy")));
+}
+
+TEST(Cli, RenderAndInfoReport) {
+  const CliResult r = run("render --triangles 10000 --width 64 --height 48 --repeat 1 -o " + tmp("img.png"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("Mrays/s"), std::string::npos);
+  EXPECT_GT(std::filesystem::file_size(tmp("img.png")), 100u);
+  const CliResult heat = run("render --triangles 10000 --width 64 --height 48 --shade cells -o " + tmp("heat.png"));
+  ASSERT_EQ(heat.code, 0) << heat.out;
+  EXPECT_NE(heat.out.find("leaves visited per ray"), std::string::npos);
+  const CliResult info = run("info --triangles 10000");
+  ASSERT_EQ(info.code, 0) << info.out;
+  for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time"})
+    EXPECT_NE(info.out.find(field), std::string::npos) << field;
+  const CliResult table1 = run("build --triangles 10000 --no-balance");
+  ASSERT_EQ(table1.code, 0) << table1.out;
+  EXPECT_NE(table1.out.find("leaves without 2:1"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace octrace::test
