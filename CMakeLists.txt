@@ -13,9 +13,9 @@ option(OCTRACE_TESTS "Build the GoogleTest suite" ON)
 
 # Every backend must give bit-identical answers (tests compare them ray by ray), so the
 # compiler may not fuse a*b+c differently in different inlining contexts.
-add_compile_options(-Wall -Wextra -ffp-contract=off)
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra> $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 if(OCTRACE_NATIVE)
-  add_compile_options(-march=native)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=native>)
 endif()
 
 find_package(Threads REQUIRED)
@@ -47,4 +47,17 @@ target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)
 if(OCTRACE_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# The device headers must keep compiling under nvcc (the CUDA backend reuses them as they are).
+include(CheckLanguage)
+check_language(CUDA)
+if(CMAKE_CUDA_COMPILER)
+  enable_language(CUDA)
+  add_library(octrace_cuda_compile_check OBJECT cuda/compile_check.cu)
+  target_include_directories(octrace_cuda_compile_check PRIVATE include)
+  set_target_properties(octrace_cuda_compile_check PROPERTIES CUDA_ARCHITECTURES 90 CUDA_STANDARD 17 CUDA_EXTENSIONS OFF)
+  target_compile_options(octrace_cuda_compile_check PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --Werror all-warnings>)
+else()
+  message(STATUS "octrace: no CUDA compiler; the device-code compile check is skipped")
 endif()

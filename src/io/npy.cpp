@@ -26,7 +26,8 @@ std::string header_field(const std::string& header, const std::string& key) {
 }
 
 std::string write_npy(const std::string& descr, const std::string& shape, const void* data, size_t bytes) {
-  std::string dict = "{'descr': " + descr + ", 'fortran_order': False, 'shape': " + shape + ", }";
+  std::string dict = "{'descr': ";
+  dict.append(descr).append(", 'fortran_order': False, 'shape': ").append(shape).append(", }");
   const size_t unpadded = 10 + dict.size() + 1;
   dict.append((64 - unpadded % 64) % 64, ' ');
   dict += '\n';

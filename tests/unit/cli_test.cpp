@@ -60,7 +60,7 @@ TEST(Cli, TraceWritesTheSameHitsAsTheLibrary) {
   const auto rays = random_rays(mesh, 5000, 3);
   io::write_rays_npy(tmp("rays.npy"), rays);
   ASSERT_EQ(run("build " + tmp("blob.ply") + " -o " + tmp("blob.oct")).code, 0);
-  for (const std::string scene : {tmp("blob.ply"), tmp("blob.oct")}) {
+  for (const std::string& scene : {tmp("blob.ply"), tmp("blob.oct")}) {
     std::filesystem::remove(tmp("hits.npy"));
     const CliResult r = run("trace " + scene + " --rays " + tmp("rays.npy") + " --out " + tmp("hits.npy"));
     ASSERT_EQ(r.code, 0) << r.out;
@@ -72,7 +72,9 @@ TEST(Cli, TraceWritesTheSameHitsAsTheLibrary) {
     for (size_t i = 0; i < rays.size(); ++i) {
       const Hit ref = trace_brute_force(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
       ASSERT_EQ(hits[i].prim, ref.prim) << "ray " << i;
-      if (ref.hit()) ASSERT_EQ(hits[i].t, ref.t) << "ray " << i;
+      if (ref.hit()) {
+        ASSERT_EQ(hits[i].t, ref.t) << "ray " << i;
+      }
     }
   }
 }

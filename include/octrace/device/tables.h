@@ -79,13 +79,28 @@ constexpr QuadrantTable make_quadrant_table() {
   return t;
 }
 
-#if defined(__CUDACC__)
-__constant__ constexpr ExitTable kExit = make_exit_table();
-__constant__ constexpr QuadrantTable kQuadrant = make_quadrant_table();
-#else
 inline constexpr ExitTable kExit = make_exit_table();
 inline constexpr QuadrantTable kQuadrant = make_quadrant_table();
+#if defined(__CUDACC__)
+// Device copies in constant memory (§4.2.1: "one lookup in constant memory").
+__constant__ ExitTable kExitDevice = make_exit_table();
+__constant__ QuadrantTable kQuadrantDevice = make_quadrant_table();
 #endif
+
+OCTRACE_HD inline int exit_face(int corner, int bits) {
+#if defined(__CUDA_ARCH__)
+  return kExitDevice.face[corner][bits];
+#else
+  return kExit.face[corner][bits];
+#endif
+}
+OCTRACE_HD inline int exit_quadrant(int face, int bits) {
+#if defined(__CUDA_ARCH__)
+  return kQuadrantDevice.quadrant[face][bits];
+#else
+  return kQuadrant.quadrant[face][bits];
+#endif
+}
 
 // Every exit face lies on the side of the direction's sign: the walk only moves forward.
 static_assert([] {

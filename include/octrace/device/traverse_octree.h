@@ -137,7 +137,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
     const float px = r[1] * w.dir[2] - r[2] * w.dir[1];
     const float py = r[2] * w.dir[0] - r[0] * w.dir[2];
     const float pz = r[0] * w.dir[1] - r[1] * w.dir[0];
-    const int face = tables::kExit.face[w.corner][(px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2];
+    const int face = tables::exit_face(w.corner, (px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2);
     const int a = face >> 1, b = a == 2 ? 0 : a + 1, c = b == 2 ? 0 : b + 1;
 
     // The paper returns the first hit found in a leaf, but a triangle that spans several
@@ -157,7 +157,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
     const float rb = w.org[b] - (box.lo[b] + half), rc = w.org[c] - (box.lo[c] + half);
     const float pb = rc * w.dir[a] - r[a] * w.dir[c];
     const float pc = r[a] * w.dir[b] - rb * w.dir[a];
-    const int q = tables::kQuadrant.quadrant[face][(pb > 0.0f) | (pc > 0.0f) << 1];
+    const int q = tables::exit_quadrant(face, (pb > 0.0f) | (pc > 0.0f) << 1);
     // §4.2.3: n/4 is 0 for one neighbor and 1 for four, so both share this line.
     address = rec[cell::kHeaderWords + cell::neighbor_offset(counts, face) + (n >> 2) * q];
   }
