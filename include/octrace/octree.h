@@ -15,7 +15,7 @@ struct OctreeOptions {
   /// 1 + log4(triangles), which gives the paper's depths on the Stanford meshes.
   uint32_t max_depth = 0;
   /// A node holding more triangles than this is split. 0: automatic (the paper's leaves hold
-  /// about 6 triangles on average).
+  /// about 6 triangles on average): 16.
   uint32_t leaf_size = 0;
   /// Cube map resolution 2^map_level texels per root face. 0: automatic (as fine as the
   /// finest boundary leaf, at most 2^9 so the map stays at most 6 MiB).

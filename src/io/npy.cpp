@@ -25,6 +25,13 @@ std::string header_field(const std::string& header, const std::string& key) {
   return header.substr(colon, end - colon + (open == '(' || open == '[' || open == '\'' ? 1 : 0));
 }
 
+// Written with append: GCC 12 warns falsely (-Wrestrict, PR 105651) on "(" + std::to_string(n).
+std::string tuple_text(size_t n, const char* tail) {
+  std::string s = "(";
+  s.append(std::to_string(n)).append(tail);
+  return s;
+}
+
 std::string write_npy(const std::string& descr, const std::string& shape, const void* data, size_t bytes) {
   std::string dict = "{'descr': ";
   dict.append(descr).append(", 'fortran_order': False, 'shape': ").append(shape).append(", }");
@@ -81,11 +88,11 @@ std::vector<Ray> read_rays_npy(const std::string& path) {
 
 void write_hits_npy(const std::string& path, const std::vector<Hit>& hits) {
   write_file_atomic(path, write_npy("[('t', '<f4'), ('prim', '<i4'), ('u', '<f4'), ('v', '<f4')]",
-                                    "(" + std::to_string(hits.size()) + ",)", hits.data(), hits.size() * sizeof(Hit)));
+                                    tuple_text(hits.size(), ",)"), hits.data(), hits.size() * sizeof(Hit)));
 }
 
 void write_rays_npy(const std::string& path, const std::vector<Ray>& rays) {
-  write_file_atomic(path, write_npy("'<f4'", "(" + std::to_string(rays.size()) + ", 8)", rays.data(), rays.size() * sizeof(Ray)));
+  write_file_atomic(path, write_npy("'<f4'", tuple_text(rays.size(), ", 8)"), rays.data(), rays.size() * sizeof(Ray)));
 }
 
 }  // namespace octrace::io
