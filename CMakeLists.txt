@@ -25,6 +25,13 @@ find_package(CLI11 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
+# Embree is a baseline, not a requirement: without it the embree backends say so.
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  message(STATUS "octrace: Embree ${embree_VERSION} found: backends embree and embree8 enabled")
+else()
+  message(STATUS "octrace: Embree not found (apt-get install libembree-dev): backends embree and embree8 disabled")
+endif()
 
 add_library(octrace STATIC
   src/error.cpp
@@ -33,9 +40,14 @@ add_library(octrace STATIC
   src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/trace.cpp
+  src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp
   src/render/camera.cpp src/render/shade.cpp)
 target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR})
 target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader ${STB_LIBRARY})
+if(embree_FOUND)
+  target_link_libraries(octrace PRIVATE embree)
+  target_compile_definitions(octrace PRIVATE OCTRACE_HAVE_EMBREE)
+endif()
 
 add_executable(octrace_cli
   apps/main.cpp apps/common.cpp apps/cmd_build.cpp apps/cmd_render.cpp apps/cmd_trace.cpp apps/cmd_info.cpp

@@ -8,11 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "octrace/backend.h"
 #include "octrace/device/brute_force.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 #include "octrace/octree.h"
 #include "octrace/trace.h"
+#include "cpu/parallel.h"
 
 namespace octrace::test {
 
@@ -108,34 +110,62 @@ inline std::vector<Ray> random_rays(const Mesh& m, size_t count, uint32_t seed) 
   return rays;
 }
 
+/// The reference: every triangle tested for every ray (in parallel).
+inline std::vector<Hit> brute_force_answers(const std::vector<Triangle>& tris, const std::vector<Ray>& rays) {
+  std::vector<Hit> ref(rays.size());
+  parallel_for(rays.size(), 64, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) ref[i] = trace_brute_force<Query::Closest>(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
+  });
+  return ref;
+}
+
 /// Every ray must give exactly the brute force's answer: the same triangle, bit-identical t,
 /// u and v (both run the same watertight test on the same floats; the shared tie rule makes
 /// the nearest hit unique). For any-hit, the same hit/miss, and a hit that is a real one.
-inline size_t expect_same_as_brute_force(const Octree& octree, const std::vector<Triangle>& tris, const std::vector<Ray>& rays,
-                                         const std::string& label, Query query = Query::Closest) {
+inline void expect_same_answers(const Accelerator& accel, const std::vector<Ray>& rays, const std::vector<Hit>& ref,
+                                const std::string& label, Query query) {
   std::vector<Hit> hits(rays.size());
-  trace(octree, rays.data(), hits.data(), rays.size(), {query, 0});
-  size_t wrong = 0, hit_count = 0;
+  accel.trace(rays.data(), hits.data(), rays.size(), {query, 0});
+  size_t wrong = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
-    const Hit ref = trace_brute_force<Query::Closest>(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
-    hit_count += ref.hit();
     bool ok;
     if (query == Query::Closest) {
-      ok = ref.prim == hits[i].prim && (ref.t == hits[i].t || (!ref.hit() && std::isinf(hits[i].t))) && ref.u == hits[i].u &&
-           ref.v == hits[i].v;
+      ok = ref[i].prim == hits[i].prim && (ref[i].t == hits[i].t || (!ref[i].hit() && std::isinf(hits[i].t))) &&
+           ref[i].u == hits[i].u && ref[i].v == hits[i].v;
     } else {
-      ok = ref.hit() == hits[i].hit() &&
-           (!hits[i].hit() || (hits[i].t >= rays[i].tmin && hits[i].t <= rays[i].tmax && hits[i].t >= ref.t));
+      ok = ref[i].hit() == hits[i].hit() &&
+           (!hits[i].hit() || (hits[i].t >= rays[i].tmin && hits[i].t <= rays[i].tmax && hits[i].t >= ref[i].t));
     }
     if (!ok && ++wrong <= 5) {
       const Ray& r = rays[i];
-      ADD_FAILURE() << label << " ray " << i << " o=(" << r.org.x << "," << r.org.y << "," << r.org.z << ") d=(" << r.dir.x << ","
-                    << r.dir.y << "," << r.dir.z << ") [" << r.tmin << "," << r.tmax << "]: octree prim " << hits[i].prim << " t "
-                    << hits[i].t << ", brute force prim " << ref.prim << " t " << ref.t;
+      ADD_FAILURE() << backend_name(accel.backend()) << " " << label << " ray " << i << " o=(" << r.org.x << "," << r.org.y << ","
+                    << r.org.z << ") d=(" << r.dir.x << "," << r.dir.y << "," << r.dir.z << ") [" << r.tmin << "," << r.tmax
+                    << "]: got prim " << hits[i].prim << " t " << hits[i].t << ", brute force prim " << ref[i].prim << " t " << ref[i].t;
     }
   }
-  EXPECT_EQ(wrong, 0u) << label << ": " << wrong << " of " << rays.size() << " rays differ";
-  return hit_count;
+  EXPECT_EQ(wrong, 0u) << backend_name(accel.backend()) << " " << label << ": " << wrong << " of " << rays.size() << " rays differ";
+}
+
+inline Mesh mesh_of(const std::vector<Triangle>& tris) {
+  Mesh mesh;
+  mesh.name = "triangles";
+  for (uint32_t i = 0; i < tris.size(); ++i) {
+    for (const Vec3& v : {tris[i].v0, tris[i].v1, tris[i].v2}) mesh.positions.insert(mesh.positions.end(), {v.x, v.y, v.z});
+    mesh.indices.insert(mesh.indices.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+  }
+  return mesh;
+}
+
+/// The octree's answers and the BVH's on the same triangles must both equal brute force
+/// exactly. Returns how many rays hit.
+inline size_t expect_same_as_brute_force(const Octree& octree, const std::vector<Triangle>& tris, const std::vector<Ray>& rays,
+                                         const std::string& label, Query query = Query::Closest) {
+  const std::vector<Hit> ref = brute_force_answers(tris, rays);
+  expect_same_answers(*make_accelerator(Octree(octree)), rays, ref, label, query);
+  expect_same_answers(*make_accelerator(Backend::Bvh, mesh_of(tris)), rays, ref, label, query);
+  size_t hits = 0;
+  for (const Hit& h : ref) hits += h.hit();
+  return hits;
 }
 
 inline std::string mesh_path(const std::string& file) { return std::string(OCTRACE_MESH_DIR) + "/" + file; }

@@ -1,0 +1,100 @@
+// Baseline traversal of the Aila-Laine BVH: the "while-while" loop of Aila & Laine 2009 (inner
+// nodes until a leaf is found, then the leaf), nearer child first, a fixed 64-entry stack.
+// Host and device share this code; the triangle test and tie rule are the octree's.
+#pragma once
+#include <cstdint>
+
+#include "bvh_view.h"
+#include "config.h"
+#include "query.h"
+#include "ray.h"
+#include "triangle.h"
+
+namespace octrace {
+
+namespace detail {
+
+constexpr int kBvhStack = 64;  // SAH trees from binning stay far below 64 levels
+// Ize 2013, "Robust BVH Ray Traversal": scaling the far distance by 1 + 2 gamma(3) makes the
+// float slab test conservative, so no box that the ray touches is culled by rounding.
+constexpr float kFarScale = 1.0f + 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f);
+constexpr float kBoxTilt = 8.6736174e-19f;  // 2^-60: zero direction components, as in the walk
+
+struct BoxRay {
+  float org[3];
+  float inv[3];
+};
+
+OCTRACE_HD inline bool slab(const BoxRay& r, const float lo[3], const float hi[3], float tmin, float tmax, float& entry) {
+  float t0 = tmin, t1 = tmax;
+  for (int a = 0; a < 3; ++a) {
+    const float n = (lo[a] - r.org[a]) * r.inv[a], f = (hi[a] - r.org[a]) * r.inv[a];
+    t0 = max_f(t0, min_f(n, f));
+    t1 = min_f(t1, max_f(n, f));
+  }
+  entry = t0;
+  return t0 <= t1 * kFarScale;
+}
+
+}  // namespace detail
+
+template <Query Q = Query::Closest, class Stats = NoStats>
+OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
+  Hit best;
+  if (!is_valid(ray) || v.node_count == 0) return best;
+  const RayShear shear = make_shear(ray);
+  detail::BoxRay br;
+  for (int a = 0; a < 3; ++a) {
+    float d = ray.dir[a];
+    if (abs_f(d) < detail::kBoxTilt) d = d < 0.0f ? -detail::kBoxTilt : detail::kBoxTilt;
+    br.org[a] = ray.org[a];
+    br.inv[a] = 1.0f / d;
+  }
+  uint32_t stack_ref[detail::kBvhStack], stack_count[detail::kBvhStack];
+  int sp = 0;
+  uint32_t ref = 0, count = 0;  // the current entry: an inner node (count 0) or a leaf
+  for (;;) {
+    // Inner nodes until a leaf turns up or nothing is left.
+    while (count == 0) {
+      const BvhNode& n = v.nodes[ref];
+      stats.cell();
+      const float far = Q == Query::Closest ? min_f(best.t, ray.tmax) : ray.tmax;
+      float e0, e1;
+      const bool h0 = detail::slab(br, n.lo[0], n.hi[0], ray.tmin, far, e0);
+      const bool h1 = detail::slab(br, n.lo[1], n.hi[1], ray.tmin, far, e1);
+      if (h0 && h1) {
+        const int near = e1 < e0 ? 1 : 0;
+        stack_ref[sp] = n.child[1 - near];
+        stack_count[sp] = n.count[1 - near];
+        ++sp;
+        ref = n.child[near];
+        count = n.count[near];
+      } else if (h0 || h1) {
+        ref = n.child[h0 ? 0 : 1];
+        count = n.count[h0 ? 0 : 1];
+      } else {
+        if (sp == 0) return best;
+        --sp;
+        ref = stack_ref[sp];
+        count = stack_count[sp];
+      }
+    }
+    // The leaf.
+    for (uint32_t i = 0; i < count; ++i) {
+      stats.tri();
+      if (intersect(shear, v.tris[ref + i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best;
+    }
+    if (sp == 0) return best;
+    --sp;
+    ref = stack_ref[sp];
+    count = stack_count[sp];
+  }
+}
+
+template <Query Q = Query::Closest>
+OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray) {
+  NoStats none;
+  return trace_bvh<Q>(v, ray, none);
+}
+
+}  // namespace octrace

@@ -1,0 +1,122 @@
+// The octree and BVH backends, and the backend registry.
+#include <cmath>
+
+#include "../cpu/parallel.h"
+#include "embree_backend.h"
+#include "octrace/backend.h"
+#include "octrace/bvh.h"
+#include "octrace/device/traverse_bvh.h"
+#include "octrace/error.h"
+#include "octrace/statistics.h"
+
+namespace octrace {
+
+namespace {
+
+class OctreeAccelerator final : public Accelerator {
+ public:
+  explicit OctreeAccelerator(Octree o) : octree_(std::move(o)) {}
+  Backend backend() const override { return Backend::Octree; }
+  bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
+    octrace::trace(octree_, rays, hits, n, options, stats);
+    return true;
+  }
+  std::vector<MemoryUse> memory() const override {
+    const OctreeStatistics s = compute_statistics(octree_);
+    return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes},
+            {"boxes", s.boxes_bytes}, {"locator", s.locator_bytes}};
+  }
+  std::vector<std::pair<std::string, double>> build_ms() const override {
+    const BuildStats& s = octree_.stats;
+    return {{"subdivide", s.subdivide_ms}, {"balance", s.balance_ms}, {"link", s.link_ms}, {"pack", s.pack_ms}};
+  }
+
+ private:
+  Octree octree_;
+};
+
+class BvhAccelerator final : public Accelerator {
+ public:
+  explicit BvhAccelerator(Bvh b) : bvh_(std::move(b)) {}
+  Backend backend() const override { return Backend::Bvh; }
+  bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
+    const BvhView v = bvh_.view();
+    parallel_for(n, 1024, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        RayStats local;
+        hits[i] = options.query == Query::Any ? trace_bvh<Query::Any>(v, rays[i], local) : trace_bvh<Query::Closest>(v, rays[i], local);
+        if (stats) stats[i] = local;
+      }
+    }, options.threads);
+    return true;
+  }
+  std::vector<MemoryUse> memory() const override {
+    return {{"nodes", bvh_.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh_.tris.size() * sizeof(Triangle)}};
+  }
+  std::vector<std::pair<std::string, double>> build_ms() const override { return {{"binned_sah", bvh_.build_ms}}; }
+
+ private:
+  Bvh bvh_;
+};
+
+}  // namespace
+
+std::string backend_name(Backend b) {
+  switch (b) {
+    case Backend::Octree: return "octree";
+    case Backend::Bvh: return "bvh";
+    case Backend::Embree: return "embree";
+    case Backend::Embree8: return "embree8";
+  }
+  return "?";
+}
+
+Backend parse_backend(const std::string& name) {
+  for (Backend b : {Backend::Octree, Backend::Bvh, Backend::Embree, Backend::Embree8})
+    if (name == backend_name(b)) {
+      if (!backend_available(b)) throw Error("backend '" + name + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
+      return b;
+    }
+  throw Error("unknown backend '" + name + "' (choose octree, bvh, embree or embree8)");
+}
+
+bool backend_available(Backend b) { return (b != Backend::Embree && b != Backend::Embree8) || embree_available(); }
+
+std::vector<Backend> available_backends() {
+  std::vector<Backend> out;
+  for (Backend b : {Backend::Octree, Backend::Bvh, Backend::Embree, Backend::Embree8})
+    if (backend_available(b)) out.push_back(b);
+  return out;
+}
+
+std::unique_ptr<Accelerator> make_accelerator(Octree octree) { return std::make_unique<OctreeAccelerator>(std::move(octree)); }
+
+std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh, const OctreeOptions& options) {
+  switch (backend) {
+    case Backend::Octree: return make_accelerator(build_octree(mesh, options));
+    case Backend::Bvh: {
+      BvhOptions b;
+      b.threads = options.threads;
+      return std::make_unique<BvhAccelerator>(build_bvh(mesh, b));
+    }
+    case Backend::Embree:
+    case Backend::Embree8: return make_embree_accelerator(mesh, backend == Backend::Embree8);
+  }
+  throw Error("unknown backend");
+}
+
+Mesh mesh_from_octree(const Octree& o) {
+  Mesh m;
+  m.name = "octree";
+  m.positions.assign(static_cast<size_t>(o.source_triangles) * 9, std::nanf(""));
+  m.indices.resize(static_cast<size_t>(o.source_triangles) * 3);
+  for (uint32_t i = 0; i < m.indices.size(); ++i) m.indices[i] = i;
+  for (const Triangle& t : o.tris) {
+    float* p = m.positions.data() + static_cast<size_t>(t.prim) * 9;
+    for (const Vec3& v : {t.v0, t.v1, t.v2})
+      for (int a = 0; a < 3; ++a) *p++ = v[a];
+  }
+  return m;
+}
+
+}  // namespace octrace
