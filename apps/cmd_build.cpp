@@ -32,7 +32,7 @@ void add_build_command(CLI::App& app) {
     if (args->output.empty()) throw CLI::RequiredError("--output");
     if (!is_octree_file(args->output)) throw Error(args->output + ": the output file must end in .oct");
     refuse_overwrite(args->output, {args->scene.input});
-    const Octree o = load_scene(args->scene);
+    const Octree o = load_octree_scene(args->scene);
     save_octree(o, args->output);
     fmt::print("wrote {} ({} leaves, {:.1f} MB)\n", args->output, o.leaf_count(),
                (o.cells.size() * 4 + o.tris.size() * sizeof(Triangle) + o.boxes.size() * sizeof(LeafBox) + o.cube_map.size() * 4) / 1e6);

@@ -12,7 +12,20 @@ void add_info_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("info", "Print the octree's statistics: leaves, depths, triangles and neighbors per leaf, memory");
   add_scene_options(cmd, *args);
   cmd->callback([args] {
-    const Octree o = load_scene(*args);
+    if (args->backend != "octree") {  // a baseline: what it costs
+      const LoadedScene scene = load_scene(*args);
+      fmt::print("backend:              {}\ntriangles:            {}\nmemory (MB):         ", args->backend, scene.mesh.triangle_count());
+      uint64_t total = 0;
+      for (const MemoryUse& m : scene.accel->memory()) {
+        fmt::print(" {} {:.2f},", m.array, m.bytes / 1e6);
+        total += m.bytes;
+      }
+      fmt::print(" total {:.2f}\nbuild time (ms):     ", total / 1e6);
+      for (const auto& [stage, ms] : scene.accel->build_ms()) fmt::print(" {} {:.0f}", stage, ms);
+      fmt::print("\n");
+      return;
+    }
+    const Octree o = load_octree_scene(*args);
     const OctreeStatistics s = compute_statistics(o);
     const auto mb = [](uint64_t b) { return b / 1e6; };
     fmt::print("triangles:            {} ({} skipped: NaN/inf vertices)\n", o.source_triangles, o.stats.skipped_triangles);

@@ -15,18 +15,20 @@
 namespace octrace::cli {
 
 namespace {
-void scene_bounds(const Octree& o, Vec3& lo, Vec3& hi) {
+void scene_bounds(const Mesh& mesh, Vec3& lo, Vec3& hi) {
   lo = {kInf, kInf, kInf};
   hi = {-kInf, -kInf, -kInf};
-  for (const Triangle& t : o.tris)
-    for (const Vec3& v : {t.v0, t.v1, t.v2})
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], v[a]);
-        hi[a] = std::max(hi[a], v[a]);
-      }
-  if (!(lo.x <= hi.x)) {  // nothing to frame: look at the root
-    lo = o.root_lo;
-    hi = o.root_lo + Vec3{o.root_size, o.root_size, o.root_size};
+  for (uint32_t i = 0; i < mesh.indices.size(); ++i) {
+    const Vec3 v = mesh.vertex(mesh.indices[i]);
+    if (!is_finite(v)) continue;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], v[a]);
+      hi[a] = std::max(hi[a], v[a]);
+    }
+  }
+  if (!(lo.x <= hi.x)) {  // nothing to frame: look at the unit cube
+    lo = {0, 0, 0};
+    hi = {1, 1, 1};
   }
 }
 }  // namespace
@@ -54,9 +56,9 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--repeat", args->repeat, "Times the frame is traced; the median time is reported")->capture_default_str()->check(CLI::Range(1u, 1000u));
   cmd->callback([args] {
     refuse_overwrite(args->output, {args->scene.input});
-    const Octree octree = load_scene(args->scene);
+    const LoadedScene scene = load_scene(args->scene);
     Vec3 lo, hi;
-    scene_bounds(octree, lo, hi);
+    scene_bounds(scene.mesh, lo, hi);
     Camera cam = frame_box(lo, hi, args->fov, args->width, args->height);
     auto vec = [](const std::vector<float>& v) { return Vec3{v[0], v[1], v[2]}; };
     if (!args->target.empty()) cam.target = vec(args->target);
@@ -70,7 +72,8 @@ void add_render_command(CLI::App& app) {
     std::vector<double> times;
     for (uint32_t r = 0; r < args->repeat; ++r) {
       Stopwatch clock;
-      trace(octree, rays.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr);
+      if (!scene.accel->trace(rays.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr) && heat)
+        throw Error("--shade cells needs a backend that counts visits (octree or bvh)");
       times.push_back(clock.ms());
     }
     std::sort(times.begin(), times.end());
@@ -88,11 +91,11 @@ void add_render_command(CLI::App& app) {
       fmt::print("leaves visited per ray: mean {:.1f}, median {}, 99th percentile {} (full color), max {}\n", mean / cells.size(),
                  cells[cells.size() / 2], cells[cells.size() * 99 / 100], cells.back());
     } else {
-      io::write_png(args->output, shade_flat(rays, hits, face_normals(octree), args->width, args->height));
+      io::write_png(args->output, shade_flat(rays, hits, face_normals(scene.mesh), args->width, args->height));
     }
     const unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-    fmt::print("{}x{}: {} rays, {} hits, {:.1f} ms per frame (median of {}), {:.2f} Mrays/s on {} threads{}\n", args->width,
-               args->height, rays.size(), hit, ms, times.size(), rays.size() / (ms * 1e3), threads, heat ? " (with counters)" : "");
+    fmt::print("{}x{}: {} rays, {} hits, {:.1f} ms per frame (median of {}), {:.2f} Mrays/s on {} threads, backend {}{}\n", args->width,
+               args->height, rays.size(), hit, ms, times.size(), rays.size() / (ms * 1e3), threads, args->scene.backend, heat ? " (with counters)" : "");
     fmt::print("wrote {}\n", args->output);
   });
 }

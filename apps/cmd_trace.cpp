@@ -19,7 +19,8 @@ void add_trace_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("trace", "Trace rays from a .npy file; write the hits as a .npy file\n"
                                               "  rays: float32 (N,8) ox oy oz tmin dx dy dz tmax\n"
                                               "  hits: [('t','<f4'),('prim','<i4'),('u','<f4'),('v','<f4')], t=inf, prim=-1 on a miss\n"
-                                              "  Rays with a NaN/inf origin or direction, a zero direction or tmin > tmax miss.");
+                                              "  Rays with a NaN/inf origin or direction, a zero direction or tmin > tmax miss.\n"
+                                              "  With --any, embree/embree8 report occlusion only: prim = 2147483647, t = tmin.");
   add_scene_options(cmd, args->scene);
   cmd->add_option("--rays", args->rays, "Input rays (.npy)")->required();
   cmd->add_option("--out", args->out, "Output hits (.npy)")->required();
@@ -27,10 +28,10 @@ void add_trace_command(CLI::App& app) {
   cmd->callback([args] {
     refuse_overwrite(args->out, {args->rays, args->scene.input});
     const std::vector<Ray> rays = io::read_rays_npy(args->rays);
-    const Octree octree = load_scene(args->scene);
+    const LoadedScene scene = load_scene(args->scene);
     std::vector<Hit> hits(rays.size());
     Stopwatch clock;
-    trace(octree, rays.data(), hits.data(), rays.size(), {args->any ? Query::Any : Query::Closest, args->scene.build.threads});
+    scene.accel->trace(rays.data(), hits.data(), rays.size(), {args->any ? Query::Any : Query::Closest, args->scene.build.threads});
     const double ms = clock.ms();
     io::write_hits_npy(args->out, hits);
     size_t hit = 0;

@@ -22,6 +22,8 @@ void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options) {
   cmd->add_option("--triangles", args.triangles, "Size of the built-in scene (10k to 10M triangles)")->capture_default_str();
   cmd->add_option("--seed", args.seed, "Seed of the built-in scene")->capture_default_str();
   if (build_options) add_build_options(cmd, args.build);
+  cmd->add_option("--backend", args.backend, "Accelerator: octree, bvh (our Aila-Laine BVH), embree or embree8 (Embree 3, 8-wide packets)")
+      ->capture_default_str();
 }
 
 bool is_octree_file(const std::string& path) {
@@ -42,7 +44,9 @@ Mesh load_mesh_or_scene(const SceneArgs& args) {
   return mesh;
 }
 
-Octree load_scene(const SceneArgs& args) {
+Octree build_octree_noted(const Mesh& mesh, OctreeOptions options);
+
+Octree load_octree_scene(const SceneArgs& args) {
   if (is_octree_file(args.input)) {
     Stopwatch clock;
     note(fmt::format("loading {}...", args.input));
@@ -50,14 +54,41 @@ Octree load_scene(const SceneArgs& args) {
     note(fmt::format("  {} leaves, {} triangles in {:.0f} ms", o.leaf_count(), o.source_triangles, clock.ms()));
     return o;
   }
-  const Mesh mesh = load_mesh_or_scene(args);
+  return build_octree_noted(load_mesh_or_scene(args), args.build);
+}
+
+Octree build_octree_noted(const Mesh& mesh, OctreeOptions options) {
   Stopwatch clock;
   note("building the octree...");
-  OctreeOptions options = args.build;
   options.progress = true;
   Octree o = build_octree(mesh, options);
   note(fmt::format("  {} leaves (depth {}, leaf size {}) in {:.0f} ms", o.leaf_count(), o.stats.max_depth, o.stats.leaf_size, clock.ms()));
   return o;
+}
+
+LoadedScene load_scene(const SceneArgs& args) {
+  const Backend backend = parse_backend(args.backend);
+  LoadedScene scene;
+  if (is_octree_file(args.input)) {
+    Octree o = load_octree_scene(args);
+    scene.mesh = mesh_from_octree(o);
+    scene.mesh.name = args.input;
+    if (backend == Backend::Octree) {
+      scene.accel = make_accelerator(std::move(o));
+      return scene;
+    }
+  } else {
+    scene.mesh = load_mesh_or_scene(args);
+  }
+  if (backend == Backend::Octree) {
+    scene.accel = make_accelerator(build_octree_noted(scene.mesh, args.build));
+    return scene;
+  }
+  Stopwatch clock;
+  note(fmt::format("building the {} structure...", backend_name(backend)));
+  scene.accel = make_accelerator(backend, scene.mesh, args.build);
+  note(fmt::format("  built in {:.0f} ms", clock.ms()));
+  return scene;
 }
 
 void refuse_overwrite(const std::string& output, std::initializer_list<std::string> inputs) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <string>
 
+#include "octrace/backend.h"
 #include "octrace/octree.h"
 
 namespace octrace::cli {
@@ -14,6 +15,13 @@ struct SceneArgs {
   uint64_t triangles = 350000;
   uint32_t seed = 1;
   OctreeOptions build;
+  std::string backend = "octree";
+};
+
+/// A scene ready to trace: its triangles and one backend's structure over them.
+struct LoadedScene {
+  Mesh mesh;
+  std::unique_ptr<Accelerator> accel;
 };
 
 /// Adds the positional SCENE argument and the options that choose how a mesh is built.
@@ -22,7 +30,9 @@ void add_build_options(CLI::App* cmd, OctreeOptions& options);
 
 /// Loads an .oct file, or loads a mesh and builds its octree, or makes the built-in scene;
 /// reports each stage on stderr.
-Octree load_scene(const SceneArgs& args);
+Octree load_octree_scene(const SceneArgs& args);
+/// The same for any backend (an .oct file gives its triangles to the BVH and Embree).
+LoadedScene load_scene(const SceneArgs& args);
 Mesh load_mesh_or_scene(const SceneArgs& args);
 
 bool is_octree_file(const std::string& path);

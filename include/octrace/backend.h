@@ -41,6 +41,8 @@ class Accelerator {
   virtual std::vector<MemoryUse> memory() const = 0;
   /// Build stages and their milliseconds.
   virtual std::vector<std::pair<std::string, double>> build_ms() const = 0;
+  /// The octree behind the octree backend, null for the others.
+  virtual const Octree* octree() const { return nullptr; }
 };
 
 std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh, const OctreeOptions& octree_options = {});

@@ -30,6 +30,7 @@ class OctreeAccelerator final : public Accelerator {
     const BuildStats& s = octree_.stats;
     return {{"subdivide", s.subdivide_ms}, {"balance", s.balance_ms}, {"link", s.link_ms}, {"pack", s.pack_ms}};
   }
+  const Octree* octree() const override { return &octree_; }
 
  private:
   Octree octree_;

@@ -5,12 +5,13 @@
 
 namespace octrace {
 
-std::vector<Vec3> face_normals(const Octree& octree) {
-  std::vector<Vec3> normals(octree.source_triangles, Vec3{0, 0, 0});
-  for (const Triangle& t : octree.tris) {
+std::vector<Vec3> face_normals(const Mesh& mesh) {
+  std::vector<Vec3> normals(mesh.triangle_count(), Vec3{0, 0, 0});
+  for (uint32_t i = 0; i < normals.size(); ++i) {
+    const Triangle t = mesh.triangle(i);
     const Vec3 n = cross(t.v1 - t.v0, t.v2 - t.v0);
     const float len = std::sqrt(dot(n, n));
-    normals[t.prim] = len > 0.0f ? n * (1.0f / len) : Vec3{0, 0, 0};
+    if (len > 0.0f && is_finite_f(len)) normals[i] = n * (1.0f / len);
   }
   return normals;
 }

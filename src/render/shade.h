@@ -9,9 +9,8 @@
 
 namespace octrace {
 
-/// Face normals by triangle index, gathered from the octree's own triangle references (so a
-/// scene loaded from an .oct file needs no mesh).
-std::vector<Vec3> face_normals(const Octree& octree);
+/// Unit face normals by triangle index (zero for degenerate or non-finite triangles).
+std::vector<Vec3> face_normals(const Mesh& mesh);
 
 io::Image shade_flat(const std::vector<Ray>& rays, const std::vector<Hit>& hits, const std::vector<Vec3>& normals,
                      uint32_t width, uint32_t height);
