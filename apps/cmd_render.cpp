@@ -85,11 +85,13 @@ void add_render_command(CLI::App& app) {
       for (size_t i = 0; i < stats.size(); ++i) cells[i] = stats[i].cells;
       std::sort(cells.begin(), cells.end());
       const float scale = std::max(1u, cells[cells.size() * 99 / 100]);
-      double mean = 0;
+      double mean = 0, tris = 0;
       for (uint32_t c : cells) mean += c;
+      for (const RayStats& st : stats) tris += st.tris;
       io::write_png(args->output, shade_cells(stats, scale, args->width, args->height));
-      fmt::print("leaves visited per ray: mean {:.1f}, median {}, 99th percentile {} (full color), max {}\n", mean / cells.size(),
-                 cells[cells.size() / 2], cells[cells.size() * 99 / 100], cells.back());
+      fmt::print("{} visited per ray: mean {:.1f}, median {}, 99th percentile {} (full color), max {}; triangles tested per ray: {:.1f}\n",
+                 args->scene.backend == "octree" ? "leaves" : "nodes", mean / cells.size(), cells[cells.size() / 2],
+                 cells[cells.size() * 99 / 100], cells.back(), tris / cells.size());
     } else {
       io::write_png(args->output, shade_flat(rays, hits, face_normals(scene.mesh), args->width, args->height));
     }

@@ -97,7 +97,7 @@ TEST(Cli, RenderAndInfoReport) {
   EXPECT_GT(std::filesystem::file_size(tmp("img.png")), 100u);
   const CliResult heat = run("render --triangles 10000 --width 64 --height 48 --shade cells -o " + tmp("heat.png"));
   ASSERT_EQ(heat.code, 0) << heat.out;
-  EXPECT_NE(heat.out.find("leaves visited per ray"), std::string::npos);
+  EXPECT_NE(heat.out.find("leaves visited per ray"), std::string::npos) << heat.out;
   const CliResult info = run("info --triangles 10000");
   ASSERT_EQ(info.code, 0) << info.out;
   for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time"})

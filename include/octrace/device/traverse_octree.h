@@ -131,33 +131,37 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
     }
     const LeafBox box = v.boxes[rec[cell::kLeafIndex]];
 
+    // Everything below depends on the box only, not on the exit face, so that the products
+    // for the face, the quadrant and the stop test run side by side rather than in one chain.
+    float r[3], m[3];  // the walk origin relative to the exit corner and to the box center
+    for (int k = 0; k < 3; ++k) {
+      r[k] = w.org[k] - (box.lo[k] + w.high[k] * box.size);
+      m[k] = w.org[k] - (box.lo[k] + 0.5f * box.size);
+    }
     // §4.2.1: orientation of the ray against the three box edges through the exit corner.
-    float r[3];
-    for (int a = 0; a < 3; ++a) r[a] = w.org[a] - (box.lo[a] + w.high[a] * box.size);
     const float px = r[1] * w.dir[2] - r[2] * w.dir[1];
     const float py = r[2] * w.dir[0] - r[0] * w.dir[2];
     const float pz = r[0] * w.dir[1] - r[1] * w.dir[0];
-    const int face = tables::exit_face(w.corner, (px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2);
-    const int a = face >> 1, b = a == 2 ? 0 : a + 1, c = b == 2 ? 0 : b + 1;
-
+    // §4.2.2: against the two median lines of each candidate exit face (axis a, b = a+1,
+    // c = a+2): (r x d)_b and (r x d)_c with r taken from the face's center.
+    const uint32_t median_bits = (m[2] * w.dir[0] - r[0] * w.dir[2] > 0.0f) | (r[0] * w.dir[1] - m[1] * w.dir[0] > 0.0f) << 1 |
+                                 (m[0] * w.dir[1] - r[1] * w.dir[0] > 0.0f) << 2 | (r[1] * w.dir[2] - m[2] * w.dir[1] > 0.0f) << 3 |
+                                 (m[1] * w.dir[2] - r[2] * w.dir[1] > 0.0f) << 4 | (r[2] * w.dir[0] - m[0] * w.dir[2] > 0.0f) << 5;
     // The paper returns the first hit found in a leaf, but a triangle that spans several
     // leaves can be hit beyond this one, behind a nearer triangle of a later leaf (DIGEST,
     // "traps"). So the nearest hit so far -- or tmax -- ends the walk only when it lies
-    // strictly before the exit plane. Wrongly continuing is harmless: every triangle nearer
-    // than `best` overlaps a leaf already visited or still ahead.
-    const float t_stop = min_f(best.t, ray.tmax);
-    const float along = (w.org[a] + (t_stop - w.t_start) * w.scale * w.dir[a] - (box.lo[a] + w.high[a] * box.size));
-    if (along * w.sign[a] < 0.0f) break;
+    // strictly before the exit plane, i.e. before all three exit planes. Wrongly continuing
+    // is harmless: every triangle nearer than `best` overlaps a leaf visited or still ahead.
+    const float tau_stop = (min_f(best.t, ray.tmax) - w.t_start) * w.scale;
+    bool before_exit = true;
+    for (int k = 0; k < 3; ++k) before_exit &= (r[k] + tau_stop * w.dir[k]) * w.sign[k] < 0.0f;
+    if (before_exit) break;
 
+    const int face = tables::exit_face(w.corner, (px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2);
     const uint32_t counts = rec[cell::kNeighborCounts];
     const uint32_t n = cell::neighbor_count(counts, face);
     if (n == 0) break;  // left the root
-    // §4.2.2: the ray against the two median lines of the exit face picks the quadrant.
-    const float half = 0.5f * box.size;
-    const float rb = w.org[b] - (box.lo[b] + half), rc = w.org[c] - (box.lo[c] + half);
-    const float pb = rc * w.dir[a] - r[a] * w.dir[c];
-    const float pc = r[a] * w.dir[b] - rb * w.dir[a];
-    const int q = tables::exit_quadrant(face, (pb > 0.0f) | (pc > 0.0f) << 1);
+    const int q = tables::exit_quadrant(face, (median_bits >> (face & ~1)) & 3u);
     // §4.2.3: n/4 is 0 for one neighbor and 1 for four, so both share this line.
     address = rec[cell::kHeaderWords + cell::neighbor_offset(counts, face) + (n >> 2) * q];
   }
