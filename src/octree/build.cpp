@@ -132,6 +132,10 @@ OctreeView Octree::view() const {
   v.leaf_keys = leaf_keys.data();
   v.leaf_cells = leaf_cells.data();
   v.leaf_count = leaf_count();
+  for (int a = 0; a < 3; ++a) {
+    v.scene_lo[a] = scene_lo[a];
+    v.scene_hi[a] = scene_hi[a];
+  }
   v.map_res = 1u << map_level;
   v.key_level = key_level;
   v.root_lo = root_lo;
@@ -151,6 +155,20 @@ void Octree::derive_locator() {
     leaf_keys[i] = morton3(static_cast<uint32_t>(b.lo[0] * res), static_cast<uint32_t>(b.lo[1] * res), static_cast<uint32_t>(b.lo[2] * res));
     leaf_cells[i] = static_cast<uint32_t>(address);
     address += cell::kHeaderWords + cell::total_neighbors(cells[address + cell::kNeighborCounts]);
+  }
+  // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
+  // empty (lo > hi) when there are none.
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (const Triangle& t : tris)
+    for (const Vec3& v : {t.v0, t.v1, t.v2})
+      for (int a = 0; a < 3; ++a) {
+        const double x = (static_cast<double>(v[a]) - root_lo[a]) / root_size;
+        lo[a] = std::min(lo[a], x);
+        hi[a] = std::max(hi[a], x);
+      }
+  for (int a = 0; a < 3; ++a) {
+    scene_lo[a] = tris.empty() ? 2.0f : static_cast<float>(lo[a] - 1.0 / (1 << 16));
+    scene_hi[a] = tris.empty() ? -2.0f : static_cast<float>(hi[a] + 1.0 / (1 << 16));
   }
 }
 

@@ -48,6 +48,9 @@ struct OctreeView {
   // Derived: leaves in Morton order, for locating the leaf of a point inside the root.
   const uint64_t* leaf_keys = nullptr;    ///< Morton key at `key_level` of each leaf's low corner
   const uint32_t* leaf_cells = nullptr;   ///< address in `cells` of each leaf's record
+  /// Derived: the triangles' bounds in the local frame, padded: rays that miss them miss
+  /// everything, and the walk can stop where it leaves them.
+  float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};
   uint32_t leaf_count = 0;
   uint32_t map_res = 0;    ///< cube map cells per side of a root face (2^map_level)
   uint32_t key_level = 0;  ///< the deepest leaf level: resolution of `leaf_keys`

@@ -29,6 +29,7 @@ struct WalkRay {
   float sign[3];  ///< +1 or -1: the side the walk moves to on each axis
   int corner;     ///< exit corner index, see tables.h
   float t_start, scale;
+  float tau_end;  ///< where the walk may stop: tmax, or the exit from the scene's bounds
   uint32_t cell;  ///< address of the first leaf, kNoCell on a miss of the root
 };
 
@@ -97,8 +98,20 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   const bool from_inside = tau_min >= t_in;
   const float tau = from_inside ? tau_min : t_in;
   if (!(tau <= t_out) || !(tau <= tau_max)) return w;
+  // The triangles' own bounds: a ray that misses them is done; one that hits them need not
+  // walk past them. The far distance is widened as in Ize 2013 so rounding culls nothing.
+  float s_in = tau_min, s_out = tau_max;
+  for (int a = 0; a < 3; ++a) {
+    const float inv = 1.0f / w.dir[a];
+    const float n = (v.scene_lo[a] - o[a]) * inv, f = (v.scene_hi[a] - o[a]) * inv;
+    s_in = max_f(s_in, min_f(n, f));
+    s_out = min_f(s_out, max_f(n, f));
+  }
+  s_out = s_out * 1.0000004f + 1e-30f;
+  if (!(s_in <= s_out)) return w;
   for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + tau * w.dir[a], 0.0f), 1.0f);
   w.t_start = tau / big;
+  w.tau_end = s_out - tau;
   if (!from_inside) {
     // Paper §4.1: the entry point on the root's face indexes the cube map.
     const int b = in_axis == 2 ? 0 : in_axis + 1, c = b == 2 ? 0 : b + 1;
@@ -152,7 +165,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
     // "traps"). So the nearest hit so far -- or tmax -- ends the walk only when it lies
     // strictly before the exit plane, i.e. before all three exit planes. Wrongly continuing
     // is harmless: every triangle nearer than `best` overlaps a leaf visited or still ahead.
-    const float tau_stop = (min_f(best.t, ray.tmax) - w.t_start) * w.scale;
+    const float tau_stop = min_f((best.t - w.t_start) * w.scale, w.tau_end);
     bool before_exit = true;
     for (int k = 0; k < 3; ++k) before_exit &= (r[k] + tau_stop * w.dir[k]) * w.sign[k] < 0.0f;
     if (before_exit) break;
