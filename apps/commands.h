@@ -9,5 +9,6 @@ void add_render_command(CLI::App& app);
 void add_trace_command(CLI::App& app);
 void add_info_command(CLI::App& app);
 void add_scene_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 }  // namespace octrace::cli

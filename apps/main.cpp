@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   octrace::cli::add_trace_command(app);
   octrace::cli::add_info_command(app);
   octrace::cli::add_scene_command(app);
+  octrace::cli::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,42 @@
+// What `octrace bench` measured, and the three ways it reports it: Markdown tables (the
+// paper's Tables 1, 3 and 4), a JSON list (the interface of DEVELOPERS.md), a bar chart.
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "octrace/backend.h"
+
+namespace octrace::cli {
+
+struct BenchRecord {
+  std::string mesh;
+  uint64_t triangles = 0;
+  std::string backend, workload;
+  uint64_t rays = 0, hits = 0;
+  double build_ms = 0;
+  std::vector<std::pair<std::string, double>> build_stages;
+  double trace_ms = 0, trace_ms_min = 0, trace_ms_max = 0;  ///< median, min, max over repetitions
+  double mrays_per_s = 0;
+  std::vector<MemoryUse> memory;
+  bool counted = false;  ///< cells_per_ray and tris_per_ray are known
+  double cells_per_ray = 0, tris_per_ray = 0;
+  uint64_t disagreements = 0;  ///< rays whose answer differs from the octree's (settled by brute force)
+};
+
+struct BenchMesh {
+  std::string name;
+  uint64_t triangles = 0, leaves_unbalanced = 0, leaves = 0;
+};
+
+struct Machine {
+  std::string cpu, compiler, date;
+  unsigned cores = 0, threads = 0;
+};
+
+Machine this_machine(unsigned threads);
+std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vector<BenchRecord>& records, const Machine& machine);
+void write_json(const std::string& path, const std::vector<BenchRecord>& records, const Machine& machine);
+void write_bar_chart(const std::string& path, const std::vector<BenchRecord>& records);
+
+}  // namespace octrace::cli

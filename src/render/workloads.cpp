@@ -1,0 +1,72 @@
+#include "workloads.h"
+
+#include <cmath>
+#include <random>
+
+#include "octrace/error.h"
+#include "shade.h"
+
+namespace octrace {
+
+namespace {
+
+Vec3 normalized(Vec3 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
+
+float scene_size(const Mesh& mesh) {
+  float lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    const float x = mesh.positions[i];
+    if (!is_finite_f(x)) continue;
+    lo[i % 3] = std::min(lo[i % 3], x);
+    hi[i % 3] = std::max(hi[i % 3], x);
+  }
+  const float d[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  const float s = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  return s > 0.0f && is_finite_f(s) ? s : 1.0f;
+}
+
+/// Cosine-weighted direction about n (Malley's method: a uniform disk point lifted to the
+/// hemisphere).
+Vec3 cosine_direction(Vec3 n, float u1, float u2) {
+  const Vec3 helper = std::fabs(n.x) > 0.5f ? Vec3{0, 1, 0} : Vec3{1, 0, 0};
+  const Vec3 t = normalized(cross(helper, n)), b = cross(n, t);
+  const float r = std::sqrt(u1), phi = 6.2831853f * u2;
+  const float x = r * std::cos(phi), y = r * std::sin(phi), z = std::sqrt(std::max(0.0f, 1.0f - u1));
+  return t * x + b * y + n * z;
+}
+
+}  // namespace
+
+bool is_workload_name(const std::string& name) {
+  return name == "primary" || name == "shadow" || name == "ao" || name == "diffuse";
+}
+
+Workload make_workload(const std::string& name, const Mesh& mesh, const std::vector<Ray>& primary, const std::vector<Hit>& hits,
+                       Vec3 eye, uint32_t seed) {
+  if (!is_workload_name(name)) throw Error("unknown workload '" + name + "' (choose primary, shadow, ao or diffuse)");
+  if (name == "primary") return {name, Query::Closest, primary};
+  const float size = scene_size(mesh), eps = 1e-4f * size;
+  const std::vector<Vec3> normals = face_normals(mesh);
+  Workload w{name, name == "diffuse" ? Query::Closest : Query::Any, {}};
+  // A light up and to the right of the camera, a scene size away from it.
+  const Vec3 light = eye + Vec3{0.6f, 0.8f, 0.0f} * size;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (size_t i = 0; i < primary.size(); ++i) {
+    if (!hits[i].hit()) continue;
+    const Ray& r = primary[i];
+    const Vec3 p = r.org + r.dir * hits[i].t;
+    if (name == "shadow") {
+      const Vec3 to_light = light - p;
+      const float dist = std::sqrt(dot(to_light, to_light));
+      w.rays.push_back({p, eps, to_light * (1.0f / dist), dist});
+      continue;
+    }
+    Vec3 n = normals[hits[i].prim];
+    if (dot(n, r.dir) > 0.0f) n = n * -1.0f;  // the side the viewer sees
+    w.rays.push_back({p, eps, cosine_direction(n, unit(rng), unit(rng)), name == "ao" ? 0.1f * size : kInf});
+  }
+  return w;
+}
+
+}  // namespace octrace
