@@ -56,6 +56,17 @@ set_target_properties(octrace_cli PROPERTIES OUTPUT_NAME octrace)
 target_include_directories(octrace_cli PRIVATE src)
 target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)
 
+# Google Benchmark micro cases (they report, they do not assert): build/octrace_micro.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(octrace_micro bench/micro.cpp)
+  target_include_directories(octrace_micro PRIVATE src)
+  target_link_libraries(octrace_micro PRIVATE octrace benchmark::benchmark)
+  target_compile_definitions(octrace_micro PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
+else()
+  message(STATUS "octrace: Google Benchmark not found (apt-get install libbenchmark-dev): no micro benchmarks")
+endif()
+
 if(OCTRACE_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -127,6 +127,54 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   return w;
 }
 
+/// What the signs say about leaving one leaf (§4.2.1-4.2.2).
+struct LeafExit {
+  int face;              ///< the exit face (tables.h numbering)
+  uint32_t median_bits;  ///< quadrant sign bits of each candidate exit face, 2 per axis
+  bool stop;             ///< the stop distance (nearest hit so far, tmax, end of the scene) lies in this leaf
+};
+
+/// The exit face, the quadrant signs and the stop test of one leaf. Everything depends on the
+/// box only, not on the exit face, so the products for the face, the quadrant and the stop test
+/// run side by side rather than in one chain.
+OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float tau_stop) {
+  float r[3], m[3];  // the walk origin relative to the exit corner and to the box center
+  for (int k = 0; k < 3; ++k) {
+    r[k] = w.org[k] - (box.lo[k] + w.high[k] * box.size);
+    m[k] = w.org[k] - (box.lo[k] + 0.5f * box.size);
+  }
+  // §4.2.1: orientation of the ray against the three box edges through the exit corner.
+  const float px = r[1] * w.dir[2] - r[2] * w.dir[1];
+  const float py = r[2] * w.dir[0] - r[0] * w.dir[2];
+  const float pz = r[0] * w.dir[1] - r[1] * w.dir[0];
+  LeafExit e;
+  e.face = tables::exit_face(w.corner, (px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2);
+  // §4.2.2: against the two median lines of each candidate exit face (axis a, b = a+1,
+  // c = a+2): (r x d)_b and (r x d)_c with r taken from the face's center.
+  e.median_bits = (m[2] * w.dir[0] - r[0] * w.dir[2] > 0.0f) | (r[0] * w.dir[1] - m[1] * w.dir[0] > 0.0f) << 1 |
+                  (m[0] * w.dir[1] - r[1] * w.dir[0] > 0.0f) << 2 | (r[1] * w.dir[2] - m[2] * w.dir[1] > 0.0f) << 3 |
+                  (m[1] * w.dir[2] - r[2] * w.dir[1] > 0.0f) << 4 | (r[2] * w.dir[0] - m[0] * w.dir[2] > 0.0f) << 5;
+  // The paper returns the first hit found in a leaf, but a triangle that spans several leaves
+  // can be hit beyond this one, behind a nearer triangle of a later leaf (DIGEST, "traps"). So
+  // the nearest hit so far ends the walk only when it lies strictly before the exit plane,
+  // i.e. before all three exit planes. Wrongly continuing is harmless: every triangle nearer
+  // than the kept hit overlaps a leaf already visited or still ahead.
+  bool before = true;
+  for (int k = 0; k < 3; ++k) before &= (r[k] + tau_stop * w.dir[k]) * w.sign[k] < 0.0f;
+  e.stop = before;
+  return e;
+}
+
+/// The neighbor across the exit face (§4.2.3), or kNoCell at the root's boundary. n/4 is 0
+/// for one neighbor and 1 for four, so both cases share one line.
+OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e) {
+  const uint32_t counts = rec[cell::kNeighborCounts];
+  const uint32_t n = cell::neighbor_count(counts, e.face);
+  if (n == 0) return kNoCell;
+  const int q = tables::exit_quadrant(e.face, (e.median_bits >> (e.face & ~1)) & 3u);
+  return rec[cell::kHeaderWords + cell::neighbor_offset(counts, e.face) + (n >> 2) * q];
+}
+
 template <Query Q = Query::Closest, class Stats = NoStats>
 OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   Hit best;
@@ -142,41 +190,10 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
       stats.tri();
       if (intersect(shear, tri[i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best;
     }
-    const LeafBox box = v.boxes[rec[cell::kLeafIndex]];
-
-    // Everything below depends on the box only, not on the exit face, so that the products
-    // for the face, the quadrant and the stop test run side by side rather than in one chain.
-    float r[3], m[3];  // the walk origin relative to the exit corner and to the box center
-    for (int k = 0; k < 3; ++k) {
-      r[k] = w.org[k] - (box.lo[k] + w.high[k] * box.size);
-      m[k] = w.org[k] - (box.lo[k] + 0.5f * box.size);
-    }
-    // §4.2.1: orientation of the ray against the three box edges through the exit corner.
-    const float px = r[1] * w.dir[2] - r[2] * w.dir[1];
-    const float py = r[2] * w.dir[0] - r[0] * w.dir[2];
-    const float pz = r[0] * w.dir[1] - r[1] * w.dir[0];
-    // §4.2.2: against the two median lines of each candidate exit face (axis a, b = a+1,
-    // c = a+2): (r x d)_b and (r x d)_c with r taken from the face's center.
-    const uint32_t median_bits = (m[2] * w.dir[0] - r[0] * w.dir[2] > 0.0f) | (r[0] * w.dir[1] - m[1] * w.dir[0] > 0.0f) << 1 |
-                                 (m[0] * w.dir[1] - r[1] * w.dir[0] > 0.0f) << 2 | (r[1] * w.dir[2] - m[2] * w.dir[1] > 0.0f) << 3 |
-                                 (m[1] * w.dir[2] - r[2] * w.dir[1] > 0.0f) << 4 | (r[2] * w.dir[0] - m[0] * w.dir[2] > 0.0f) << 5;
-    // The paper returns the first hit found in a leaf, but a triangle that spans several
-    // leaves can be hit beyond this one, behind a nearer triangle of a later leaf (DIGEST,
-    // "traps"). So the nearest hit so far -- or tmax -- ends the walk only when it lies
-    // strictly before the exit plane, i.e. before all three exit planes. Wrongly continuing
-    // is harmless: every triangle nearer than `best` overlaps a leaf visited or still ahead.
-    const float tau_stop = min_f((best.t - w.t_start) * w.scale, w.tau_end);
-    bool before_exit = true;
-    for (int k = 0; k < 3; ++k) before_exit &= (r[k] + tau_stop * w.dir[k]) * w.sign[k] < 0.0f;
-    if (before_exit) break;
-
-    const int face = tables::exit_face(w.corner, (px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2);
-    const uint32_t counts = rec[cell::kNeighborCounts];
-    const uint32_t n = cell::neighbor_count(counts, face);
-    if (n == 0) break;  // left the root
-    const int q = tables::exit_quadrant(face, (median_bits >> (face & ~1)) & 3u);
-    // §4.2.3: n/4 is 0 for one neighbor and 1 for four, so both share this line.
-    address = rec[cell::kHeaderWords + cell::neighbor_offset(counts, face) + (n >> 2) * q];
+    const LeafExit e = leaf_exit(w, v.boxes[rec[cell::kLeafIndex]], min_f((best.t - w.t_start) * w.scale, w.tau_end));
+    if (e.stop) break;
+    address = next_leaf(rec, e);
+    if (address == kNoCell) break;  // left the root
   }
   return best;
 }

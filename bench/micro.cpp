@@ -1,0 +1,159 @@
+// Google Benchmark micro cases of the walk's pieces (they report; they assert nothing): the
+// triangle test, the exit-face step, the neighbor step, one leaf visit, a full walk, and the
+// BVH's full traversal beside it. Scene: the Stanford bunny when ../shared/meshes has it,
+// the built-in scene (100k triangles) otherwise.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <random>
+
+#include "octrace/bvh.h"
+#include "octrace/device/traverse_bvh.h"
+#include "octrace/device/traverse_octree.h"
+#include "octrace/octree.h"
+#include "render/camera.h"
+
+namespace octrace {
+namespace {
+
+struct Fixture {
+  Mesh mesh;
+  Octree octree;
+  Bvh bvh;
+  std::vector<Ray> rays;  // primary rays of a 512x512 frame
+  Fixture() {
+    const std::string bunny = std::string(OCTRACE_MESH_DIR) + "/bun_zipper_le.ply";
+    mesh = std::filesystem::exists(bunny) ? load_mesh(bunny) : make_procedural_scene({100000, 1});
+    octree = build_octree(mesh);
+    bvh = build_bvh(mesh);
+    Vec3 lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
+    for (size_t i = 0; i < mesh.vertex_count(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], mesh.positions[3 * i + a]);
+        hi[a] = std::max(hi[a], mesh.positions[3 * i + a]);
+      }
+    rays = primary_rays(frame_box(lo, hi, 40.0f, 512, 512));
+  }
+};
+
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+void BM_TriangleTest(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const RayShear shear = make_shear(f.rays[f.rays.size() / 2]);
+  size_t i = 0;
+  for (auto _ : state) {
+    Hit h;
+    benchmark::DoNotOptimize(intersect(shear, f.octree.tris[i], 0.0f, kInf, h));
+    benchmark::DoNotOptimize(h);
+    i = i + 1 == f.octree.tris.size() ? 0 : i + 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+/// (walk ray, leaf) pairs the walk really meets: the first leaf of each primary ray.
+struct StepCase {
+  WalkRay w;
+  uint32_t address;
+};
+std::vector<StepCase> step_cases(const Fixture& f) {
+  std::vector<StepCase> cases;
+  const OctreeView v = f.octree.view();
+  for (size_t i = 0; i < f.rays.size(); i += 7) {
+    const WalkRay w = start_walk(v, f.rays[i]);
+    if (w.cell != kNoCell) cases.push_back({w, w.cell});
+  }
+  return cases;
+}
+
+void BM_ExitFaceStep(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const auto cases = step_cases(f);
+  size_t i = 0;
+  for (auto _ : state) {
+    const StepCase& c = cases[i];
+    const uint32_t* rec = f.octree.cells.data() + c.address;
+    benchmark::DoNotOptimize(leaf_exit(c.w, f.octree.boxes[rec[cell::kLeafIndex]], kInf));
+    i = i + 1 == cases.size() ? 0 : i + 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_NeighborStep(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const auto cases = step_cases(f);
+  std::vector<LeafExit> exits;
+  for (const auto& c : cases) exits.push_back(leaf_exit(c.w, f.octree.boxes[f.octree.cells[c.address + cell::kLeafIndex]], kInf));
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(next_leaf(f.octree.cells.data() + cases[i].address, exits[i]));
+    i = i + 1 == cases.size() ? 0 : i + 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_LeafVisit(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const auto cases = step_cases(f);
+  const OctreeView v = f.octree.view();
+  size_t i = 0, tris = 0;
+  for (auto _ : state) {
+    const StepCase& c = cases[i];
+    const Ray& ray = f.rays[0];
+    const RayShear shear = make_shear(ray);
+    const uint32_t* rec = v.cells + c.address;
+    Hit best;
+    for (uint32_t k = 0; k < rec[cell::kTriCount]; ++k) intersect(shear, v.tris[rec[cell::kTriOffset] + k], 0.0f, kInf, best);
+    tris += rec[cell::kTriCount];
+    const LeafExit e = leaf_exit(c.w, v.boxes[rec[cell::kLeafIndex]], kInf);
+    benchmark::DoNotOptimize(next_leaf(rec, e));
+    benchmark::DoNotOptimize(best);
+    i = i + 1 == cases.size() ? 0 : i + 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["tris_per_leaf"] = benchmark::Counter(static_cast<double>(tris) / state.iterations());
+}
+
+template <class Trace>
+void full_trace(benchmark::State& state, Trace trace) {
+  const Fixture& f = fixture();
+  uint64_t cells = 0, tris = 0, rays = 0;
+  size_t i = 0;
+  for (auto _ : state) {
+    RayStats s;
+    benchmark::DoNotOptimize(trace(f.rays[i], s));
+    cells += s.cells;
+    tris += s.tris;
+    ++rays;
+    i = i + 1 == f.rays.size() ? 0 : i + 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["rays/s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  state.counters["cells_per_ray"] = benchmark::Counter(static_cast<double>(cells) / rays);
+  state.counters["tris_per_ray"] = benchmark::Counter(static_cast<double>(tris) / rays);
+}
+
+void BM_FullWalkOctree(benchmark::State& state) {
+  const OctreeView v = fixture().octree.view();
+  full_trace(state, [&](const Ray& r, RayStats& s) { return trace_octree<Query::Closest>(v, r, s); });
+}
+
+void BM_FullTraversalBvh(benchmark::State& state) {
+  const BvhView v = fixture().bvh.view();
+  full_trace(state, [&](const Ray& r, RayStats& s) { return trace_bvh<Query::Closest>(v, r, s); });
+}
+
+BENCHMARK(BM_TriangleTest);
+BENCHMARK(BM_ExitFaceStep);
+BENCHMARK(BM_NeighborStep);
+BENCHMARK(BM_LeafVisit);
+BENCHMARK(BM_FullWalkOctree);
+BENCHMARK(BM_FullTraversalBvh);
+
+}  // namespace
+}  // namespace octrace
+
+BENCHMARK_MAIN();
