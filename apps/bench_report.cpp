@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <map>
@@ -233,7 +234,12 @@ void write_bar_chart(const std::string& path, const std::vector<BenchRecord>& re
       fill_rect(img, x0 + static_cast<int>(k) * bar, base - h, x0 + static_cast<int>(k + 1) * bar - 2, base, c[0], c[1], c[2]);
     }
     std::string mesh = groups[g].first;
-    if (mesh.size() > 10) mesh = mesh.substr(0, 10);
+    for (const char* ext : {"_le.ply", ".ply.gz", ".ply", ".obj"})
+      if (mesh.size() > std::strlen(ext) && mesh.compare(mesh.size() - std::strlen(ext), std::strlen(ext), ext) == 0) {
+        mesh.resize(mesh.size() - std::strlen(ext));
+        break;
+      }
+    if (mesh.size() > 13) mesh = mesh.substr(0, 13);
     draw_text(img, x0, base + 10, groups[g].second, 1, 0.1f, 0.1f, 0.1f);
     draw_text(img, x0, base + 22, mesh, 1, 0.4f, 0.4f, 0.4f);
   }

@@ -114,6 +114,7 @@ namespace octrace::test {
 namespace {
 
 TEST(Cli, BenchChecksAnswersAndWritesTheRecords) {
+  std::filesystem::remove(tmp("blob_bench.ply"));
   const CliResult r = run("bench --width 64 --height 64 --repeat 1 --backends octree,bvh --workloads primary,shadow,ao,diffuse --json " +
                           tmp("bench.json") + " --plot " + tmp("bench.png") + " " + tmp("blob_bench.ply"));
   // The mesh does not exist yet: a clear error, exit 1.

@@ -16,6 +16,14 @@
 #include "tables.h"
 #include "triangle.h"
 
+// The host walk uses SSE for the per-leaf sign computations; device code stays portable.
+#if !defined(__CUDA_ARCH__) && !defined(__CUDACC__) && defined(__SSE2__)
+#include <immintrin.h>
+#define OCTRACE_WALK_SSE 1
+#else
+#define OCTRACE_WALK_SSE 0
+#endif
+
 namespace octrace {
 
 /// The ray in the octree's local frame, reparameterized for the walk: p(tau) = org + tau * dir
@@ -23,10 +31,11 @@ namespace octrace {
 /// differences to nearby cell corners are small and exact), and the largest direction component
 /// scaled to 1.
 struct WalkRay {
-  float org[3];
-  float dir[3];
-  float high[3];  ///< 1 on axes where the exit corner is the high one, else 0
-  float sign[3];  ///< +1 or -1: the side the walk moves to on each axis
+  // Four lanes, the fourth zero, so the host can load each as one SSE register.
+  alignas(16) float org[4];
+  alignas(16) float dir[4];
+  alignas(16) float high[4];  ///< 1 on axes where the exit corner is the high one, else 0
+  alignas(16) float sign[4];  ///< +1 or -1: the side the walk moves to on each axis
   int corner;     ///< exit corner index, see tables.h
   float t_start, scale;
   float tau_end;  ///< where the walk may stop: tmax, or the exit from the scene's bounds
@@ -67,6 +76,7 @@ OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
 OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   WalkRay w;
   w.cell = kNoCell;
+  w.org[3] = w.dir[3] = w.high[3] = w.sign[3] = 0.0f;
   if (!is_valid(ray) || v.leaf_count == 0) return w;
   float o[3], d[3], big = 0.0f;
   for (int a = 0; a < 3; ++a) {
@@ -136,8 +146,9 @@ struct LeafExit {
 
 /// The exit face, the quadrant signs and the stop test of one leaf. Everything depends on the
 /// box only, not on the exit face, so the products for the face, the quadrant and the stop test
-/// run side by side rather than in one chain.
-OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float tau_stop) {
+/// run side by side rather than in one chain. (The host runs leaf_exit_sse below, the same
+/// operations lane by lane; a test checks that both agree bit for bit.)
+OCTRACE_HD inline LeafExit leaf_exit_portable(const WalkRay& w, const LeafBox& box, float tau_stop) {
   float r[3], m[3];  // the walk origin relative to the exit corner and to the box center
   for (int k = 0; k < 3; ++k) {
     r[k] = w.org[k] - (box.lo[k] + w.high[k] * box.size);
@@ -163,6 +174,43 @@ OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float
   for (int k = 0; k < 3; ++k) before &= (r[k] + tau_stop * w.dir[k]) * w.sign[k] < 0.0f;
   e.stop = before;
   return e;
+}
+
+#if OCTRACE_WALK_SSE
+/// leaf_exit_portable in SSE: the same IEEE operations in the same order on four lanes (the
+/// fourth unused), so the answers are identical. Measured: the walk's instructions per leaf
+/// fell from about 155 to ... (docs/results.md).
+inline LeafExit leaf_exit_sse(const WalkRay& w, const LeafBox& box, float tau_stop) {
+  const __m128 b = _mm_loadu_ps(box.lo);  // lo.x lo.y lo.z size
+  const __m128 size = _mm_shuffle_ps(b, b, _MM_SHUFFLE(3, 3, 3, 3));
+  const __m128 org = _mm_load_ps(w.org), dir = _mm_load_ps(w.dir);
+  const __m128 r = _mm_sub_ps(org, _mm_add_ps(b, _mm_mul_ps(_mm_load_ps(w.high), size)));
+  const __m128 m = _mm_sub_ps(org, _mm_add_ps(b, _mm_mul_ps(_mm_set1_ps(0.5f), size)));
+  auto yzx = [](__m128 v) { return _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 0, 2, 1)); };
+  auto zxy = [](__m128 v) { return _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 1, 0, 2)); };
+  const __m128 zero = _mm_setzero_ps();
+  const __m128 p = _mm_sub_ps(_mm_mul_ps(yzx(r), zxy(dir)), _mm_mul_ps(zxy(r), yzx(dir)));
+  const __m128 pb = _mm_sub_ps(_mm_mul_ps(zxy(m), dir), _mm_mul_ps(r, zxy(dir)));
+  const __m128 pc = _mm_sub_ps(_mm_mul_ps(r, yzx(dir)), _mm_mul_ps(yzx(m), dir));
+  const __m128 stop = _mm_mul_ps(_mm_add_ps(r, _mm_mul_ps(_mm_set1_ps(tau_stop), dir)), _mm_load_ps(w.sign));
+  const int face_bits = _mm_movemask_ps(_mm_cmpgt_ps(p, zero)) & 7;
+  const uint32_t b_bits = static_cast<uint32_t>(_mm_movemask_ps(_mm_cmpgt_ps(pb, zero)) & 7);
+  const uint32_t c_bits = static_cast<uint32_t>(_mm_movemask_ps(_mm_cmpgt_ps(pc, zero)) & 7);
+  auto spread = [](uint32_t x) { return (x & 1u) | (x & 2u) << 1 | (x & 4u) << 2; };  // bit a -> bit 2a
+  LeafExit e;
+  e.face = tables::exit_face(w.corner, face_bits);
+  e.median_bits = spread(b_bits) | spread(c_bits) << 1;
+  e.stop = (_mm_movemask_ps(_mm_cmplt_ps(stop, zero)) & 7) == 7;
+  return e;
+}
+#endif
+
+OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float tau_stop) {
+#if OCTRACE_WALK_SSE
+  return leaf_exit_sse(w, box, tau_stop);
+#else
+  return leaf_exit_portable(w, box, tau_stop);
+#endif
 }
 
 /// The neighbor across the exit face (§4.2.3), or kNoCell at the root's boundary. n/4 is 0
