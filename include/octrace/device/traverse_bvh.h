@@ -6,6 +6,7 @@
 
 #include "bvh_view.h"
 #include "config.h"
+#include "leaf_triangles.h"
 #include "query.h"
 #include "ray.h"
 #include "triangle.h"
@@ -80,10 +81,7 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
       }
     }
     // The leaf.
-    for (uint32_t i = 0; i < count; ++i) {
-      stats.tri();
-      if (intersect(shear, v.tris[ref + i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best;
-    }
+    if (intersect_leaf<Q>(shear, v.tris + ref, count, ray, best, stats) && Q == Query::Any) return best;
     if (sp == 0) return best;
     --sp;
     ref = stack_ref[sp];

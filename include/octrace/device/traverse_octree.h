@@ -15,6 +15,7 @@
 #include "ray.h"
 #include "tables.h"
 #include "triangle.h"
+#include "leaf_triangles.h"
 
 // The host walk uses SSE for the per-leaf sign computations; device code stays portable.
 #if !defined(__CUDA_ARCH__) && !defined(__CUDACC__) && defined(__SSE2__)
@@ -233,11 +234,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   for (uint32_t step = 0; step < v.leaf_count; ++step) {
     const uint32_t* rec = v.cells + address;
     stats.cell();
-    const Triangle* tri = v.tris + rec[cell::kTriOffset];
-    for (uint32_t i = 0, n = rec[cell::kTriCount]; i < n; ++i) {
-      stats.tri();
-      if (intersect(shear, tri[i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best;
-    }
+    if (intersect_leaf<Q>(shear, v.tris + rec[cell::kTriOffset], rec[cell::kTriCount], ray, best, stats) && Q == Query::Any) return best;
     const LeafExit e = leaf_exit(w, v.boxes[rec[cell::kLeafIndex]], min_f((best.t - w.t_start) * w.scale, w.tau_end));
     if (e.stop) break;
     address = next_leaf(rec, e);

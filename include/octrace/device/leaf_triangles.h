@@ -1,0 +1,34 @@
+// The triangles of one leaf (octree leaf or BVH leaf) against one ray: four at a time on
+// hosts with AVX2 (triangle_simd.h, bit-identical to the scalar test), one at a time elsewhere.
+#pragma once
+#include <cstdint>
+
+#include "config.h"
+#include "query.h"
+#include "triangle.h"
+#include "triangle_simd.h"
+
+namespace octrace {
+
+/// Tests tri[0..n); true when `best` changed (for any-hit: as soon as a hit is found).
+template <Query Q, class Stats>
+OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const Triangle* tri, uint32_t n, const Ray& ray, Hit& best, Stats& stats) {
+  bool found = false;
+#if OCTRACE_TRIANGLE_SIMD
+  for (uint32_t i = 0; i < n; i += 4) {
+    const uint32_t k = n - i < 4 ? n - i : 4;
+    for (uint32_t j = 0; j < k; ++j) stats.tri();
+    found |= intersect4(shear, tri + i, k, ray.tmin, ray.tmax, best);
+    if (Q == Query::Any && found) return true;
+  }
+#else
+  for (uint32_t i = 0; i < n; ++i) {
+    stats.tri();
+    found |= intersect(shear, tri[i], ray.tmin, ray.tmax, best);
+    if (Q == Query::Any && found) return true;
+  }
+#endif
+  return found;
+}
+
+}  // namespace octrace
