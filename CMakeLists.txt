@@ -10,6 +10,8 @@ endif()
 
 option(OCTRACE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
 option(OCTRACE_TESTS "Build the GoogleTest suite" ON)
+option(OCTRACE_FUZZ "Build the libFuzzer targets (clang)" OFF)
+option(OCTRACE_CUDA_CHECK "Compile the device code with nvcc when a CUDA compiler is found" ON)
 
 # Every backend must give bit-identical answers (tests compare them ray by ray), so the
 # compiler may not fuse a*b+c differently in different inlining contexts.
@@ -71,11 +73,16 @@ if(OCTRACE_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+if(OCTRACE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # The device headers must keep compiling under nvcc (the CUDA backend reuses them as they are).
 include(CheckLanguage)
-check_language(CUDA)
-if(CMAKE_CUDA_COMPILER)
+if(OCTRACE_CUDA_CHECK)
+  check_language(CUDA)
+endif()
+if(OCTRACE_CUDA_CHECK AND CMAKE_CUDA_COMPILER)
   enable_language(CUDA)
   add_library(octrace_cuda_compile_check OBJECT cuda/compile_check.cu)
   target_include_directories(octrace_cuda_compile_check PRIVATE include)

@@ -29,6 +29,9 @@ struct Mesh {
 Mesh load_mesh(const std::string& path);
 Mesh load_ply(const std::string& path);
 Mesh load_obj(const std::string& path);
+/// The same readers over bytes already in memory; `name` is used in messages.
+Mesh parse_ply(const std::string& name, const std::string& bytes);
+Mesh parse_obj(const std::string& name, const std::string& text);
 
 /// Writes a binary little-endian PLY (float x y z, `list uchar int` faces).
 void save_ply(const Mesh& mesh, const std::string& path);

@@ -66,5 +66,7 @@ void save_octree(const Octree& octree, const std::string& path);
 /// Validates every count, address, neighbor and checksum; throws octrace::Error naming the
 /// file and what is wrong.
 Octree load_octree(const std::string& path);
+/// The same over bytes already in memory; `name` is used in messages.
+Octree parse_octree(const std::string& name, const std::string& bytes);
 
 }  // namespace octrace

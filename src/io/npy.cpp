@@ -49,8 +49,9 @@ std::string write_npy(const std::string& descr, const std::string& shape, const 
 
 }  // namespace
 
-std::vector<Ray> read_rays_npy(const std::string& path) {
-  const std::string bytes = read_file_bytes(path);
+std::vector<Ray> read_rays_npy(const std::string& path) { return parse_rays_npy(path, read_file_bytes(path)); }
+
+std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& bytes) {
   auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
   if (bytes.size() < 10 || std::memcmp(bytes.data(), "\x93NUMPY", 6) != 0) fail("not a .npy file (bad magic)");
   const int major = static_cast<unsigned char>(bytes[6]);

@@ -2,22 +2,23 @@
 // polygons triangulated by the library, indices checked here.
 #include <tiny_obj_loader.h>
 
-#include <fstream>
 #include <limits>
 
+#include "file_bytes.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 
 namespace octrace {
 
-Mesh load_obj(const std::string& path) {
-  if (!std::ifstream(path)) throw Error(path + ": cannot open");
+Mesh load_obj(const std::string& path) { return parse_obj(path, io::read_file_bytes(path)); }
+
+Mesh parse_obj(const std::string& path, const std::string& text) {
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
   config.vertex_color = false;
-  config.mtl_search_path = "";  // geometry only: never read material files
   tinyobj::ObjReader reader;
-  if (!reader.ParseFromFile(path, config)) throw Error(path + ": " + (reader.Error().empty() ? "cannot parse" : reader.Error()));
+  // Geometry only: materials are never read (an empty material text, no search path).
+  if (!reader.ParseFromString(text, "", config)) throw Error(path + ": " + (reader.Error().empty() ? "cannot parse" : reader.Error()));
   const auto& attrib = reader.GetAttrib();
   Mesh mesh;
   mesh.name = path;

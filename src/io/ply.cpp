@@ -3,6 +3,7 @@
 // does not report where a file is broken and sizes its arrays from header counts alone. This
 // one checks every count against the bytes that remain before allocating, and every error
 // names the file and the line (ASCII) or byte offset (binary).
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -73,7 +74,8 @@ class Body {
   /// Reads a value that must be a whole number in [0, max].
   uint64_t read_index(Type t, uint64_t max, const char* what) {
     const double v = read(t);
-    if (!(v >= 0.0) || v != static_cast<double>(static_cast<uint64_t>(v)) || v > static_cast<double>(max))
+    // Range first: casting a double beyond 2^64 to an integer is undefined (found by fuzzing).
+    if (!(v >= 0.0) || !(v < 18446744073709551616.0) || v != std::floor(v) || static_cast<uint64_t>(v) > max)
       fail(std::string("invalid ") + what + " " + format_number(v));
     return static_cast<uint64_t>(v);
   }
@@ -236,8 +238,9 @@ size_t min_record_bytes(const Element& e, Format fmt) {
 
 }  // namespace
 
-Mesh load_ply(const std::string& path) {
-  const std::string bytes = io::read_file_bytes(path);
+Mesh load_ply(const std::string& path) { return parse_ply(path, io::read_file_bytes(path)); }
+
+Mesh parse_ply(const std::string& path, const std::string& bytes) {
   const Header h = parse_header(path, bytes);
   Body body(path, bytes, h.body_start, h.body_line, h.format);
   Mesh mesh;

@@ -98,8 +98,9 @@ void save_octree(const Octree& o, const std::string& path) {
   io::write_file_atomic(path, out);
 }
 
-Octree load_octree(const std::string& path) {
-  const std::string bytes = io::read_file_bytes(path);
+Octree load_octree(const std::string& path) { return parse_octree(path, io::read_file_bytes(path)); }
+
+Octree parse_octree(const std::string& path, const std::string& bytes) {
   auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
   FileHeader h;
   if (bytes.size() < sizeof h) fail("not an .oct file (shorter than its header)");

@@ -49,7 +49,7 @@ void validate_octree(Octree& o, const std::string& name) {
   for (size_t k = 0; k < leaves; ++k) {
     const LeafBox& b = o.boxes[k];
     const float level_f = -std::log2(b.size);
-    if (!(b.size > 0.0f) || level_f != std::floor(level_f) || level_f > static_cast<float>(K))
+    if (!(b.size > 0.0f) || !(level_f >= 0.0f) || level_f != std::floor(level_f) || level_f > static_cast<float>(K))
       fail("leaf " + std::to_string(k) + " box size is not 2^-level");
     Cell& c = cells[k];
     c.level = static_cast<uint32_t>(level_f);
