@@ -22,6 +22,9 @@ struct OctreeOptions {
   uint32_t map_level = 0;
   uint32_t threads = 0;   ///< 0: every core
   bool progress = false;  ///< report stages on stderr as they run
+  /// The build stops with octrace::Error, instead of being killed, when its estimated memory
+  /// would pass this many bytes. 0: three quarters of the machine's physical memory.
+  uint64_t max_memory = 0;
 };
 
 /// Milliseconds per stage and the numbers the paper's Table 1 compares.
@@ -56,6 +59,9 @@ struct Octree {
 };
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});
+
+/// Three quarters of the physical memory: the default budget of builds and file reads.
+uint64_t default_memory_budget();
 
 /// Leaves of the octree subdivided as by build_octree but without the 2:1 constraint, for
 /// Table 1 (such a tree cannot be walked: a face may have any number of neighbors).

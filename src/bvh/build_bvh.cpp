@@ -24,11 +24,18 @@ struct Box {
   void grow(const float p[3]) {
     for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], p[a]); hi[a] = std::max(hi[a], p[a]); }
   }
-  float area() const {
-    const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
-    return dx < 0 ? 0.0f : 2.0f * (dx * dy + dy * dz + dz * dx);
+  /// In double: at coordinates near 1e30 a float area overflows to inf and every cost ties.
+  double area() const {
+    const double dx = double(hi[0]) - lo[0], dy = double(hi[1]) - lo[1], dz = double(hi[2]) - lo[2];
+    return dx < 0 ? 0.0 : 2.0 * (dx * dy + dy * dz + dz * dx);
   }
 };
+
+/// The bin of a centroid coordinate, clamped, and 0 for NaN (never an index out of range).
+int bin_of(float x, float lo, float scale) {
+  const float f = (x - lo) * scale;
+  return f > 0.0f ? (f < static_cast<float>(kBins) ? static_cast<int>(f) : kBins - 1) : 0;
+}
 
 struct Prim {
   Box box;
@@ -94,7 +101,7 @@ class Builder {
     };
     if (depth >= kMedianDepth) return n > o_.max_leaf_size ? by_count() : false;
 
-    float best_cost = kInf;
+    double best_cost = 1e308;
     int best_axis = -1, best_split = 0;
     float best_lo = 0, best_scale = 0;
     for (int a = 0; a < 3; ++a) {
@@ -104,11 +111,11 @@ class Builder {
       Box bins[kBins];
       uint32_t counts[kBins] = {};
       for (uint32_t i = begin; i < end; ++i) {
-        const int b = std::min(kBins - 1, static_cast<int>((prims_[i].center[a] - lo) * scale));
+        const int b = bin_of(prims_[i].center[a], lo, scale);
         bins[b].grow(prims_[i].box);
         ++counts[b];
       }
-      float right_area[kBins];
+      double right_area[kBins];
       uint32_t right_count[kBins];
       Box acc;
       uint32_t c = 0;
@@ -123,7 +130,7 @@ class Builder {
       for (int b = 0; b < kBins - 1; ++b) {
         acc.grow(bins[b]);
         c += counts[b];
-        const float cost = acc.area() * c + right_area[b + 1] * right_count[b + 1];
+        const double cost = acc.area() * c + right_area[b + 1] * right_count[b + 1];
         if (c > 0 && right_count[b + 1] > 0 && cost < best_cost) {
           best_cost = cost;
           best_axis = a;
@@ -133,12 +140,12 @@ class Builder {
         }
       }
     }
-    const float leaf_cost = static_cast<float>(n) * bounds.area();
-    const float split_cost = o_.traversal_cost * bounds.area() + best_cost;
+    const double leaf_cost = static_cast<double>(n) * bounds.area();
+    const double split_cost = o_.traversal_cost * bounds.area() + best_cost;
     if (best_axis < 0) return n > o_.max_leaf_size ? by_count() : false;
     if (split_cost >= leaf_cost && n <= o_.max_leaf_size) return false;
     auto it = std::partition(prims_.begin() + begin, prims_.begin() + end, [&](const Prim& p) {
-      return std::min(kBins - 1, static_cast<int>((p.center[best_axis] - best_lo) * best_scale)) < best_split;
+      return bin_of(p.center[best_axis], best_lo, best_scale) < best_split;
     });
     mid = static_cast<uint32_t>(it - prims_.begin());
     if (mid == begin || mid == end) return n > o_.max_leaf_size ? by_count() : false;

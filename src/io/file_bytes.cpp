@@ -9,11 +9,12 @@
 #include <unistd.h>
 
 #include "octrace/error.h"
+#include "octrace/octree.h"
 
 namespace octrace::io {
 
 namespace {
-std::string read_gzip(const std::string& path) {
+std::string read_gzip(const std::string& path, uint64_t limit) {
   gzFile gz = gzopen(path.c_str(), "rb");
   if (!gz) throw Error(path + ": cannot open: " + std::strerror(errno));
   std::string out;
@@ -28,6 +29,10 @@ std::string read_gzip(const std::string& path) {
     }
     if (n == 0) break;
     out.append(buf, static_cast<size_t>(n));
+    if (out.size() > limit) {
+      gzclose(gz);
+      throw Error(path + ": decompresses to more than " + std::to_string(limit >> 20) + " MiB, over the memory budget");
+    }
   }
   gzclose(gz);
   return out;
@@ -39,10 +44,12 @@ std::string read_file_bytes(const std::string& path) {
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
   unsigned char magic[2] = {0, 0};
   in.read(reinterpret_cast<char*>(magic), 2);
-  if (in.gcount() == 2 && magic[0] == 0x1f && magic[1] == 0x8b) return read_gzip(path);
+  const uint64_t limit = default_memory_budget();
+  if (in.gcount() == 2 && magic[0] == 0x1f && magic[1] == 0x8b) return read_gzip(path, limit);
   in.clear();
   in.seekg(0, std::ios::end);
   const auto size = static_cast<size_t>(in.tellg());
+  if (size > limit) throw Error(path + ": " + std::to_string(size >> 20) + " MiB, more than the memory budget of " + std::to_string(limit >> 20) + " MiB");
   in.seekg(0);
   std::string bytes(size, '\0');
   in.read(bytes.data(), static_cast<std::streamsize>(size));

@@ -28,7 +28,7 @@ void save_ply(const Mesh& mesh, const std::string& path) {
   const size_t header = out.size();
   out.resize(header + mesh.positions.size() * 4 + mesh.triangle_count() * 13);
   char* p = out.data() + header;
-  std::memcpy(p, mesh.positions.data(), mesh.positions.size() * 4);
+  if (!mesh.positions.empty()) std::memcpy(p, mesh.positions.data(), mesh.positions.size() * 4);
   p += mesh.positions.size() * 4;
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
     *p++ = 3;

@@ -83,7 +83,7 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
   if (bytes.size() - data != n * sizeof(Ray))
     fail("shape " + shape + " needs " + std::to_string(n * sizeof(Ray)) + " data bytes, file has " + std::to_string(bytes.size() - data));
   std::vector<Ray> rays(n);
-  std::memcpy(rays.data(), bytes.data() + data, n * sizeof(Ray));
+  if (n) std::memcpy(rays.data(), bytes.data() + data, n * sizeof(Ray));
   return rays;
 }
 

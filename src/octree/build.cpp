@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <unistd.h>
 
 #include "build_tree.h"
 #include "octrace/error.h"
@@ -17,7 +18,8 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-constexpr uint32_t kMaxDepthLimit = 20;  // leaf keys hold 21 bits per axis; cells stay exact
+constexpr uint32_t kMaxDepthLimit = 20;
+constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
 
 struct Prepared {
   std::vector<Triangle> world;
@@ -63,6 +65,13 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
   const double center[3] = {0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
   if (!(extent > 0.0)) extent = std::max(1.0, std::fabs(center[0]) + std::fabs(center[1]) + std::fabs(center[2]));
+  // Near the denormal range floats lose bits, and the walk's rounding outgrows the cells' pad.
+  if (extent < kMinExtent)
+    throw Error(mesh.name + ": the triangles span only " + std::to_string(extent) + " units, below the float precision the octree needs (" +
+                std::to_string(kMinExtent) + "): scale the mesh up");
+  if (extent > kMaxExtent)
+    throw Error(mesh.name + ": the triangles span " + std::to_string(extent) + " units, too close to the float range (max " +
+                std::to_string(kMaxExtent) + "): scale the mesh down");
   // A margin of 2^-6 keeps every triangle strictly inside the root (no hit on its boundary,
   // where a ray could be rounded out of the structure).
   p.root_size = static_cast<float>(extent * (1.0 + 1.0 / 64));
@@ -84,6 +93,10 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   if (p.options.max_depth > kMaxDepthLimit)
     throw Error("--max-depth " + std::to_string(p.options.max_depth) + " is above the limit of " + std::to_string(kMaxDepthLimit));
   if (p.options.map_level == 0) p.options.map_level = 9;
+  if (p.options.max_memory == 0) p.options.max_memory = default_memory_budget();
+  if (estimated_build_bytes(n, n, 1) > p.options.max_memory)
+    throw Error(mesh.name + ": " + std::to_string(n) + " triangles need more than " + std::to_string(p.options.max_memory >> 20) +
+                " MiB (--max-memory) to build");
   if (p.options.map_level > 12) throw Error("--map-level " + std::to_string(p.options.map_level) + " is above the limit of 12 (600 MiB)");
   return p;
 }
@@ -102,7 +115,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
 
   auto t0 = std::chrono::steady_clock::now();
   BuildTree tree(std::move(p.local), p.valid);
-  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress);
+  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   out.stats.subdivide_ms = ms_since(t0);
   out.stats.leaves_unbalanced = count_leaves(tree);
 
@@ -119,8 +132,14 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
 uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options) {
   Prepared p = prepare(mesh, options);
   BuildTree tree(std::move(p.local), p.valid);
-  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress);
+  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   return count_leaves(tree);
+}
+
+uint64_t default_memory_budget() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  const uint64_t physical = pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) : (8ull << 30);
+  return physical / 4 * 3;
 }
 
 OctreeView Octree::view() const {

@@ -1,6 +1,7 @@
 #include "build_tree.h"
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <unistd.h>
@@ -61,18 +62,36 @@ uint32_t BuildTree::descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) 
   return n;
 }
 
-void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress) {
+void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget) {
   std::vector<uint32_t> frontier = {0};
+  const uint64_t triangles = tree.nodes[0].tris.size();
+  uint64_t references = triangles;  // in the leaves so far
   const auto start = std::chrono::steady_clock::now();
   for (uint32_t level = 0; level < max_depth && !frontier.empty(); ++level) {
     std::vector<uint32_t> to_split;
     for (uint32_t n : frontier)
       if (tree.nodes[n].tris.size() > leaf_size) to_split.push_back(n);
     std::vector<std::array<std::vector<uint32_t>, 8>> lists(to_split.size());
+    // References grow as nodes split; each worker adds what it made, and the level stops as
+    // soon as the estimate passes the budget (before the memory is really gone).
+    std::atomic<uint64_t> grown{references};
+    const uint64_t nodes_after = tree.nodes.size() + 8 * to_split.size();
     parallel_for(to_split.size(), 64, [&](size_t begin, size_t end) {
-      for (size_t i = begin; i < end; ++i)
-        for (int c = 0; c < 8; ++c) lists[i][c] = tree.child_triangles(tree.nodes[to_split[i]], c);
+      for (size_t i = begin; i < end; ++i) {
+        uint64_t added = 0;
+        for (int c = 0; c < 8; ++c) {
+          lists[i][c] = tree.child_triangles(tree.nodes[to_split[i]], c);
+          added += lists[i][c].size();
+        }
+        const uint64_t now = grown.fetch_add(added) + added;
+        if (estimated_build_bytes(triangles, now, nodes_after) > budget)
+          throw Error("the octree would need more than " + std::to_string(budget >> 20) + " MiB (--max-memory) at level " +
+                      std::to_string(level + 1) + ": lower --max-depth or raise --leaf-size");
+      }
     }, threads);
+    for (uint32_t n : to_split) references -= tree.nodes[n].tris.size();
+    for (const auto& l : lists)
+      for (const auto& c : l) references += c.size();
     frontier.clear();
     for (size_t i = 0; i < to_split.size(); ++i) {
       const size_t first = tree.nodes.size();

@@ -43,7 +43,14 @@ class BuildTree {
 
 /// Paper §2.2: splits nodes level by level while shallower than max_depth and holding more
 /// than leaf_size triangles, in parallel over the nodes of a level.
-void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress);
+/// Stops with octrace::Error when the tree's estimated final memory would pass `budget` bytes.
+void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget);
+
+/// Bytes a build holds at its peak for this many triangles, references and nodes (the build
+/// tree's lists and nodes, and the packed arrays), generously rounded up.
+inline uint64_t estimated_build_bytes(uint64_t triangles, uint64_t references, uint64_t nodes) {
+  return 112 * triangles + 48 * references + 120 * nodes;
+}
 
 /// The regularity constraint (§2.2): splits leaves until face neighbors differ by at most
 /// one level, so every leaf face has 0, 1 or 4 neighbors.

@@ -57,7 +57,7 @@ void append(std::string& out, const std::vector<T>& v) {
 template <class T>
 void take(const std::string& bytes, size_t& pos, uint64_t count, std::vector<T>& v) {
   v.resize(count);
-  std::memcpy(v.data(), bytes.data() + pos, count * sizeof(T));
+  if (count) std::memcpy(v.data(), bytes.data() + pos, count * sizeof(T));  // data() of an empty vector may be null
   pos += count * sizeof(T);
 }
 

@@ -159,3 +159,44 @@ TEST(PropertyDegenerate, NonFiniteVerticesAreSkipped) {
 
 }  // namespace
 }  // namespace octrace::test
+
+namespace octrace::test {
+namespace {
+
+TEST(PropertyDegenerate, HugeTinyAndDenormalCoordinates) {
+  // The same scene at the scales a float can hold: the walk works in the root's frame, the
+  // triangle test in double, so every scale must give the brute force's answers.
+  for (float scale : {1e34f, 1e30f, 1e20f, 1e-20f, 1e-30f, 1e-34f}) {
+    Mesh mesh = random_soup(300, 81);
+    for (float& x : mesh.positions) x *= scale;
+    const Octree o = build_octree(mesh);
+    auto rays = random_rays(mesh, 3000, 82);
+    expect_same_as_brute_force(o, triangles_of(mesh), rays, "scale " + std::to_string(scale));
+  }
+  // Denormal coordinates (below 1.2e-38) keep too few bits: the build refuses, naming the fix.
+  Mesh tiny = random_soup(50, 83);
+  for (float& x : tiny.positions) x *= 1e-41f;
+  try {
+    build_octree(tiny);
+    ADD_FAILURE() << "a denormal scene was built";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scale the mesh up"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PropertyDegenerate, MemoryBudgetStopsTheBuildWithAnError) {
+  const Mesh mesh = random_soup(2000, 91);
+  OctreeOptions options;
+  options.max_depth = 12;
+  options.leaf_size = 1;
+  options.max_memory = 4u << 20;  // 4 MiB
+  try {
+    build_octree(mesh, options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--max-memory"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace octrace::test

@@ -21,9 +21,13 @@ constexpr int kBvhStack = 64;  // SAH trees from binning stay far below 64 level
 constexpr float kFarScale = 1.0f + 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f);
 constexpr float kBoxTilt = 8.6736174e-19f;  // 2^-60: zero direction components, as in the walk
 
+/// The ray for box tests: the direction scaled so its largest component is 1 (distances along
+/// it are t * scale), then zero components tilted by 2^-60, as in the octree walk. Scaling first
+/// keeps the tilt relative, so a ray whose direction is itself tiny (1e-30) is not bent.
 struct BoxRay {
   float org[3];
   float inv[3];
+  float scale;
 };
 
 OCTRACE_HD inline bool slab(const BoxRay& r, const float lo[3], const float hi[3], float tmin, float tmax, float& entry) {
@@ -45,12 +49,14 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
   if (!is_valid(ray) || v.node_count == 0) return best;
   const RayShear shear = make_shear(ray);
   detail::BoxRay br;
+  br.scale = max_f(abs_f(ray.dir.x), max_f(abs_f(ray.dir.y), abs_f(ray.dir.z)));
   for (int a = 0; a < 3; ++a) {
-    float d = ray.dir[a];
+    float d = ray.dir[a] / br.scale;
     if (abs_f(d) < detail::kBoxTilt) d = d < 0.0f ? -detail::kBoxTilt : detail::kBoxTilt;
     br.org[a] = ray.org[a];
     br.inv[a] = 1.0f / d;
   }
+  const float near = ray.tmin * br.scale;
   uint32_t stack_ref[detail::kBvhStack], stack_count[detail::kBvhStack];
   int sp = 0;
   uint32_t ref = 0, count = 0;  // the current entry: an inner node (count 0) or a leaf
@@ -59,10 +65,10 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
     while (count == 0) {
       const BvhNode& n = v.nodes[ref];
       stats.cell();
-      const float far = Q == Query::Closest ? min_f(best.t, ray.tmax) : ray.tmax;
+      const float far = (Q == Query::Closest ? min_f(best.t, ray.tmax) : ray.tmax) * br.scale;
       float e0, e1;
-      const bool h0 = detail::slab(br, n.lo[0], n.hi[0], ray.tmin, far, e0);
-      const bool h1 = detail::slab(br, n.lo[1], n.hi[1], ray.tmin, far, e1);
+      const bool h0 = detail::slab(br, n.lo[0], n.hi[0], near, far, e0);
+      const bool h1 = detail::slab(br, n.lo[1], n.hi[1], near, far, e1);
       if (h0 && h1) {
         const int near = e1 < e0 ? 1 : 0;
         stack_ref[sp] = n.child[1 - near];

@@ -81,8 +81,8 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   if (!is_valid(ray) || v.leaf_count == 0) return w;
   float o[3], d[3], big = 0.0f;
   for (int a = 0; a < 3; ++a) {
-    o[a] = (ray.org[a] - v.root_lo[a]) * v.inv_root_size;
-    d[a] = ray.dir[a] * v.inv_root_size;
+    o[a] = (ray.org[a] - v.root_lo[a]) / v.root_size;  // a division: 1/size overflows for a denormal root
+    d[a] = ray.dir[a] / v.root_size;
     big = max_f(big, abs_f(d[a]));
   }
   if (!(big > 0.0f) || !is_finite_f(big)) return w;
