@@ -2,7 +2,6 @@
 #include "npy.h"
 
 #include <cstring>
-#include <regex>
 
 #include "file_bytes.h"
 #include "octrace/error.h"
@@ -74,11 +73,21 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
   if (descr != "'<f4'") fail("rays must be float32 little-endian ('<f4'), found dtype " + (descr.empty() ? "?" : descr));
   if (header_field(header, "fortran_order").find("False") == std::string::npos) fail("rays must be C-ordered (fortran_order False)");
   const std::string shape = header_field(header, "shape");
-  std::smatch m;
-  if (!std::regex_match(shape, m, std::regex(R"(\(\s*(\d+)\s*,\s*(\d+)\s*\))")) || m[2] != "8")
-    fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax; found shape " + shape);
-  if (m[1].str().size() > 15) fail("absurd ray count in shape " + shape);
-  const size_t n = std::stoull(m[1]);
+  // The shape must read "(N, 8)", spaces allowed around the numbers.
+  std::string digits[2];
+  int field = -1;
+  bool ok = !shape.empty() && shape.front() == '(' && shape.back() == ')';
+  for (size_t i = 1; ok && i + 1 < shape.size(); ++i) {
+    const char c = shape[i];
+    if (c == ' ') continue;
+    if (c == ',') ok = ++field == 0;
+    else if (c >= '0' && c <= '9') digits[field + 1] += c;
+    else ok = false;
+  }
+  ok = ok && field == 0 && !digits[0].empty() && digits[1] == "8";
+  if (!ok) fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax; found shape " + shape);
+  if (digits[0].size() > 15) fail("absurd ray count in shape " + shape);
+  const size_t n = std::stoull(digits[0]);
   const size_t data = offset + header_len;
   if (bytes.size() - data != n * sizeof(Ray))
     fail("shape " + shape + " needs " + std::to_string(n * sizeof(Ray)) + " data bytes, file has " + std::to_string(bytes.size() - data));
