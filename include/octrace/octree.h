@@ -44,6 +44,8 @@ struct Octree {
   std::vector<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
   std::vector<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
   std::vector<uint32_t> leaf_cells;  ///< derived: record address of each leaf
+  std::vector<uint32_t> locate_table;  ///< derived: first leaf of each coarse cell, see OctreeView
+  uint32_t locate_level = 0;
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};  ///< derived: padded bounds of the triangles, local frame
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
@@ -54,7 +56,8 @@ struct Octree {
 
   uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
   OctreeView view() const;
-  /// Recomputes leaf_keys, leaf_cells and the scene bounds from cells, boxes and tris.
+  /// Recomputes leaf_keys, leaf_cells, the locate table and the scene bounds from cells,
+  /// boxes and tris.
   void derive_locator();
 };
 

@@ -150,6 +150,8 @@ OctreeView Octree::view() const {
   v.cube_map = cube_map.data();
   v.leaf_keys = leaf_keys.data();
   v.leaf_cells = leaf_cells.data();
+  v.locate_table = locate_table.data();
+  v.locate_level = locate_level;
   v.leaf_count = leaf_count();
   for (int a = 0; a < 3; ++a) {
     v.scene_lo[a] = scene_lo[a];
@@ -175,6 +177,12 @@ void Octree::derive_locator() {
     leaf_cells[i] = static_cast<uint32_t>(address);
     address += cell::kHeaderWords + cell::total_neighbors(cells[address + cell::kNeighborCounts]);
   }
+  // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.
+  locate_level = std::min<uint32_t>(key_level, 6);
+  const uint64_t cells_coarse = 1ull << (3 * locate_level), shift = 3 * (key_level - locate_level);
+  locate_table.assign(cells_coarse + 1, static_cast<uint32_t>(n));
+  for (size_t i = n; i-- > 0;) locate_table[leaf_keys[i] >> shift] = static_cast<uint32_t>(i);
+  for (uint64_t c = cells_coarse; c-- > 0;) locate_table[c] = std::min(locate_table[c], locate_table[c + 1]);
   // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
   // empty (lo > hi) when there are none.
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};

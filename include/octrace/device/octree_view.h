@@ -48,6 +48,10 @@ struct OctreeView {
   // Derived: leaves in Morton order, for locating the leaf of a point inside the root.
   const uint64_t* leaf_keys = nullptr;    ///< Morton key at `key_level` of each leaf's low corner
   const uint32_t* leaf_cells = nullptr;   ///< address in `cells` of each leaf's record
+  /// Derived: for each cell of a coarse 8^locate_level grid (Morton order), the index of the
+  /// first leaf whose key is not below the cell's; it narrows the binary search to one cell.
+  const uint32_t* locate_table = nullptr;
+  uint32_t locate_level = 0;
   /// Derived: the triangles' bounds in the local frame, padded: rays that miss them miss
   /// everything, and the walk can stop where it leaves them.
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};

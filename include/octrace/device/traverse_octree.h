@@ -62,7 +62,12 @@ OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
   }
   const uint64_t key = morton3(q[0], q[1], q[2]);
   // Leaves tile the root in Morton order: the last leaf whose key is <= key contains the point.
-  uint32_t lo = 0, n = v.leaf_count;
+  // The coarse table brackets it: every leaf from (first of this coarse cell) - 1 up to the
+  // first of the next coarse cell.
+  const uint32_t shift = 3 * (v.key_level - v.locate_level);
+  const uint64_t coarse = key >> shift;
+  const uint32_t first = v.locate_table[coarse], next = v.locate_table[coarse + 1];
+  uint32_t lo = first > 0 ? first - 1 : 0, n = next - lo;
   while (n > 1) {
     const uint32_t half = n / 2;
     if (v.leaf_keys[lo + half] <= key) lo += half;
