@@ -129,10 +129,8 @@ void run_bench(const Args& args) {
     const Octree& octree = *accels[0]->octree();
     meshes.push_back({label, mesh.triangle_count(), octree.stats.leaves_unbalanced, octree.leaf_count()});
 
-    Vec3 lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
-    for (const Triangle& t : octree.tris)
-      for (const Vec3& v : {t.v0, t.v1, t.v2})
-        for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], v[a]); hi[a] = std::max(hi[a], v[a]); }
+    Vec3 lo, hi;
+    mesh.bounds(lo, hi);
     const Camera cam = frame_box(lo, hi, 40.0f, args.width, args.height);
     const std::vector<Ray> primary = primary_rays(cam);
     std::vector<Hit> primary_hits(primary.size());

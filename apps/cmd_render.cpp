@@ -14,24 +14,6 @@
 
 namespace octrace::cli {
 
-namespace {
-void scene_bounds(const Mesh& mesh, Vec3& lo, Vec3& hi) {
-  lo = {kInf, kInf, kInf};
-  hi = {-kInf, -kInf, -kInf};
-  for (uint32_t i = 0; i < mesh.indices.size(); ++i) {
-    const Vec3 v = mesh.vertex(mesh.indices[i]);
-    if (!is_finite(v)) continue;
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], v[a]);
-      hi[a] = std::max(hi[a], v[a]);
-    }
-  }
-  if (!(lo.x <= hi.x)) {  // nothing to frame: look at the unit cube
-    lo = {0, 0, 0};
-    hi = {1, 1, 1};
-  }
-}
-}  // namespace
 
 void add_render_command(CLI::App& app) {
   struct Args {
@@ -58,7 +40,7 @@ void add_render_command(CLI::App& app) {
     refuse_overwrite(args->output, {args->scene.input});
     const LoadedScene scene = load_scene(args->scene);
     Vec3 lo, hi;
-    scene_bounds(scene.mesh, lo, hi);
+    scene.mesh.bounds(lo, hi);
     Camera cam = frame_box(lo, hi, args->fov, args->width, args->height);
     auto vec = [](const std::vector<float>& v) { return Vec3{v[0], v[1], v[2]}; };
     if (!args->target.empty()) cam.target = vec(args->target);

@@ -26,12 +26,8 @@ struct Fixture {
     mesh = std::filesystem::exists(bunny) ? load_mesh(bunny) : make_procedural_scene({100000, 1});
     octree = build_octree(mesh);
     bvh = build_bvh(mesh);
-    Vec3 lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
-    for (size_t i = 0; i < mesh.vertex_count(); ++i)
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], mesh.positions[3 * i + a]);
-        hi[a] = std::max(hi[a], mesh.positions[3 * i + a]);
-      }
+    Vec3 lo, hi;
+    mesh.bounds(lo, hi);
     rays = primary_rays(frame_box(lo, hi, 40.0f, 512, 512));
   }
 };

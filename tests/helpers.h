@@ -73,15 +73,7 @@ inline std::vector<Triangle> triangles_of(const Mesh& m) {
   return t;
 }
 
-inline void mesh_bounds(const Mesh& m, Vec3& lo, Vec3& hi) {
-  lo = {kInf, kInf, kInf};
-  hi = {-kInf, -kInf, -kInf};
-  for (size_t i = 0; i < m.vertex_count(); ++i)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], m.positions[3 * i + a]);
-      hi[a] = std::max(hi[a], m.positions[3 * i + a]);
-    }
-}
+inline void mesh_bounds(const Mesh& m, Vec3& lo, Vec3& hi) { m.bounds(lo, hi); }
 
 /// Rays from a sphere around the mesh toward random points of its box, and rays from random
 /// points of the box in random directions (secondary-like, starting inside the root).

@@ -18,6 +18,9 @@ struct Mesh {
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return indices.size() / 3; }
   Vec3 vertex(uint32_t i) const { return {positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]}; }
+  /// Bounding box of the finite vertices that triangles use; false (and the unit cube) when
+  /// there are none.
+  bool bounds(Vec3& lo, Vec3& hi) const;
   /// Triangle i as a traversal record (with prim = i).
   Triangle triangle(uint32_t i) const {
     return {vertex(indices[3 * i]), vertex(indices[3 * i + 1]), vertex(indices[3 * i + 2]), i};

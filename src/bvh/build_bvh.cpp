@@ -2,9 +2,9 @@
 // the plane of least surface-area cost splits them (Wald 2007). Subtrees are built in parallel.
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <future>
 
+#include "../cpu/clock.h"
 #include "../cpu/parallel.h"
 #include "octrace/bvh.h"
 #include "octrace/error.h"
@@ -161,7 +161,7 @@ class Builder {
 }  // namespace
 
 Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   if (mesh.triangle_count() > 0x7FFFFFFFull) throw Error(mesh.name + ": more than 2^31 triangles");
   Bvh bvh;
   bvh.source_triangles = static_cast<uint32_t>(mesh.triangle_count());
@@ -183,7 +183,7 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
     prims.push_back(p);
   }
   if (prims.empty()) {  // nothing to hit: no nodes, and the traversal answers miss at once
-    bvh.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    bvh.build_ms = ms_since(t0);
     return bvh;
   }
   Builder builder(prims, options);
@@ -237,7 +237,7 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       set_child(out, 1, nodes[n].right);
     }
   }
-  bvh.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  bvh.build_ms = ms_since(t0);
   return bvh;
 }
 

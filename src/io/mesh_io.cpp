@@ -21,6 +21,24 @@ Mesh load_mesh(const std::string& path) {
   throw Error(path + ": unknown mesh format (expected .ply, .ply.gz or .obj)");
 }
 
+bool Mesh::bounds(Vec3& lo, Vec3& hi) const {
+  lo = {kInf, kInf, kInf};
+  hi = {-kInf, -kInf, -kInf};
+  for (const uint32_t i : indices) {
+    if (i >= vertex_count()) continue;
+    const Vec3 v = vertex(i);
+    if (!is_finite(v)) continue;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], v[a]);
+      hi[a] = std::max(hi[a], v[a]);
+    }
+  }
+  if (lo.x <= hi.x) return true;
+  lo = {0, 0, 0};
+  hi = {1, 1, 1};
+  return false;
+}
+
 void save_ply(const Mesh& mesh, const std::string& path) {
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment written by octrace\n";
   out += "element vertex " + std::to_string(mesh.vertex_count()) + "\nproperty float x\nproperty float y\nproperty float z\n";

@@ -1,10 +1,10 @@
 // build_octree: frame, subdivision, balance, links, arrays -- each stage timed.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <unistd.h>
 
+#include "../cpu/clock.h"
 #include "build_tree.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
@@ -13,10 +13,6 @@
 namespace octrace {
 
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 constexpr uint32_t kMaxDepthLimit = 20;
 constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
@@ -113,13 +109,13 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   out.stats.max_depth = p.options.max_depth;
   out.stats.leaf_size = p.options.leaf_size;
 
-  auto t0 = std::chrono::steady_clock::now();
+  auto t0 = Clock::now();
   BuildTree tree(std::move(p.local), p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   out.stats.subdivide_ms = ms_since(t0);
   out.stats.leaves_unbalanced = count_leaves(tree);
 
-  t0 = std::chrono::steady_clock::now();
+  t0 = Clock::now();
   balance_2to1(tree);
   out.stats.balance_ms = ms_since(t0);
   if (p.options.progress) std::fprintf(stderr, "  balance: %llu -> %llu leaves\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),

@@ -1,18 +1,14 @@
 #include "pack.h"
 
 #include <algorithm>
-#include <chrono>
 
+#include "../cpu/clock.h"
 #include "../cpu/parallel.h"
 #include "octrace/error.h"
 
 namespace octrace {
 
 namespace {
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Leaves in depth-first Morton order: the order of `cells`, `boxes` and `leaf_keys`.
 std::vector<uint32_t> leaves_in_morton_order(const BuildTree& tree) {
@@ -58,7 +54,7 @@ int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[4])
 
 void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, uint32_t map_level_cap, unsigned threads,
                    Octree& out, double* link_ms, double* pack_ms) {
-  auto t0 = std::chrono::steady_clock::now();
+  auto t0 = Clock::now();
   const std::vector<uint32_t> order = leaves_in_morton_order(tree);
   const size_t leaves = order.size();
   OCTRACE_CHECK(leaves < 0xFFFFFFFFull);
@@ -113,7 +109,7 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
 
   // Paper §4.1, the cube map: each texel of a root face holds the leaf behind it, or kNoCell
   // where finer leaves share the texel (start_walk then locates the entry point exactly).
-  t0 = std::chrono::steady_clock::now();
+  t0 = Clock::now();
   uint32_t boundary_level = 0;
   for (uint32_t n : order) {
     const BuildNode& node = tree.nodes[n];

@@ -13,15 +13,9 @@ namespace {
 Vec3 normalized(Vec3 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
 
 float scene_size(const Mesh& mesh) {
-  float lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
-  for (size_t i = 0; i < mesh.positions.size(); ++i) {
-    const float x = mesh.positions[i];
-    if (!is_finite_f(x)) continue;
-    lo[i % 3] = std::min(lo[i % 3], x);
-    hi[i % 3] = std::max(hi[i % 3], x);
-  }
-  const float d[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
-  const float s = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  Vec3 lo, hi;
+  mesh.bounds(lo, hi);
+  const float s = std::sqrt(dot(hi - lo, hi - lo));
   return s > 0.0f && is_finite_f(s) ? s : 1.0f;
 }
 
