@@ -63,7 +63,8 @@ struct Octree {
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});
 
-/// Three quarters of the physical memory: the default budget of builds and file reads.
+/// Three quarters of the physical memory, or OCTRACE_MAX_MEMORY_MIB when set: the default
+/// budget of builds and file reads.
 uint64_t default_memory_budget();
 
 /// Leaves of the octree subdivided as by build_octree but without the 2:1 constraint, for

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <unistd.h>
 
 #include "../cpu/clock.h"
@@ -133,6 +134,12 @@ uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options)
 }
 
 uint64_t default_memory_budget() {
+  // OCTRACE_MAX_MEMORY_MIB overrides it for every command (and lets tests shrink it).
+  if (const char* env = std::getenv("OCTRACE_MAX_MEMORY_MIB")) {
+    char* end = nullptr;
+    const double mib = std::strtod(env, &end);
+    if (end != env && mib > 0.0) return static_cast<uint64_t>(mib * (1 << 20));
+  }
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
   const uint64_t physical = pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) : (8ull << 30);
   return physical / 4 * 3;

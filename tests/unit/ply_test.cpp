@@ -147,3 +147,22 @@ TEST(Obj, ReadsPolygonsAndChecksIndices) {
 
 }  // namespace
 }  // namespace octrace
+
+namespace octrace {
+namespace {
+
+TEST(MemoryBudget, FilesLargerThanTheBudgetAreRefusedBeforeReading) {
+  const std::string path = ::testing::TempDir() + "big.ply";
+  std::ofstream(path, std::ios::binary) << std::string(3u << 20, ' ');  // 3 MiB
+  setenv("OCTRACE_MAX_MEMORY_MIB", "1", 1);
+  try {
+    load_mesh(path);
+    ADD_FAILURE() << "read a file over the budget";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the memory budget"), std::string::npos) << e.what();
+  }
+  unsetenv("OCTRACE_MAX_MEMORY_MIB");
+}
+
+}  // namespace
+}  // namespace octrace
