@@ -233,13 +233,17 @@ void write_bar_chart(const std::string& path, const std::vector<BenchRecord>& re
       const float* c = palette[k % 6];
       fill_rect(img, x0 + static_cast<int>(k) * bar, base - h, x0 + static_cast<int>(k + 1) * bar - 2, base, c[0], c[1], c[2]);
     }
+    // The label: the mesh's name without its extension, at most 13 characters (substr, not
+    // resize: GCC 12 warns falsely on resize here, -Wrestrict).
     std::string mesh = groups[g].first;
-    for (const char* ext : {"_le.ply", ".ply.gz", ".ply", ".obj"})
-      if (mesh.size() > std::strlen(ext) && mesh.compare(mesh.size() - std::strlen(ext), std::strlen(ext), ext) == 0) {
-        mesh.resize(mesh.size() - std::strlen(ext));
+    for (const char* ext : {"_le.ply", ".ply.gz", ".ply", ".obj"}) {
+      const size_t n = std::strlen(ext);
+      if (mesh.size() > n && mesh.compare(mesh.size() - n, n, ext) == 0) {
+        mesh = mesh.substr(0, mesh.size() - n);
         break;
       }
-    if (mesh.size() > 13) mesh = mesh.substr(0, 13);
+    }
+    mesh = mesh.substr(0, 13);
     draw_text(img, x0, base + 10, groups[g].second, 1, 0.1f, 0.1f, 0.1f);
     draw_text(img, x0, base + 22, mesh, 1, 0.4f, 0.4f, 0.4f);
   }

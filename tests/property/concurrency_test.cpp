@@ -34,7 +34,9 @@ TEST(PropertyConcurrency, ThreadsAgreeAndTheSceneStaysImmutable) {
         ASSERT_EQ(out[i].prim, one[i].prim) << backend_name(b) << " ray " << i;
         ASSERT_EQ(out[i].t, one[i].t) << backend_name(b) << " ray " << i;
       }
-    if (o) EXPECT_EQ(before, fingerprint(o->cells) ^ fingerprint(o->tris) ^ fingerprint(o->boxes) ^ fingerprint(o->cube_map));
+    if (o) {
+      EXPECT_EQ(before, fingerprint(o->cells) ^ fingerprint(o->tris) ^ fingerprint(o->boxes) ^ fingerprint(o->cube_map));
+    }
   }
 }
 

@@ -125,10 +125,14 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   }
   s_out = s_out * 1.0000004f + 1e-30f;
   if (!(s_in <= s_out)) return w;
-  for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + tau * w.dir[a], 0.0f), 1.0f);
-  w.t_start = tau / big;
-  w.tau_end = s_out - tau;
-  if (!from_inside) {
+  // Where the scene's bounds begin after the root's face, the walk starts there: the empty
+  // leaves before them hold nothing (their pad covers the rounding of s_in).
+  const bool skip = s_in > tau;
+  const float start = skip ? s_in : tau;
+  for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + start * w.dir[a], 0.0f), 1.0f);
+  w.t_start = start / big;
+  w.tau_end = s_out - start;
+  if (!from_inside && !skip) {
     // Paper §4.1: the entry point on the root's face indexes the cube map.
     const int b = in_axis == 2 ? 0 : in_axis + 1, c = b == 2 ? 0 : b + 1;
     const int face = 2 * in_axis + (w.high[in_axis] > 0.0f ? 0 : 1);
