@@ -10,12 +10,12 @@
 #include <cstdint>
 
 #include "config.h"
+#include "leaf_triangles.h"
 #include "octree_view.h"
 #include "query.h"
 #include "ray.h"
 #include "tables.h"
 #include "triangle.h"
-#include "leaf_triangles.h"
 
 // The host walk uses SSE for the per-leaf sign computations; device code stays portable.
 #if !defined(__CUDA_ARCH__) && !defined(__CUDACC__) && defined(__SSE2__)
@@ -189,7 +189,8 @@ OCTRACE_HD inline LeafExit leaf_exit_portable(const WalkRay& w, const LeafBox& b
 #if OCTRACE_WALK_SSE
 /// leaf_exit_portable in SSE: the same IEEE operations in the same order on four lanes (the
 /// fourth unused), so the answers are identical. Measured: the walk's instructions per leaf
-/// fell from about 155 to ... (docs/results.md).
+/// fell from about 155 to about 95 per leaf, the Bunny's single-thread rate rose 11%
+/// (docs/results.md).
 inline LeafExit leaf_exit_sse(const WalkRay& w, const LeafBox& box, float tau_stop) {
   const __m128 b = _mm_loadu_ps(box.lo);  // lo.x lo.y lo.z size
   const __m128 size = _mm_shuffle_ps(b, b, _MM_SHUFFLE(3, 3, 3, 3));
