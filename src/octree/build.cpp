@@ -164,7 +164,6 @@ OctreeView Octree::view() const {
   v.key_level = key_level;
   v.root_lo = root_lo;
   v.root_size = root_size;
-  v.inv_root_size = 1.0f / root_size;
   return v;
 }
 

@@ -3,10 +3,8 @@
 
 #if defined(__CUDACC__)
 #define OCTRACE_HD __host__ __device__
-#define OCTRACE_CONSTANT __constant__
 #else
 #define OCTRACE_HD
-#define OCTRACE_CONSTANT
 #endif
 
 // Internal invariant that is cheap enough to keep in device code only in debug builds.

@@ -58,10 +58,9 @@ struct OctreeView {
   uint32_t leaf_count = 0;
   uint32_t map_res = 0;    ///< cube map cells per side of a root face (2^map_level)
   uint32_t key_level = 0;  ///< the deepest leaf level: resolution of `leaf_keys`
-  // Local frame: p_local = (p_world - root_lo) * inv_root_size.
+  // Local frame: p_local = (p_world - root_lo) / root_size.
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
-  float inv_root_size = 1.0f;
 };
 
 /// Interleaves the low 21 bits of x, y and z (x in bit 0): the Morton order of the leaves.

@@ -17,8 +17,6 @@
 
 namespace octrace::tables {
 
-constexpr int kNoFace = 6;
-
 /// Exit face of a box, indexed [exit corner][Plücker sign bits].
 ///
 /// For the exit corner C and r = o - C, bit c of the index is set when (r x d)_c > 0: the

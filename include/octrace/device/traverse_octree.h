@@ -123,7 +123,7 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
     s_in = max_f(s_in, min_f(n, f));
     s_out = min_f(s_out, max_f(n, f));
   }
-  s_out = s_out * 1.0000004f + 1e-30f;
+  s_out += abs_f(s_out) * 4e-7f + 1e-30f;  // wider whatever its sign
   if (!(s_in <= s_out)) return w;
   // Where the scene's bounds begin after the root's face, the walk starts there: the empty
   // leaves before them hold nothing (their pad covers the rounding of s_in).
