@@ -1,5 +1,8 @@
 // octrace trace SCENE --rays R.npy --out H.npy (the interface of DEVELOPERS.md)
 #include <fmt/core.h>
+#include <unistd.h>
+
+#include <algorithm>
 
 #include "io/npy.h"
 #include "commands.h"
@@ -31,7 +34,15 @@ void add_trace_command(CLI::App& app) {
     const LoadedScene scene = load_scene(args->scene);
     std::vector<Hit> hits(rays.size());
     Stopwatch clock;
-    scene.accel->trace(rays.data(), hits.data(), rays.size(), {args->any ? Query::Any : Query::Closest, args->scene.build.threads});
+    // In slices of 2^20 rays, so that a long trace reports its progress (on a terminal).
+    const TraceOptions options{args->any ? Query::Any : Query::Closest, args->scene.build.threads};
+    const size_t slice = size_t(1) << 20;
+    for (size_t begin = 0; begin < rays.size(); begin += slice) {
+      scene.accel->trace(rays.data() + begin, hits.data() + begin, std::min(slice, rays.size() - begin), options);
+      if (isatty(2) && rays.size() > slice)
+        fmt::print(stderr, "\r  traced {} of {} rays ({:.0f} s)   ", std::min(rays.size(), begin + slice), rays.size(), clock.ms() / 1e3);
+    }
+    if (isatty(2) && rays.size() > slice) fmt::print(stderr, "\n");
     const double ms = clock.ms();
     io::write_hits_npy(args->out, hits);
     size_t hit = 0;
