@@ -64,8 +64,7 @@ uint64_t verify(const Mesh& mesh, const Workload& w, const std::vector<Hit>& oct
     if (!agree) differ.push_back(i);
   }
   if (differ.empty()) return 0;
-  std::vector<Triangle> tris(mesh.triangle_count());
-  for (uint32_t i = 0; i < tris.size(); ++i) tris[i] = mesh.triangle(i);
+  const std::vector<Triangle> tris = mesh.triangles();
   const size_t settle = std::min<size_t>(differ.size(), 256);
   for (size_t k = 0; k < settle; ++k) {
     const size_t i = differ[k];

@@ -22,9 +22,8 @@ void add_build_command(CLI::App& app) {
   cmd->callback([args] {
     if (is_octree_file(args->scene.input)) throw Error(args->scene.input + ": already an octree; build takes a mesh");
     if (args->no_balance) {
-      const Mesh mesh = load_mesh_or_scene(args->scene);
-      const uint64_t free_leaves = count_unbalanced_leaves(mesh, args->scene.build);
-      const Octree o = build_octree(mesh, args->scene.build);
+      const Octree o = build_octree(load_mesh_or_scene(args->scene), args->scene.build);  // counts both
+      const uint64_t free_leaves = o.stats.leaves_unbalanced;
       fmt::print("leaves without 2:1: {}\nleaves with 2:1:    {}\nratio:              {:.0f}%\n", free_leaves, o.leaf_count(),
                  100.0 * o.leaf_count() / static_cast<double>(free_leaves));
       return;

@@ -47,7 +47,14 @@ Mesh load_mesh_or_scene(const SceneArgs& args) {
   return mesh;
 }
 
-Octree build_octree_noted(const Mesh& mesh, OctreeOptions options);
+Octree build_octree_noted(const Mesh& mesh, OctreeOptions options) {
+  Stopwatch clock;
+  note("building the octree...");
+  options.progress = true;
+  Octree o = build_octree(mesh, options);
+  note(fmt::format("  {} leaves (depth {}, leaf size {}) in {:.0f} ms", o.leaf_count(), o.stats.max_depth, o.stats.leaf_size, clock.ms()));
+  return o;
+}
 
 Octree load_octree_scene(const SceneArgs& args) {
   if (is_octree_file(args.input)) {
@@ -58,15 +65,6 @@ Octree load_octree_scene(const SceneArgs& args) {
     return o;
   }
   return build_octree_noted(load_mesh_or_scene(args), args.build);
-}
-
-Octree build_octree_noted(const Mesh& mesh, OctreeOptions options) {
-  Stopwatch clock;
-  note("building the octree...");
-  options.progress = true;
-  Octree o = build_octree(mesh, options);
-  note(fmt::format("  {} leaves (depth {}, leaf size {}) in {:.0f} ms", o.leaf_count(), o.stats.max_depth, o.stats.leaf_size, clock.ms()));
-  return o;
 }
 
 LoadedScene load_scene(const SceneArgs& args) {

@@ -67,11 +67,7 @@ inline void add_degenerates(Mesh& m, uint32_t count, uint32_t seed) {
   }
 }
 
-inline std::vector<Triangle> triangles_of(const Mesh& m) {
-  std::vector<Triangle> t(m.triangle_count());
-  for (uint32_t i = 0; i < t.size(); ++i) t[i] = m.triangle(i);
-  return t;
-}
+inline std::vector<Triangle> triangles_of(const Mesh& m) { return m.triangles(); }
 
 inline void mesh_bounds(const Mesh& m, Vec3& lo, Vec3& hi) { m.bounds(lo, hi); }
 

@@ -25,6 +25,12 @@ struct Mesh {
   Triangle triangle(uint32_t i) const {
     return {vertex(indices[3 * i]), vertex(indices[3 * i + 1]), vertex(indices[3 * i + 2]), i};
   }
+  /// Every triangle as a traversal record, in order: what the brute force tests.
+  std::vector<Triangle> triangles() const {
+    std::vector<Triangle> t(triangle_count());
+    for (uint32_t i = 0; i < t.size(); ++i) t[i] = triangle(i);
+    return t;
+  }
 };
 
 /// Reads a PLY (ASCII, binary little or big endian, optionally gzip-compressed) or OBJ file.

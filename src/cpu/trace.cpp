@@ -32,8 +32,7 @@ void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const
 }
 
 void trace_brute_force(const Mesh& mesh, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options) {
-  std::vector<Triangle> tris(mesh.triangle_count());
-  for (uint32_t i = 0; i < tris.size(); ++i) tris[i] = mesh.triangle(i);
+  const std::vector<Triangle> tris = mesh.triangles();
   const auto n = static_cast<uint32_t>(tris.size());
   parallel_for(count, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i)

@@ -9,21 +9,17 @@ namespace {
 
 bool have(const std::string& file) { return std::filesystem::exists(mesh_path(file)); }
 
-TEST(PropertyRealMesh, BunnyAsciiAndBinaryAgree) {
-  if (!have("bun_zipper.ply") || !have("bun_zipper_le.ply")) GTEST_SKIP() << "Stanford bunny not in " << OCTRACE_MESH_DIR;
-  const Mesh ascii = load_mesh(mesh_path("bun_zipper.ply")), binary = load_mesh(mesh_path("bun_zipper_le.ply"));
-  EXPECT_EQ(ascii.triangle_count(), 69451u);
-  EXPECT_EQ(ascii.positions, binary.positions);
-  EXPECT_EQ(ascii.indices, binary.indices);
+/// Two encodings of one scan must read to the same mesh.
+void expect_same_mesh(const std::string& a, const std::string& b, size_t triangles) {
+  if (!have(a) || !have(b)) GTEST_SKIP() << a << " or " << b << " not in " << OCTRACE_MESH_DIR;
+  const Mesh first = load_mesh(mesh_path(a)), second = load_mesh(mesh_path(b));
+  EXPECT_EQ(first.triangle_count(), triangles);
+  EXPECT_EQ(first.positions, second.positions);
+  EXPECT_EQ(first.indices, second.indices);
 }
 
-TEST(PropertyRealMesh, DragonGzipAndBinaryAgree) {
-  if (!have("dragon_vrip.ply.gz") || !have("dragon_vrip_le.ply")) GTEST_SKIP() << "Stanford dragon not in " << OCTRACE_MESH_DIR;
-  const Mesh gz = load_mesh(mesh_path("dragon_vrip.ply.gz")), binary = load_mesh(mesh_path("dragon_vrip_le.ply"));
-  EXPECT_EQ(gz.triangle_count(), 871414u);
-  EXPECT_EQ(gz.positions, binary.positions);
-  EXPECT_EQ(gz.indices, binary.indices);
-}
+TEST(PropertyRealMesh, BunnyAsciiAndBinaryAgree) { expect_same_mesh("bun_zipper.ply", "bun_zipper_le.ply", 69451); }
+TEST(PropertyRealMesh, DragonGzipAndBinaryAgree) { expect_same_mesh("dragon_vrip.ply.gz", "dragon_vrip_le.ply", 871414); }
 
 void check_mesh(const std::string& file, size_t rays_per_kind) {
   if (!have(file)) GTEST_SKIP() << file << " not in " << OCTRACE_MESH_DIR;

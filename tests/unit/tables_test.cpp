@@ -10,6 +10,18 @@
 namespace octrace {
 namespace {
 
+/// Where a ray from o (inside the unit box) along d leaves it, in double: returns the exit
+/// axis and sets t to the exit distance.
+int slab_exit(const double o[3], const double d[3], double& t) {
+  t = 1e300;
+  int axis = -1;
+  for (int a = 0; a < 3; ++a) {
+    const double ta = ((d[a] > 0 ? 1.0 : 0.0) - o[a]) / d[a];
+    if (ta < t) { t = ta; axis = a; }
+  }
+  return axis;
+}
+
 TEST(Tables, ExitFaceMatchesSlabExitForEveryEntry) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -22,13 +34,8 @@ TEST(Tables, ExitFaceMatchesSlabExitForEveryEntry) {
       d[a] = unit(rng) - 0.5;
       corner |= (d[a] > 0) << a;
     }
-    // Slab exit of the unit box, in double.
-    double best = 1e300;
-    int exit_axis = -1;
-    for (int a = 0; a < 3; ++a) {
-      const double t = ((d[a] > 0 ? 1.0 : 0.0) - o[a]) / d[a];
-      if (t < best) { best = t; exit_axis = a; }
-    }
+    double best;
+    const int exit_axis = slab_exit(o, d, best);
     // The signs as the walk computes them: r = o - C, bits of r x d.
     double r[3];
     for (int a = 0; a < 3; ++a) r[a] = o[a] - ((corner >> a) & 1);
@@ -59,12 +66,8 @@ TEST(Tables, QuadrantMatchesCrossingPointForEveryEntry) {
   for (int iter = 0; iter < 100000; ++iter) {
     double o[3], d[3];
     for (int a = 0; a < 3; ++a) { o[a] = unit(rng); d[a] = unit(rng) - 0.5; }
-    double best = 1e300;
-    int a = -1;
-    for (int k = 0; k < 3; ++k) {
-      const double t = ((d[k] > 0 ? 1.0 : 0.0) - o[k]) / d[k];
-      if (t < best) { best = t; a = k; }
-    }
+    double best;
+    const int a = slab_exit(o, d, best);
     const int face = 2 * a + (d[a] > 0), b = (a + 1) % 3, c = (a + 2) % 3;
     const double hit_b = o[b] + best * d[b], hit_c = o[c] + best * d[c];
     const int expected = (hit_b > 0.5) + 2 * (hit_c > 0.5);

@@ -24,8 +24,7 @@ TEST(WalkStep, SseAndPortableAgreeBitForBit) {
     float big = 0;
     for (int a = 0; a < 3; ++a) big = std::max(big, std::fabs(ray.dir[a]));
     for (int a = 0; a < 3; ++a) {
-      float d = ray.dir[a] / big;
-      if (std::fabs(d) < detail::kTilt) d = d < 0 ? -detail::kTilt : detail::kTilt;
+      const float d = tilted(ray.dir[a] / big);
       w.org[a] = ray.org[a];
       w.dir[a] = d;
       w.high[a] = d > 0 ? 1.0f : 0.0f;

@@ -85,20 +85,15 @@ __constant__ ExitTable kExitDevice = make_exit_table();
 __constant__ QuadrantTable kQuadrantDevice = make_quadrant_table();
 #endif
 
-OCTRACE_HD inline int exit_face(int corner, int bits) {
+// Device code reads the constant-memory copy, host code the constexpr one.
 #if defined(__CUDA_ARCH__)
-  return kExitDevice.face[corner][bits];
+#define OCTRACE_TABLE(name) name##Device
 #else
-  return kExit.face[corner][bits];
+#define OCTRACE_TABLE(name) name
 #endif
-}
-OCTRACE_HD inline int exit_quadrant(int face, int bits) {
-#if defined(__CUDA_ARCH__)
-  return kQuadrantDevice.quadrant[face][bits];
-#else
-  return kQuadrant.quadrant[face][bits];
-#endif
-}
+
+OCTRACE_HD inline int exit_face(int corner, int bits) { return OCTRACE_TABLE(kExit).face[corner][bits]; }
+OCTRACE_HD inline int exit_quadrant(int face, int bits) { return OCTRACE_TABLE(kQuadrant).quadrant[face][bits]; }
 
 // Every exit face lies on the side of the direction's sign: the walk only moves forward.
 static_assert([] {

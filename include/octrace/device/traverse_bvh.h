@@ -19,7 +19,6 @@ constexpr int kBvhStack = 64;  // SAH trees from binning stay far below 64 level
 // Ize 2013, "Robust BVH Ray Traversal": scaling the far distance by 1 + 2 gamma(3) makes the
 // float slab test conservative, so no box that the ray touches is culled by rounding.
 constexpr float kFarScale = 1.0f + 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f);
-constexpr float kBoxTilt = 8.6736174e-19f;  // 2^-60: zero direction components, as in the walk
 
 /// The ray for box tests: the direction scaled so its largest component is 1 (distances along
 /// it are t * scale), then zero components tilted by 2^-60, as in the octree walk. Scaling first
@@ -51,10 +50,8 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
   detail::BoxRay br;
   br.scale = max_f(abs_f(ray.dir.x), max_f(abs_f(ray.dir.y), abs_f(ray.dir.z)));
   for (int a = 0; a < 3; ++a) {
-    float d = ray.dir[a] / br.scale;
-    if (abs_f(d) < detail::kBoxTilt) d = d < 0.0f ? -detail::kBoxTilt : detail::kBoxTilt;
     br.org[a] = ray.org[a];
-    br.inv[a] = 1.0f / d;
+    br.inv[a] = 1.0f / tilted(ray.dir[a] / br.scale);
   }
   const float near = ray.tmin * br.scale;
   uint32_t stack_ref[detail::kBvhStack], stack_count[detail::kBvhStack];

@@ -45,12 +45,6 @@ struct WalkRay {
 
 namespace detail {
 
-// A zero (or vanishing) direction component is replaced by +-2^-60: an infinitesimal tilt that
-// keeps every Plücker product meaningful and every sign decision consistent, which makes rays
-// along an axis or inside a cell face ordinary. The tilt moves the walk ray by 2^-60 per unit
-// of travel, far below float resolution of any hit.
-constexpr float kTilt = 8.6736174e-19f;  // 2^-60
-
 OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
   const float res = static_cast<float>(1u << v.key_level);
   const uint32_t last = (1u << v.key_level) - 1u;
@@ -97,8 +91,7 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   float t_in = -kInf, t_out = kInf;
   int in_axis = 0;
   for (int a = 0; a < 3; ++a) {
-    float da = d[a] * inv_big;
-    if (abs_f(da) < detail::kTilt) da = da < 0.0f ? -detail::kTilt : detail::kTilt;
+    const float da = tilted(d[a] * inv_big);  // vec.h: zero components tilted by 2^-60
     w.dir[a] = da;
     const bool up = da > 0.0f;
     w.high[a] = up ? 1.0f : 0.0f;

@@ -24,4 +24,13 @@ OCTRACE_HD inline float max_f(float a, float b) { return a > b ? a : b; }
 OCTRACE_HD inline bool is_finite_f(float a) { return a - a == 0.0f; }
 OCTRACE_HD inline bool is_finite(Vec3 a) { return is_finite_f(a.x) && is_finite_f(a.y) && is_finite_f(a.z); }
 
+/// A direction component of a direction scaled so its largest component is 1, with a zero (or
+/// vanishing) value replaced by +-2^-60: an infinitesimal tilt that keeps every Plücker product
+/// and slab distance meaningful, so rays along an axis or inside a cell face are ordinary. The
+/// tilt moves the ray by 2^-60 per unit of travel, far below float resolution of any hit.
+constexpr float kDirectionTilt = 8.6736174e-19f;  // 2^-60
+OCTRACE_HD inline float tilted(float d) {
+  return abs_f(d) < kDirectionTilt ? (d < 0.0f ? -kDirectionTilt : kDirectionTilt) : d;
+}
+
 }  // namespace octrace
