@@ -4,6 +4,7 @@
 #include "octrace/device/brute_force.h"
 #include "octrace/device/traverse_octree.h"
 #include "parallel.h"
+#include "walk8.h"
 
 namespace octrace {
 
@@ -11,7 +12,11 @@ namespace {
 constexpr size_t kGrain = 1024;  // rays per chunk: small enough to balance, large enough to amortize
 
 template <Query Q>
-void trace_chunk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+#if OCTRACE_WALK8
+  if (lanes) return trace_octree_walk8<Q>(v, rays, hits, stats, begin, end);
+#endif
+  (void)lanes;
   if (stats) {
     for (size_t i = begin; i < end; ++i) {
       stats[i] = RayStats{};
@@ -25,9 +30,14 @@ void trace_chunk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stat
 
 void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
   const OctreeView v = octree.view();
+#if OCTRACE_WALK8
+  const bool lanes = walk8_supports(octree.cells.size());
+#else
+  const bool lanes = false;
+#endif
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
-    if (options.query == Query::Any) trace_chunk<Query::Any>(v, rays, hits, stats, begin, end);
-    else trace_chunk<Query::Closest>(v, rays, hits, stats, begin, end);
+    if (options.query == Query::Any) trace_chunk<Query::Any>(v, lanes, rays, hits, stats, begin, end);
+    else trace_chunk<Query::Closest>(v, lanes, rays, hits, stats, begin, end);
   }, options.threads);
 }
 
