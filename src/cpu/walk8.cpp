@@ -4,6 +4,8 @@
 #if OCTRACE_WALK8
 #include <immintrin.h>
 
+#include "start8.h"
+
 namespace octrace {
 
 namespace {
@@ -161,13 +163,24 @@ inline __m256i lane_mask(int bits) {
 template <Query Q>
 void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
   Lanes s;
-  size_t next = begin;
   int active = 0;
-  // Gives lane l the next ray that enters the octree; rays that miss its root are answered here.
+  // Rays are set up eight at a time (start8.h) and handed to lanes as lanes free up; rays that
+  // miss the root are answered at once.
+  WalkRay ready[kLanes];
+  size_t next = begin, ready_from = begin;
+  uint32_t ready_count = 0, taken = 0;
   auto fill = [&](int l) {
-    while (next < end) {
-      const size_t i = next++;
-      const WalkRay w = start_walk(v, rays[i]);
+    for (;;) {
+      if (taken == ready_count) {
+        if (next == end) return;
+        ready_count = static_cast<uint32_t>(end - next < kLanes ? end - next : kLanes);
+        start_walk8(v, rays + next, ready_count, ready);
+        ready_from = next;
+        next += ready_count;
+        taken = 0;
+      }
+      const size_t i = ready_from + taken;
+      const WalkRay& w = ready[taken++];
       if (w.cell != kNoCell) {
         s.load(l, w, rays[i], i, v.leaf_count);
         active |= 1 << l;

@@ -5,6 +5,7 @@
 // AVX2; the brute-force property tests check them as well.)
 #include <filesystem>
 
+#include "cpu/start8.h"
 #include "cpu/walk8.h"
 #include "helpers.h"
 #include "octrace/device/traverse_octree.h"
@@ -57,11 +58,52 @@ std::vector<Ray> with_misses(std::vector<Ray> rays) {
   return rays;
 }
 
+/// Rays along axes and planes (tilted directions), from inside, with tmin past the scene.
+std::vector<Ray> awkward_rays(const Mesh& mesh, size_t count, uint32_t seed) {
+  std::vector<Ray> rays = with_misses(random_rays(mesh, count, seed));
+  for (size_t i = 1; i < rays.size(); i += 3) {
+    rays[i].dir[static_cast<int>(i % 3)] = 0.0f;
+    if (i % 2) rays[i].dir[static_cast<int>((i + 1) % 3)] = -0.0f;
+  }
+  for (size_t i = 2; i < rays.size(); i += 11) rays[i].tmin = 1e6f;
+  return rays;
+}
+
+TEST(PropertyWalk8, StartOfEightRaysIsTheStartOfEach) {
+#if !OCTRACE_WALK8
+  GTEST_SKIP() << "this build has no AVX2";
+#else
+  Mesh mesh = random_soup(2000, 47);
+  const Octree octree = build_octree(mesh);
+  const OctreeView v = octree.view();
+  const auto rays = awkward_rays(mesh, 20000, 48);
+  size_t entered = 0;
+  for (size_t i = 0; i < rays.size(); i += 8) {
+    const auto n = static_cast<uint32_t>(std::min<size_t>(8, rays.size() - i) - (i / 8 % 5 == 0));  // some short groups
+    WalkRay lanes[8];
+    start_walk8(v, rays.data() + i, n, lanes);
+    for (uint32_t l = 0; l < n; ++l) {
+      const WalkRay one = start_walk(v, rays[i + l]);
+      ASSERT_EQ(one.cell, lanes[l].cell) << "ray " << i + l;
+      if (one.cell == kNoCell) continue;
+      ++entered;
+      const WalkRay& w = lanes[l];
+      const bool same = std::memcmp(one.org, w.org, sizeof one.org) == 0 && std::memcmp(one.dir, w.dir, sizeof one.dir) == 0 &&
+                        std::memcmp(one.high, w.high, sizeof one.high) == 0 && std::memcmp(one.sign, w.sign, sizeof one.sign) == 0 &&
+                        one.corner == w.corner && std::memcmp(&one.t_start, &w.t_start, sizeof(float)) == 0 &&
+                        std::memcmp(&one.scale, &w.scale, sizeof(float)) == 0 && std::memcmp(&one.tau_end, &w.tau_end, sizeof(float)) == 0;
+      ASSERT_TRUE(same) << "ray " << i + l;
+    }
+  }
+  EXPECT_GT(entered, rays.size() / 2);
+#endif
+}
+
 TEST(PropertyWalk8, RandomSoupWithDegenerates) {
   Mesh mesh = random_soup(3000, 41);
   add_degenerates(mesh, 300, 42);
   const Octree octree = build_octree(mesh);
-  expect_lanes_match_one_ray_walk(octree, with_misses(random_rays(mesh, 40000, 43)), "soup");
+  expect_lanes_match_one_ray_walk(octree, awkward_rays(mesh, 40000, 43), "soup");
 }
 
 TEST(PropertyWalk8, BuiltInSceneFromTheCameraAndFromInside) {

@@ -1,0 +1,22 @@
+// start_walk() for eight rays at once in AVX2 lanes (host only).
+//
+// Setting a ray up for the walk (clip to the root and to the scene's bounds, the cube-map
+// entry, §4.1) costs ten divisions and several unpredictable branches per ray: measured, a
+// quarter of the lane walk's time when it ran ray by ray (docs/results.md). In lanes the
+// divisions are shared and the branches become selects. Every lane performs start_walk's IEEE
+// operations in its order, so each WalkRay is bit-identical to start_walk's (tested).
+#pragma once
+
+#if !defined(__CUDACC__) && defined(__AVX2__)
+#include <cstdint>
+
+#include "octrace/device/traverse_octree.h"
+
+namespace octrace {
+
+/// out[l] = start_walk(v, rays[l]) for l < n (n <= 8).
+void start_walk8(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out);
+
+}  // namespace octrace
+
+#endif
