@@ -1,5 +1,6 @@
-// The triangles of one leaf (octree leaf or BVH leaf) against one ray: four at a time on
-// hosts with AVX2 (triangle_simd.h, bit-identical to the scalar test), one at a time elsewhere.
+// The triangles of one leaf (octree leaf or BVH leaf) against one ray: eight at a time with
+// AVX-512, four with AVX2 (triangle_simd.h, bit-identical to the scalar test), one at a time
+// elsewhere.
 #pragma once
 #include <cstdint>
 
@@ -15,10 +16,11 @@ template <Query Q, class Stats>
 OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const Triangle* tri, uint32_t n, const Ray& ray, Hit& best, Stats& stats) {
   bool found = false;
 #if OCTRACE_TRIANGLE_SIMD
-  for (uint32_t i = 0; i < n; i += 4) {
-    const uint32_t k = n - i < 4 ? n - i : 4;
+  constexpr uint32_t width = simd::TriangleLanes::kWidth;
+  for (uint32_t i = 0; i < n; i += width) {
+    const uint32_t k = n - i < width ? n - i : width;
     for (uint32_t j = 0; j < k; ++j) stats.tri();
-    found |= intersect4(shear, tri + i, k, ray.tmin, ray.tmax, best);
+    found |= intersect_lanes(shear, tri + i, k, ray.tmin, ray.tmax, best);
     if (Q == Query::Any && found) return true;
   }
 #else

@@ -1,6 +1,8 @@
-// Four watertight triangle tests at once in AVX2 double (host only): the operations of
-// intersect() in triangle.h, lane by lane and in the same order, so every lane's t, u and v are
-// bit-identical to the scalar test's, and the lanes are merged under the same tie rule.
+// Several watertight triangle tests at once in double lanes (host only): eight with AVX-512,
+// four with AVX2. Each lane performs the operations of intersect() in triangle.h in the same
+// order, so its t, u and v are bit-identical to the scalar test's, and the lanes are merged
+// under the same tie rule. One test body serves both widths through the small lane types
+// below.
 #pragma once
 
 #if !defined(__CUDACC__) && defined(__AVX2__)
@@ -14,53 +16,113 @@
 
 namespace octrace {
 
-/// Tests tris[0..n) (n <= 4) as intersect() would, one after the other; returns true when
-/// `best` was replaced.
-inline bool intersect4(const RayShear& s, const Triangle* tris, uint32_t n, float tmin, float tmax, Hit& best) {
-  static_assert(sizeof(Triangle) == 10 * sizeof(float), "gather stride below");
-  // One gather per (vertex, axis): lane l reads the float at word 10 l + 3 k + axis, and
-  // lanes past n read triangle 0 (their answers are masked out).
-  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
-  const __m128i stride = _mm_and_si128(_mm_setr_epi32(0, 10, 20, 30), _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(n)), lane));
+namespace simd {
+
+static_assert(sizeof(Triangle) == 10 * sizeof(float), "gather stride below");
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+/// Eight lanes: AVX-512 doubles, masks in k registers.
+struct TriangleLanes {
+  static constexpr uint32_t kWidth = 8;
+  using D = __m512d;
+  using M = __mmask8;
+  using F = __m256;
+  static D set(double x) { return _mm512_set1_pd(x); }
+  static D add(D a, D b) { return _mm512_add_pd(a, b); }
+  static D sub(D a, D b) { return _mm512_sub_pd(a, b); }
+  static D mul(D a, D b) { return _mm512_mul_pd(a, b); }
+  static D div(D a, D b) { return _mm512_div_pd(a, b); }
+  static M compare_gt(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
+  static M compare_ge(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ); }
+  static M compare_ne(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_NEQ_OQ); }
+  static M both(M a, M b) { return a & b; }
+  static D select(M m, D if_false, D if_true) { return _mm512_mask_blend_pd(m, if_false, if_true); }
+  static int bits(M m) { return m; }
+  /// Word `offset` of triangles 0..n-1 (lanes past n read triangle 0), as doubles.
+  static D load(const float* tris, uint32_t n, int offset) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256i at = _mm256_mullo_epi32(lane, _mm256_set1_epi32(10));
+    const __m256i used = _mm256_and_si256(at, _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n)), lane));
+    return _mm512_maskz_cvtps_pd(0xFF, _mm256_i32gather_ps(tris + offset, used, 4));  // maskz: GCC 12 warns on the plain form
+  }
+  static F to_float(D x) { return _mm512_maskz_cvtpd_ps(0xFF, x); }
+  static int in_range(F t, float lo, float hi) {
+    return _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(t, _mm256_set1_ps(lo), _CMP_GE_OQ), _mm256_cmp_ps(t, _mm256_set1_ps(hi), _CMP_LE_OQ)));
+  }
+  static void store(float* out, F x) { _mm256_storeu_ps(out, x); }
+};
+#else
+/// Four lanes: AVX2 doubles, masks as all-ones lanes.
+struct TriangleLanes {
+  static constexpr uint32_t kWidth = 4;
+  using D = __m256d;
+  using M = __m256d;
+  using F = __m128;
+  static D set(double x) { return _mm256_set1_pd(x); }
+  static D add(D a, D b) { return _mm256_add_pd(a, b); }
+  static D sub(D a, D b) { return _mm256_sub_pd(a, b); }
+  static D mul(D a, D b) { return _mm256_mul_pd(a, b); }
+  static D div(D a, D b) { return _mm256_div_pd(a, b); }
+  static M compare_gt(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
+  static M compare_ge(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
+  static M compare_ne(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NEQ_OQ); }
+  static M both(M a, M b) { return _mm256_and_pd(a, b); }
+  static D select(M m, D if_false, D if_true) { return _mm256_blendv_pd(if_false, if_true, m); }
+  static int bits(M m) { return _mm256_movemask_pd(m); }
+  static D load(const float* tris, uint32_t n, int offset) {
+    const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+    const __m128i used = _mm_and_si128(_mm_setr_epi32(0, 10, 20, 30), _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(n)), lane));
+    return _mm256_cvtps_pd(_mm_i32gather_ps(tris + offset, used, 4));
+  }
+  static F to_float(D x) { return _mm256_cvtpd_ps(x); }
+  static int in_range(F t, float lo, float hi) {
+    return _mm_movemask_ps(_mm_and_ps(_mm_cmp_ps(t, _mm_set1_ps(lo), _CMP_GE_OQ), _mm_cmp_ps(t, _mm_set1_ps(hi), _CMP_LE_OQ)));
+  }
+  static void store(float* out, F x) { _mm_storeu_ps(out, x); }
+};
+#endif
+
+}  // namespace simd
+
+/// Tests tris[0..n) (n <= TriangleLanes::kWidth) as intersect() would, one after the other;
+/// returns true when `best` was replaced.
+inline bool intersect_lanes(const RayShear& s, const Triangle* tris, uint32_t n, float tmin, float tmax, Hit& best) {
+  using L = simd::TriangleLanes;
+  using D = L::D;
   const float* base = &tris[0].v0.x;
-  auto coordinate = [&](int k, int axis) {
-    const __m128 f = _mm_i32gather_ps(base + 3 * k + axis, stride, 4);
-    return _mm256_sub_pd(_mm256_cvtps_pd(f), _mm256_set1_pd(s.org[axis]));
-  };
-  const __m256d sx = _mm256_set1_pd(s.sx), sy = _mm256_set1_pd(s.sy);
-  __m256d px[3], py[3], pz[3];
+  // Vertex k's coordinate on `axis`, relative to the ray origin (word 3 k + axis of a record).
+  auto coordinate = [&](int k, int axis) { return L::sub(L::load(base, n, 3 * k + axis), L::set(s.org[axis])); };
+  const D sx = L::set(s.sx), sy = L::set(s.sy);
+  D px[3], py[3], pz[3];  // k = 0, 1, 2 are a, b, c of the scalar test
   for (int k = 0; k < 3; ++k) {
     pz[k] = coordinate(k, s.kz);
-    px[k] = _mm256_sub_pd(coordinate(k, s.kx), _mm256_mul_pd(sx, pz[k]));
-    py[k] = _mm256_sub_pd(coordinate(k, s.ky), _mm256_mul_pd(sy, pz[k]));
+    px[k] = L::sub(coordinate(k, s.kx), L::mul(sx, pz[k]));
+    py[k] = L::sub(coordinate(k, s.ky), L::mul(sy, pz[k]));
   }
-  // k = 0, 1, 2 are a, b, c of the scalar test.
-  const __m256d u = _mm256_sub_pd(_mm256_mul_pd(px[2], py[1]), _mm256_mul_pd(py[2], px[1]));
-  const __m256d w1 = _mm256_sub_pd(_mm256_mul_pd(px[0], py[2]), _mm256_mul_pd(py[0], px[2]));
-  const __m256d w2 = _mm256_sub_pd(_mm256_mul_pd(px[1], py[0]), _mm256_mul_pd(py[1], px[0]));
-  const __m256d det = _mm256_add_pd(_mm256_add_pd(u, w1), w2);
-  const __m256d zero = _mm256_setzero_pd();
-  const __m256d positive = _mm256_cmp_pd(det, zero, _CMP_GT_OQ);
-  const __m256d abs_det = _mm256_blendv_pd(_mm256_sub_pd(zero, det), det, positive);
-  const __m256d slack = _mm256_mul_pd(_mm256_set1_pd(-kEdgeTolerance), abs_det);
-  auto oriented = [&](__m256d x) { return _mm256_blendv_pd(_mm256_sub_pd(zero, x), x, positive); };
-  __m256d ok = _mm256_cmp_pd(det, zero, _CMP_NEQ_OQ);
-  ok = _mm256_and_pd(ok, _mm256_cmp_pd(oriented(u), slack, _CMP_GE_OQ));
-  ok = _mm256_and_pd(ok, _mm256_cmp_pd(oriented(w1), slack, _CMP_GE_OQ));
-  ok = _mm256_and_pd(ok, _mm256_cmp_pd(oriented(w2), slack, _CMP_GE_OQ));
-  int mask = _mm256_movemask_pd(ok) & ((1 << n) - 1);
+  const D u = L::sub(L::mul(px[2], py[1]), L::mul(py[2], px[1]));
+  const D v = L::sub(L::mul(px[0], py[2]), L::mul(py[0], px[2]));
+  const D w = L::sub(L::mul(px[1], py[0]), L::mul(py[1], px[0]));
+  const D det = L::add(L::add(u, v), w);
+  const D zero = L::set(0.0);
+  const L::M positive = L::compare_gt(det, zero);
+  auto oriented = [&](D x) { return L::select(positive, L::sub(zero, x), x); };
+  const D slack = L::mul(L::set(-kEdgeTolerance), oriented(det));
+  L::M ok = L::compare_ne(det, zero);
+  ok = L::both(ok, L::compare_ge(oriented(u), slack));
+  ok = L::both(ok, L::compare_ge(oriented(v), slack));
+  ok = L::both(ok, L::compare_ge(oriented(w), slack));
+  int mask = L::bits(ok) & ((1 << n) - 1);
   if (!mask) return false;
-  const __m256d inv_det = _mm256_div_pd(_mm256_set1_pd(1.0), det);
-  const __m256d num = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(u, pz[0]), _mm256_mul_pd(w1, pz[1])), _mm256_mul_pd(w2, pz[2]));
-  // static_cast<float> and cvtpd_ps both round to nearest: the scalar test's float t.
-  const __m128 t = _mm256_cvtpd_ps(_mm256_mul_pd(_mm256_mul_pd(num, _mm256_set1_pd(s.sz)), inv_det));
-  const __m128 in_range = _mm_and_ps(_mm_cmp_ps(t, _mm_set1_ps(tmin), _CMP_GE_OQ), _mm_cmp_ps(t, _mm_set1_ps(tmax), _CMP_LE_OQ));
-  mask &= _mm_movemask_ps(in_range);
+  const D inv_det = L::div(L::set(1.0), det);
+  const D num = L::add(L::add(L::mul(u, pz[0]), L::mul(v, pz[1])), L::mul(w, pz[2]));
+  // static_cast<float> and the packed conversion both round to nearest: the scalar test's t.
+  const L::F t = L::to_float(L::mul(L::mul(num, L::set(s.sz)), inv_det));
+  mask &= L::in_range(t, tmin, tmax);
   if (!mask) return false;
-  alignas(16) float tl[4], bu[4], bv[4];
-  _mm_store_ps(tl, t);
-  _mm_store_ps(bu, _mm256_cvtpd_ps(_mm256_mul_pd(w1, inv_det)));
-  _mm_store_ps(bv, _mm256_cvtpd_ps(_mm256_mul_pd(w2, inv_det)));
+  float tl[L::kWidth], bu[L::kWidth], bv[L::kWidth];
+  L::store(tl, t);
+  L::store(bu, L::to_float(L::mul(v, inv_det)));
+  L::store(bv, L::to_float(L::mul(w, inv_det)));
   bool replaced = false;
   for (; mask; mask &= mask - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(mask));
