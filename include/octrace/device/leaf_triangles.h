@@ -16,11 +16,20 @@ template <Query Q, class Stats>
 OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const Triangle* tri, uint32_t n, const Ray& ray, Hit& best, Stats& stats) {
   bool found = false;
 #if OCTRACE_TRIANGLE_SIMD
-  constexpr uint32_t width = simd::TriangleLanes::kWidth;
-  for (uint32_t i = 0; i < n; i += width) {
-    const uint32_t k = n - i < width ? n - i : width;
+  // Eight lanes while more than four are left (where the host has AVX-512), then four: a
+  // gather costs a load per lane, used or not.
+  for (uint32_t i = 0; i < n;) {
+    const uint32_t left = n - i;
+#if OCTRACE_TRIANGLE_LANES8
+    const uint32_t k = left > 4 ? (left < 8 ? left : 8) : left;
+    found |= k > 4 ? intersect_lanes<simd::TriangleLanes8>(shear, tri + i, k, ray.tmin, ray.tmax, best)
+                   : intersect_lanes<simd::TriangleLanes4>(shear, tri + i, k, ray.tmin, ray.tmax, best);
+#else
+    const uint32_t k = left < 4 ? left : 4;
+    found |= intersect_lanes<simd::TriangleLanes4>(shear, tri + i, k, ray.tmin, ray.tmax, best);
+#endif
     for (uint32_t j = 0; j < k; ++j) stats.tri();
-    found |= intersect_lanes(shear, tri + i, k, ray.tmin, ray.tmax, best);
+    i += k;
     if (Q == Query::Any && found) return true;
   }
 #else

@@ -21,8 +21,9 @@ namespace simd {
 static_assert(sizeof(Triangle) == 10 * sizeof(float), "gather stride below");
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
+#define OCTRACE_TRIANGLE_LANES8 1
 /// Eight lanes: AVX-512 doubles, masks in k registers.
-struct TriangleLanes {
+struct TriangleLanes8 {
   static constexpr uint32_t kWidth = 8;
   using D = __m512d;
   using M = __mmask8;
@@ -52,8 +53,11 @@ struct TriangleLanes {
   static void store(float* out, F x) { _mm256_storeu_ps(out, x); }
 };
 #else
+#define OCTRACE_TRIANGLE_LANES8 0
+#endif
+
 /// Four lanes: AVX2 doubles, masks as all-ones lanes.
-struct TriangleLanes {
+struct TriangleLanes4 {
   static constexpr uint32_t kWidth = 4;
   using D = __m256d;
   using M = __m256d;
@@ -80,15 +84,14 @@ struct TriangleLanes {
   }
   static void store(float* out, F x) { _mm_storeu_ps(out, x); }
 };
-#endif
 
 }  // namespace simd
 
-/// Tests tris[0..n) (n <= TriangleLanes::kWidth) as intersect() would, one after the other;
-/// returns true when `best` was replaced.
+/// Tests tris[0..n) (n <= L::kWidth) as intersect() would, one after the other; returns true
+/// when `best` was replaced.
+template <class L>
 inline bool intersect_lanes(const RayShear& s, const Triangle* tris, uint32_t n, float tmin, float tmax, Hit& best) {
-  using L = simd::TriangleLanes;
-  using D = L::D;
+  using D = typename L::D;
   const float* base = &tris[0].v0.x;
   // Vertex k's coordinate on `axis`, relative to the ray origin (word 3 k + axis of a record).
   auto coordinate = [&](int k, int axis) { return L::sub(L::load(base, n, 3 * k + axis), L::set(s.org[axis])); };
@@ -104,10 +107,10 @@ inline bool intersect_lanes(const RayShear& s, const Triangle* tris, uint32_t n,
   const D w = L::sub(L::mul(px[1], py[0]), L::mul(py[1], px[0]));
   const D det = L::add(L::add(u, v), w);
   const D zero = L::set(0.0);
-  const L::M positive = L::compare_gt(det, zero);
+  const typename L::M positive = L::compare_gt(det, zero);
   auto oriented = [&](D x) { return L::select(positive, L::sub(zero, x), x); };
   const D slack = L::mul(L::set(-kEdgeTolerance), oriented(det));
-  L::M ok = L::compare_ne(det, zero);
+  typename L::M ok = L::compare_ne(det, zero);
   ok = L::both(ok, L::compare_ge(oriented(u), slack));
   ok = L::both(ok, L::compare_ge(oriented(v), slack));
   ok = L::both(ok, L::compare_ge(oriented(w), slack));
@@ -116,7 +119,7 @@ inline bool intersect_lanes(const RayShear& s, const Triangle* tris, uint32_t n,
   const D inv_det = L::div(L::set(1.0), det);
   const D num = L::add(L::add(L::mul(u, pz[0]), L::mul(v, pz[1])), L::mul(w, pz[2]));
   // static_cast<float> and the packed conversion both round to nearest: the scalar test's t.
-  const L::F t = L::to_float(L::mul(L::mul(num, L::set(s.sz)), inv_det));
+  const typename L::F t = L::to_float(L::mul(L::mul(num, L::set(s.sz)), inv_det));
   mask &= L::in_range(t, tmin, tmax);
   if (!mask) return false;
   float tl[L::kWidth], bu[L::kWidth], bv[L::kWidth];
