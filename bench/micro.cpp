@@ -1,12 +1,15 @@
 // Google Benchmark micro cases of the walk's pieces (they report; they assert nothing): the
-// triangle test, the exit-face step, the neighbor step, one leaf visit, a full walk, and the
-// BVH's full traversal beside it. Scene: the Stanford bunny when ../shared/meshes has it,
+// triangle test, the exit-face step, the neighbor step, one leaf visit, one leaf's triangles in
+// lanes, eight rays set up at once, a full walk (one ray, and eight lanes as trace() runs it),
+// and the BVH's full traversal beside it. Scene: the Stanford bunny when ../shared/meshes has it,
 // the built-in scene (100k triangles) otherwise.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 #include <random>
 
+#include "cpu/start8.h"
+#include "cpu/walk8.h"
 #include "octrace/bvh.h"
 #include "octrace/device/traverse_bvh.h"
 #include "octrace/device/traverse_octree.h"
@@ -113,6 +116,61 @@ void BM_LeafVisit(benchmark::State& state) {
   state.counters["tris_per_leaf"] = benchmark::Counter(static_cast<double>(tris) / state.iterations());
 }
 
+/// The triangles of one non-empty leaf at a time, in triangle lanes (triangle_simd.h).
+void BM_LeafTriangles(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const OctreeView v = f.octree.view();
+  std::vector<uint32_t> leaves;
+  for (uint32_t address : f.octree.leaf_cells)
+    if (v.cells[address + cell::kTriCount] > 0) leaves.push_back(address);
+  const RayShear shear = make_shear(f.rays[f.rays.size() / 2]);
+  size_t i = 0, tris = 0;
+  NoStats none;
+  for (auto _ : state) {
+    const uint32_t* rec = v.cells + leaves[i];
+    Hit best;
+    benchmark::DoNotOptimize(intersect_leaf<Query::Closest>(shear, v.tris + rec[cell::kTriOffset], rec[cell::kTriCount], f.rays[0], best, none));
+    tris += rec[cell::kTriCount];
+    i = i + 1 == leaves.size() ? 0 : i + 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["tris_per_leaf"] = benchmark::Counter(static_cast<double>(tris) / state.iterations());
+}
+
+#if OCTRACE_WALK8
+/// Eight rays set up for the walk at once (start8.h).
+void BM_StartEightRays(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const OctreeView v = f.octree.view();
+  size_t i = 0;
+  for (auto _ : state) {
+    WalkRay w[8];
+    start_walk8(v, f.rays.data() + i, 8, w);
+    benchmark::DoNotOptimize(w);
+    i = i + 16 > f.rays.size() ? 0 : i + 8;
+  }
+  state.SetItemsProcessed(8 * state.iterations());
+}
+
+/// The whole frame through the eight-lane walk (what trace() runs), one thread.
+void BM_FullWalkEightLanes(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const OctreeView v = f.octree.view();
+  std::vector<Hit> hits(f.rays.size());
+  std::vector<RayStats> stats(f.rays.size());
+  for (auto _ : state) trace_octree_walk8<Query::Closest>(v, f.rays.data(), hits.data(), stats.data(), 0, f.rays.size());
+  uint64_t cells = 0, tris = 0;
+  for (const RayStats& s : stats) cells += s.cells, tris += s.tris;
+  const double rays = static_cast<double>(f.rays.size());
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * f.rays.size()));
+  state.counters["rays/s"] = benchmark::Counter(rays * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["cells_per_ray"] = benchmark::Counter(cells / rays);
+  state.counters["tris_per_ray"] = benchmark::Counter(tris / rays);
+}
+BENCHMARK(BM_StartEightRays);
+BENCHMARK(BM_FullWalkEightLanes)->Unit(benchmark::kMillisecond);
+#endif
+
 template <class Trace>
 void full_trace(benchmark::State& state, Trace trace) {
   const Fixture& f = fixture();
@@ -146,6 +204,7 @@ BENCHMARK(BM_TriangleTest);
 BENCHMARK(BM_ExitFaceStep);
 BENCHMARK(BM_NeighborStep);
 BENCHMARK(BM_LeafVisit);
+BENCHMARK(BM_LeafTriangles);
 BENCHMARK(BM_FullWalkOctree);
 BENCHMARK(BM_FullTraversalBvh);
 
