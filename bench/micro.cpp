@@ -21,12 +21,14 @@ namespace {
 
 struct Fixture {
   Mesh mesh;
+  std::vector<Triangle> tris;  // the mesh's, for the one-triangle test
   Octree octree;
   Bvh bvh;
   std::vector<Ray> rays;  // primary rays of a 512x512 frame
   Fixture() {
     const std::string bunny = std::string(OCTRACE_MESH_DIR) + "/bun_zipper_le.ply";
     mesh = std::filesystem::exists(bunny) ? load_mesh(bunny) : make_procedural_scene({100000, 1});
+    tris = mesh.triangles();
     octree = build_octree(mesh);
     bvh = build_bvh(mesh);
     Vec3 lo, hi;
@@ -46,9 +48,9 @@ void BM_TriangleTest(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     Hit h;
-    benchmark::DoNotOptimize(intersect(shear, f.octree.tris[i], 0.0f, kInf, h));
+    benchmark::DoNotOptimize(intersect(shear, f.tris[i], 0.0f, kInf, h));
     benchmark::DoNotOptimize(h);
-    i = i + 1 == f.octree.tris.size() ? 0 : i + 1;
+    i = i + 1 == f.tris.size() ? 0 : i + 1;
   }
   state.SetItemsProcessed(state.iterations());
 }
@@ -105,7 +107,8 @@ void BM_LeafVisit(benchmark::State& state) {
     const RayShear shear = make_shear(ray);
     const uint32_t* rec = v.cells + c.address;
     Hit best;
-    for (uint32_t k = 0; k < rec[cell::kTriCount]; ++k) intersect(shear, v.tris[rec[cell::kTriOffset] + k], 0.0f, kInf, best);
+    const TriangleRun run = v.leaf_triangles(rec);
+    for (uint32_t k = 0; k < run.n; ++k) intersect(shear, run[k], 0.0f, kInf, best);
     tris += rec[cell::kTriCount];
     const LeafExit e = leaf_exit(c.w, v.boxes[rec[cell::kLeafIndex]], kInf);
     benchmark::DoNotOptimize(next_leaf(rec, e));
@@ -129,7 +132,7 @@ void BM_LeafTriangles(benchmark::State& state) {
   for (auto _ : state) {
     const uint32_t* rec = v.cells + leaves[i];
     Hit best;
-    benchmark::DoNotOptimize(intersect_leaf<Query::Closest>(shear, v.tris + rec[cell::kTriOffset], rec[cell::kTriCount], f.rays[0], best, none));
+    benchmark::DoNotOptimize(intersect_leaf<Query::Closest>(shear, v.leaf_triangles(rec), f.rays[0], best, none));
     tris += rec[cell::kTriCount];
     i = i + 1 == leaves.size() ? 0 : i + 1;
   }

@@ -17,10 +17,11 @@ struct BvhOptions {
 
 struct Bvh {
   std::vector<BvhNode> nodes;
-  std::vector<Triangle> tris;  ///< in leaf order
+  std::vector<float> tri_coords;    ///< triangles in leaf order, transposed per leaf (triangle_run.h)
+  std::vector<uint32_t> tri_prims;
   uint32_t source_triangles = 0;
   double build_ms = 0;
-  BvhView view() const { return {nodes.data(), tris.data(), static_cast<uint32_t>(nodes.size())}; }
+  BvhView view() const { return {nodes.data(), tri_coords.data(), tri_prims.data(), static_cast<uint32_t>(nodes.size())}; }
 };
 
 Bvh build_bvh(const Mesh& mesh, const BvhOptions& options = {});

@@ -39,7 +39,8 @@ struct BuildStats {
 /// memory; `view()` is what the traversal (CPU or GPU) reads.
 struct Octree {
   std::vector<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
-  std::vector<Triangle> tris;      ///< triangle references in leaf order
+  std::vector<float> tri_coords;   ///< triangle references in leaf order, 9 coordinates each, transposed per leaf (triangle_run.h)
+  std::vector<uint32_t> tri_prims; ///< their indices in the mesh
   std::vector<LeafBox> boxes;      ///< one box per leaf
   std::vector<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
   std::vector<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
@@ -55,6 +56,7 @@ struct Octree {
   BuildStats stats;
 
   uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
+  size_t references() const { return tri_prims.size(); }
   OctreeView view() const;
   /// Recomputes leaf_keys, leaf_cells, the locate table and the scene bounds from cells,
   /// boxes and tris.

@@ -52,7 +52,7 @@ class BvhAccelerator final : public Accelerator {
     return true;
   }
   std::vector<MemoryUse> memory() const override {
-    return {{"nodes", bvh_.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh_.tris.size() * sizeof(Triangle)}};
+    return {{"nodes", bvh_.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh_.tri_coords.size() * sizeof(float) + bvh_.tri_prims.size() * sizeof(uint32_t)}};
   }
   std::vector<std::pair<std::string, double>> build_ms() const override { return {{"binned_sah", bvh_.build_ms}}; }
 
@@ -112,10 +112,11 @@ Mesh mesh_from_octree(const Octree& o) {
   m.positions.assign(static_cast<size_t>(o.source_triangles) * 9, std::nanf(""));
   m.indices.resize(static_cast<size_t>(o.source_triangles) * 3);
   for (uint32_t i = 0; i < m.indices.size(); ++i) m.indices[i] = i;
-  for (const Triangle& t : o.tris) {
-    float* p = m.positions.data() + static_cast<size_t>(t.prim) * 9;
-    for (const Vec3& v : {t.v0, t.v1, t.v2})
-      for (int a = 0; a < 3; ++a) *p++ = v[a];
+  const OctreeView v = o.view();
+  for (uint32_t address : o.leaf_cells) {
+    const TriangleRun run = v.leaf_triangles(v.cells + address);
+    for (uint32_t i = 0; i < run.n; ++i)
+      for (int c = 0; c < 9; ++c) m.positions[static_cast<size_t>(run.prims[i]) * 9 + c] = run.coordinate(c, i);
   }
   return m;
 }

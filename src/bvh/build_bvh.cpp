@@ -204,7 +204,9 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       stack.push_back(nodes[n].left);
     }
   }
-  bvh.tris.reserve(prims.size());
+  bvh.tri_coords.resize(9 * prims.size());
+  bvh.tri_prims.resize(prims.size());
+  uint32_t references = 0;
   bvh.nodes.resize(order.size());
   auto set_child = [&](BvhNode& out, int slot, uint32_t n) {
     const Node& c = nodes[n];
@@ -213,9 +215,11 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       out.hi[slot][a] = c.box.hi[a];
     }
     if (is_leaf(n)) {
-      out.child[slot] = static_cast<uint32_t>(bvh.tris.size());
+      out.child[slot] = references;
       out.count[slot] = c.count;
-      for (uint32_t i = 0; i < c.count; ++i) bvh.tris.push_back(world[prims[c.begin + i].index]);
+      for (uint32_t i = 0; i < c.count; ++i)
+        store_in_run(bvh.tri_coords.data() + 9ull * references, bvh.tri_prims.data() + references, c.count, i, world[prims[c.begin + i].index]);
+      references += c.count;
     } else {
       out.child[slot] = inner_id[n];
       out.count[slot] = 0;

@@ -206,7 +206,8 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
       s.stats[l].cell();
       const uint32_t count = rec[cell::kTriCount];
       if (count == 0) continue;
-      if (intersect_leaf<Q>(s.shear[l], v.tris + rec[cell::kTriOffset], count, rays[s.ray[l]], s.hit[l], s.stats[l]) && Q == Query::Any)
+      if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, rec[cell::kTriOffset], count), rays[s.ray[l]], s.hit[l], s.stats[l]) &&
+          Q == Query::Any)
         found |= 1 << l;
       s.best_t[l] = s.hit[l].t;
     }

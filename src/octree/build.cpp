@@ -148,7 +148,8 @@ uint64_t default_memory_budget() {
 OctreeView Octree::view() const {
   OctreeView v;
   v.cells = cells.data();
-  v.tris = tris.data();
+  v.tri_coords = tri_coords.data();
+  v.tri_prims = tri_prims.data();
   v.boxes = boxes.data();
   v.cube_map = cube_map.data();
   v.leaf_keys = leaf_keys.data();
@@ -188,16 +189,18 @@ void Octree::derive_locator() {
   // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
   // empty (lo > hi) when there are none.
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (const Triangle& t : tris)
-    for (const Vec3& v : {t.v0, t.v1, t.v2})
-      for (int a = 0; a < 3; ++a) {
-        const double x = (static_cast<double>(v[a]) - root_lo[a]) / root_size;
-        lo[a] = std::min(lo[a], x);
-        hi[a] = std::max(hi[a], x);
+  for (uint32_t address : leaf_cells) {
+    const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[address + cell::kTriOffset], cells[address + cell::kTriCount]);
+    for (uint32_t i = 0; i < run.n; ++i)
+      for (int c = 0; c < 9; ++c) {
+        const double x = (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) / root_size;
+        lo[c % 3] = std::min(lo[c % 3], x);
+        hi[c % 3] = std::max(hi[c % 3], x);
       }
+  }
   for (int a = 0; a < 3; ++a) {
-    scene_lo[a] = tris.empty() ? 2.0f : static_cast<float>(lo[a] - 1.0 / (1 << 16));
-    scene_hi[a] = tris.empty() ? -2.0f : static_cast<float>(hi[a] + 1.0 / (1 << 16));
+    scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(lo[a] - 1.0 / (1 << 16));
+    scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(hi[a] + 1.0 / (1 << 16));
   }
 }
 

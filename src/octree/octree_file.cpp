@@ -1,5 +1,6 @@
 // The `.oct` file: a fixed header (magic, version, sizes, frame, build statistics, CRC-32 of
-// the header and of each array) followed by the paper's four arrays, little-endian.
+// the header and of each array) followed by the paper's four arrays, little-endian; the
+// triangle array as two (coordinates transposed per leaf, then mesh indices: triangle_run.h).
 // Loading trusts nothing: sizes are checked against the file's length before anything is
 // allocated, checksums before anything is parsed, and then every record, address, box,
 // neighbor and cube-map entry is validated (validate.cpp), so a corrupt file is rejected
@@ -19,7 +20,7 @@ namespace octrace {
 namespace {
 
 constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 1: triangles as 40-byte records (AoS)
 
 struct FileHeader {
   char magic[8];
@@ -31,9 +32,8 @@ struct FileHeader {
   uint64_t cell_words, tri_count, leaf_count, map_entries;
   uint64_t leaves_unbalanced, skipped_triangles;
   double subdivide_ms, balance_ms, link_ms, pack_ms;
-  uint32_t crc_cells, crc_tris, crc_boxes, crc_map;
+  uint32_t crc_cells, crc_coords, crc_prims, crc_boxes, crc_map;
   uint32_t crc_header;  ///< over every byte above
-  uint32_t pad;
 };
 static_assert(sizeof(FileHeader) == 160, "the .oct header layout is part of the file format");
 
@@ -76,7 +76,7 @@ void save_octree(const Octree& o, const std::string& path) {
   h.max_depth = o.stats.max_depth;
   h.leaf_size = o.stats.leaf_size;
   h.cell_words = o.cells.size();
-  h.tri_count = o.tris.size();
+  h.tri_count = o.references();
   h.leaf_count = o.boxes.size();
   h.map_entries = o.cube_map.size();
   h.leaves_unbalanced = o.stats.leaves_unbalanced;
@@ -86,13 +86,15 @@ void save_octree(const Octree& o, const std::string& path) {
   h.link_ms = o.stats.link_ms;
   h.pack_ms = o.stats.pack_ms;
   h.crc_cells = crc_of(o.cells.data(), o.cells.size() * 4);
-  h.crc_tris = crc_of(o.tris.data(), o.tris.size() * sizeof(Triangle));
+  h.crc_coords = crc_of(o.tri_coords.data(), o.tri_coords.size() * sizeof(float));
+  h.crc_prims = crc_of(o.tri_prims.data(), o.tri_prims.size() * sizeof(uint32_t));
   h.crc_boxes = crc_of(o.boxes.data(), o.boxes.size() * sizeof(LeafBox));
   h.crc_map = crc_of(o.cube_map.data(), o.cube_map.size() * 4);
   h.crc_header = crc_of(&h, offsetof(FileHeader, crc_header));
   std::string out(reinterpret_cast<const char*>(&h), sizeof h);
   append(out, o.cells);
-  append(out, o.tris);
+  append(out, o.tri_coords);
+  append(out, o.tri_prims);
   append(out, o.boxes);
   append(out, o.cube_map);
   io::write_file_atomic(path, out);
@@ -112,10 +114,11 @@ Octree parse_octree(const std::string& path, const std::string& bytes) {
   if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
   if (crc_of(&h, offsetof(FileHeader, crc_header)) != h.crc_header) fail("corrupt header (checksum mismatch)");
   const uint64_t avail = bytes.size() - sizeof h;
-  const uint64_t sizes[4] = {h.cell_words, h.tri_count, h.leaf_count, h.map_entries};
-  const uint64_t item[4] = {4, sizeof(Triangle), sizeof(LeafBox), 4};
+  constexpr int kArrays = 5;
+  const uint64_t sizes[kArrays] = {h.cell_words, h.tri_count, h.tri_count, h.leaf_count, h.map_entries};
+  const uint64_t item[kArrays] = {4, 9 * sizeof(float), sizeof(uint32_t), sizeof(LeafBox), 4};
   uint64_t need = 0;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < kArrays; ++k) {
     if (sizes[k] > avail / item[k]) fail("array sizes exceed the file's length (truncated or corrupt)");
     need += sizes[k] * item[k];
   }
@@ -127,9 +130,9 @@ Octree parse_octree(const std::string& path, const std::string& bytes) {
   if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.tri_count >= 0xFFFFFFFFull)
     fail("corrupt header (counts)");
   size_t pos = sizeof h;
-  const char* names[4] = {"cells", "triangles", "boxes", "cube map"};
-  const uint32_t crcs[4] = {h.crc_cells, h.crc_tris, h.crc_boxes, h.crc_map};
-  for (int k = 0; k < 4; ++k) {
+  const char* names[kArrays] = {"cells", "triangle coordinates", "triangle indices", "boxes", "cube map"};
+  const uint32_t crcs[kArrays] = {h.crc_cells, h.crc_coords, h.crc_prims, h.crc_boxes, h.crc_map};
+  for (int k = 0; k < kArrays; ++k) {
     if (crc_of(bytes.data() + pos, sizes[k] * item[k]) != crcs[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
     pos += sizes[k] * item[k];
   }
@@ -137,7 +140,8 @@ Octree parse_octree(const std::string& path, const std::string& bytes) {
   Octree o;
   pos = sizeof h;
   take(bytes, pos, h.cell_words, o.cells);
-  take(bytes, pos, h.tri_count, o.tris);
+  take(bytes, pos, 9 * h.tri_count, o.tri_coords);
+  take(bytes, pos, h.tri_count, o.tri_prims);
   take(bytes, pos, h.leaf_count, o.boxes);
   take(bytes, pos, h.map_entries, o.cube_map);
   for (int a = 0; a < 3; ++a) o.root_lo[a] = h.root_lo[a];

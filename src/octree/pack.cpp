@@ -84,7 +84,8 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
   for (uint32_t n : order) deepest = std::max(deepest, tree.nodes[n].level);
   out.key_level = deepest;
   out.cells.assign(address[leaves], 0);
-  out.tris.resize(tri_offset[leaves]);
+  out.tri_coords.resize(9 * tri_offset[leaves]);
+  out.tri_prims.resize(tri_offset[leaves]);
   out.boxes.resize(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
     uint32_t nb[4];
@@ -100,7 +101,9 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
         const int k = face_neighbors(tree, order[i], f, nb);
         for (int j = 0; j < k; ++j) *next++ = static_cast<uint32_t>(address[leaf_of[nb[j]]]);
       }
-      for (size_t j = 0; j < node.tris.size(); ++j) out.tris[tri_offset[i] + j] = world[node.tris[j]];
+      const auto n = static_cast<uint32_t>(node.tris.size());
+      float* coords = out.tri_coords.data() + 9 * tri_offset[i];
+      for (uint32_t j = 0; j < n; ++j) store_in_run(coords, out.tri_prims.data() + tri_offset[i], n, j, world[node.tris[j]]);
       const float size = 1.0f / static_cast<float>(1u << node.level);
       out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
     }

@@ -24,14 +24,14 @@ OctreeStatistics compute_statistics(const Octree& o) {
     neighbors += nb;
     ++s.neighbors_histogram[std::min<uint32_t>(nb, 24)];
   }
-  s.references = o.tris.size();
+  s.references = o.references();
   s.tris_per_leaf = s.leaves ? static_cast<double>(s.references) / s.leaves : 0;
   s.tris_per_full_leaf = s.leaves > s.empty_leaves ? static_cast<double>(s.references) / (s.leaves - s.empty_leaves) : 0;
   s.neighbors_per_leaf = s.leaves ? static_cast<double>(neighbors) / s.leaves : 0;
   const uint64_t placed = o.source_triangles - o.stats.skipped_triangles;
   s.references_per_triangle = placed ? static_cast<double>(s.references) / placed : 0;
   s.cells_bytes = o.cells.size() * sizeof(uint32_t);
-  s.tris_bytes = o.tris.size() * sizeof(Triangle);
+  s.tris_bytes = o.tri_coords.size() * sizeof(float) + o.tri_prims.size() * sizeof(uint32_t);
   s.boxes_bytes = o.boxes.size() * sizeof(LeafBox);
   s.cube_map_bytes = o.cube_map.size() * sizeof(uint32_t);
   s.locator_bytes = o.leaf_keys.size() * sizeof(uint64_t) + o.leaf_cells.size() * sizeof(uint32_t) + o.locate_table.size() * sizeof(uint32_t);

@@ -35,7 +35,7 @@ void validate_octree(Octree& o, const std::string& name) {
       const uint32_t n = cell::neighbor_count(counts, f);
       if (n != 0 && n != 1 && n != 4) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));
     }
-    if (static_cast<uint64_t>(rec[cell::kTriOffset]) + rec[cell::kTriCount] > o.tris.size())
+    if (static_cast<uint64_t>(rec[cell::kTriOffset]) + rec[cell::kTriCount] > o.tri_prims.size())
       fail("leaf " + std::to_string(k) + " triangle range out of bounds");
     start[k] = static_cast<uint32_t>(address);
     address += cell::kHeaderWords + cell::total_neighbors(counts);
@@ -114,11 +114,11 @@ void validate_octree(Octree& o, const std::string& name) {
     }
   }
 
-  for (size_t i = 0; i < o.tris.size(); ++i) {
-    const Triangle& t = o.tris[i];
-    if (t.prim >= o.source_triangles || !is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2))
-      fail("triangle reference " + std::to_string(i) + " is invalid");
-  }
+  if (o.tri_coords.size() != 9 * o.tri_prims.size()) fail("triangle arrays disagree in length");
+  for (size_t i = 0; i < o.tri_prims.size(); ++i)
+    if (o.tri_prims[i] >= o.source_triangles) fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
+  for (size_t i = 0; i < o.tri_coords.size(); ++i)
+    if (!is_finite_f(o.tri_coords[i])) fail("triangle coordinate " + std::to_string(i) + " is not finite");
 
   // Cube map: each entry is a boundary leaf on that face covering the texel, or kNoCell.
   const uint32_t res = 1u << o.map_level;

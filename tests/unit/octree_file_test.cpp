@@ -21,7 +21,8 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   save_octree(o, path);
   const Octree back = load_octree(path);
   EXPECT_TRUE(same_bytes(o.cells, back.cells));
-  EXPECT_TRUE(same_bytes(o.tris, back.tris));
+  EXPECT_TRUE(same_bytes(o.tri_coords, back.tri_coords));
+  EXPECT_TRUE(same_bytes(o.tri_prims, back.tri_prims));
   EXPECT_TRUE(same_bytes(o.boxes, back.boxes));
   EXPECT_TRUE(same_bytes(o.cube_map, back.cube_map));
   EXPECT_TRUE(same_bytes(o.leaf_keys, back.leaf_keys));
@@ -57,10 +58,15 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   std::string version = good;
   version[8] = 9;
   expect_rejected("version.oct", version, "version 9");
+  version[8] = 1;  // the first format, triangles as 40-byte records: named, with the fix
+  expect_rejected("version1.oct", version, "rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
   expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "truncated");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
   expect_rejected("cells.oct", flipped(170), "corrupt cells");
+  uint64_t cell_words = 0;
+  std::memcpy(&cell_words, good.data() + 56, 8);
+  expect_rejected("coords.oct", flipped(160 + 4 * cell_words + 1), "corrupt triangle coordinates");
   expect_rejected("map.oct", flipped(good.size() - 3), "corrupt cube map");
   expect_rejected("none.oct", "", "shorter than its header");
 }

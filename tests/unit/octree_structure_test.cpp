@@ -32,7 +32,13 @@ TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
     const uint32_t* rec = o.cells.data() + o.leaf_cells[k];
     const LeafBox& b = o.boxes[k];
     std::vector<uint8_t> listed(mesh.triangle_count(), 0);
-    for (uint32_t i = 0; i < rec[cell::kTriCount]; ++i) listed[o.tris[rec[cell::kTriOffset] + i].prim] = 1;
+    const TriangleRun run = o.view().leaf_triangles(rec);
+    for (uint32_t i = 0; i < run.n; ++i) {
+      listed[run.prims[i]] = 1;
+      // The run holds the mesh's triangle, transposed (triangle_run.h).
+      const Triangle stored = run[i], source = mesh.triangle(run.prims[i]);
+      EXPECT_EQ(std::memcmp(&stored, &source, sizeof(Triangle)), 0) << "leaf " << k << " reference " << i;
+    }
     const double center[3] = {b.lo[0] + 0.5 * b.size, b.lo[1] + 0.5 * b.size, b.lo[2] + 0.5 * b.size};
     for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
       TriangleD d;
@@ -78,7 +84,9 @@ TEST(OctreeStructure, CorruptLinksAreRejected) {
   expect_invalid("wrong leaf index", [&](Octree& o) { o.cells[rec + cell::kLeafIndex] += 1; });
   expect_invalid("triangles out of range", [&](Octree& o) { o.cells[rec + cell::kTriOffset] = 0xFFFFFFF0u; });
   expect_invalid("box off grid", [&](Octree& o) { o.boxes[3].lo[0] += 1e-3f; });
-  expect_invalid("bad prim", [&](Octree& o) { o.tris[0].prim = 1u << 30; });
+  expect_invalid("bad prim", [&](Octree& o) { o.tri_prims[0] = 1u << 30; });
+  expect_invalid("NaN coordinate", [&](Octree& o) { o.tri_coords[5] = std::nanf(""); });
+  expect_invalid("triangle arrays of different lengths", [&](Octree& o) { o.tri_coords.pop_back(); });
   expect_invalid("cube map", [&](Octree& o) {
     for (auto& e : o.cube_map) if (e != kNoCell && e != rec) { e = rec; break; }
   });
@@ -92,7 +100,7 @@ TEST(OctreeStructure, StatisticsAddUp) {
   for (uint64_t n : s.tris_per_leaf_histogram) hist += n;
   EXPECT_EQ(leaves, o.leaf_count());
   EXPECT_EQ(hist, o.leaf_count());
-  EXPECT_EQ(s.references, o.tris.size());
+  EXPECT_EQ(s.references, o.tri_prims.size());
   EXPECT_GE(s.references_per_triangle, 1.0);
   EXPECT_EQ(s.cells_bytes, o.cells.size() * 4);
 }

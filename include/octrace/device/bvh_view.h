@@ -5,6 +5,7 @@
 
 #include "config.h"
 #include "triangle.h"
+#include "triangle_run.h"
 
 namespace octrace {
 
@@ -20,10 +21,11 @@ static_assert(sizeof(BvhNode) == 64, "Aila-Laine node: two child boxes in one ca
 
 struct BvhView {
   const BvhNode* nodes = nullptr;
-  /// The same 40-byte records the octree stores, in leaf order. Aila & Laine use 48-byte Woop
-  /// unit-triangle transforms, but that test is not watertight and would give other answers;
-  /// every backend here shares one test so that their hits are bit-identical.
-  const Triangle* tris = nullptr;
+  /// Triangles in leaf order, stored as the octree stores them (triangle_run.h). Aila & Laine
+  /// use 48-byte Woop unit-triangle transforms, but that test is not watertight and would give
+  /// other answers; every backend here shares one test so that their hits are bit-identical.
+  const float* tri_coords = nullptr;
+  const uint32_t* tri_prims = nullptr;
   uint32_t node_count = 0;
 };
 

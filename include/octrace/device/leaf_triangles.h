@@ -7,26 +7,27 @@
 #include "config.h"
 #include "query.h"
 #include "triangle.h"
+#include "triangle_run.h"
 #include "triangle_simd.h"
 
 namespace octrace {
 
-/// Tests tri[0..n); true when `best` changed (for any-hit: as soon as a hit is found).
+/// Tests the run's triangles; true when `best` changed (for any-hit: as soon as a hit is found).
 template <Query Q, class Stats>
-OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const Triangle* tri, uint32_t n, const Ray& ray, Hit& best, Stats& stats) {
+OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Hit& best, Stats& stats) {
   bool found = false;
+  const uint32_t n = run.n;
 #if OCTRACE_TRIANGLE_SIMD
-  // Eight lanes while more than four are left (where the host has AVX-512), then four: a
-  // gather costs a load per lane, used or not.
+  // Eight lanes while more than four are left (where the host has AVX-512), then four.
   for (uint32_t i = 0; i < n;) {
     const uint32_t left = n - i;
 #if OCTRACE_TRIANGLE_LANES8
     const uint32_t k = left > 4 ? (left < 8 ? left : 8) : left;
-    found |= k > 4 ? intersect_lanes<simd::TriangleLanes8>(shear, tri + i, k, ray.tmin, ray.tmax, best)
-                   : intersect_lanes<simd::TriangleLanes4>(shear, tri + i, k, ray.tmin, ray.tmax, best);
+    found |= k > 4 ? intersect_lanes<simd::TriangleLanes8>(shear, run, i, k, ray.tmin, ray.tmax, best)
+                   : intersect_lanes<simd::TriangleLanes4>(shear, run, i, k, ray.tmin, ray.tmax, best);
 #else
     const uint32_t k = left < 4 ? left : 4;
-    found |= intersect_lanes<simd::TriangleLanes4>(shear, tri + i, k, ray.tmin, ray.tmax, best);
+    found |= intersect_lanes<simd::TriangleLanes4>(shear, run, i, k, ray.tmin, ray.tmax, best);
 #endif
     for (uint32_t j = 0; j < k; ++j) stats.tri();
     i += k;
@@ -35,7 +36,7 @@ OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const Triangle* tri
 #else
   for (uint32_t i = 0; i < n; ++i) {
     stats.tri();
-    found |= intersect(shear, tri[i], ray.tmin, ray.tmax, best);
+    found |= intersect(shear, run[i], ray.tmin, ray.tmax, best);
     if (Q == Query::Any && found) return true;
   }
 #endif

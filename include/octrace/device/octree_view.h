@@ -5,6 +5,7 @@
 
 #include "config.h"
 #include "triangle.h"
+#include "triangle_run.h"
 #include "vec.h"
 
 namespace octrace {
@@ -42,7 +43,8 @@ constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 struct OctreeView {
   // Paper §3, the four arrays.
   const uint32_t* cells = nullptr;  ///< leaf records, addressed by word offset
-  const Triangle* tris = nullptr;   ///< triangle references in leaf order
+  const float* tri_coords = nullptr;   ///< triangle references in leaf order, transposed per leaf (triangle_run.h)
+  const uint32_t* tri_prims = nullptr;
   const LeafBox* boxes = nullptr;   ///< one per leaf, indexed by a record's `i`
   const uint32_t* cube_map = nullptr;  ///< 6 faces x map_res^2 cell addresses, or kNoCell
   // Derived: leaves in Morton order, for locating the leaf of a point inside the root.
@@ -61,6 +63,11 @@ struct OctreeView {
   // Local frame: p_local = (p_world - root_lo) / root_size.
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
+
+  /// The triangles of the leaf whose record is `rec`.
+  OCTRACE_HD TriangleRun leaf_triangles(const uint32_t* rec) const {
+    return triangle_run(tri_coords, tri_prims, rec[cell::kTriOffset], rec[cell::kTriCount]);
+  }
 };
 
 /// Interleaves the low 21 bits of x, y and z (x in bit 0): the Morton order of the leaves.

@@ -84,7 +84,7 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
       }
     }
     // The leaf.
-    if (intersect_leaf<Q>(shear, v.tris + ref, count, ray, best, stats) && Q == Query::Any) return best;
+    if (intersect_leaf<Q>(shear, triangle_run(v.tri_coords, v.tri_prims, ref, count), ray, best, stats) && Q == Query::Any) return best;
     if (sp == 0) return best;
     --sp;
     ref = stack_ref[sp];

@@ -237,7 +237,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   for (uint32_t step = 0; step < v.leaf_count; ++step) {
     const uint32_t* rec = v.cells + address;
     stats.cell();
-    if (intersect_leaf<Q>(shear, v.tris + rec[cell::kTriOffset], rec[cell::kTriCount], ray, best, stats) && Q == Query::Any) return best;
+    if (intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats) && Q == Query::Any) return best;
     const LeafExit e = leaf_exit(w, v.boxes[rec[cell::kLeafIndex]], min_f((best.t - w.t_start) * w.scale, w.tau_end));
     if (e.stop) break;
     address = next_leaf(rec, e);

@@ -11,14 +11,13 @@
 #include <cstdint>
 
 #include "triangle.h"
+#include "triangle_run.h"
 
 #define OCTRACE_TRIANGLE_SIMD 1
 
 namespace octrace {
 
 namespace simd {
-
-static_assert(sizeof(Triangle) == 10 * sizeof(float), "gather stride below");
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 #define OCTRACE_TRIANGLE_LANES8 1
@@ -39,12 +38,9 @@ struct TriangleLanes8 {
   static M both(M a, M b) { return a & b; }
   static D select(M m, D if_false, D if_true) { return _mm512_mask_blend_pd(m, if_false, if_true); }
   static int bits(M m) { return m; }
-  /// Word `offset` of triangles 0..n-1 (lanes past n read triangle 0), as doubles.
-  static D load(const float* tris, uint32_t n, int offset) {
-    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    const __m256i at = _mm256_mullo_epi32(lane, _mm256_set1_epi32(10));
-    const __m256i used = _mm256_and_si256(at, _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n)), lane));
-    return _mm512_maskz_cvtps_pd(0xFF, _mm256_i32gather_ps(tris + offset, used, 4));  // maskz: GCC 12 warns on the plain form
+  /// Floats p[0..k) as doubles, the other lanes 0 (masked: nothing past p[k-1] is read).
+  static D load(const float* p, uint32_t k) {
+    return _mm512_maskz_cvtps_pd(0xFF, _mm256_maskz_loadu_ps(static_cast<__mmask8>((1u << k) - 1u), p));  // maskz: GCC 12 warns on the plain form
   }
   static F to_float(D x) { return _mm512_maskz_cvtpd_ps(0xFF, x); }
   static int in_range(F t, float lo, float hi) {
@@ -73,10 +69,9 @@ struct TriangleLanes4 {
   static M both(M a, M b) { return _mm256_and_pd(a, b); }
   static D select(M m, D if_false, D if_true) { return _mm256_blendv_pd(if_false, if_true, m); }
   static int bits(M m) { return _mm256_movemask_pd(m); }
-  static D load(const float* tris, uint32_t n, int offset) {
-    const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
-    const __m128i used = _mm_and_si128(_mm_setr_epi32(0, 10, 20, 30), _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(n)), lane));
-    return _mm256_cvtps_pd(_mm_i32gather_ps(tris + offset, used, 4));
+  static D load(const float* p, uint32_t k) {
+    const __m128i used = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(k)), _mm_setr_epi32(0, 1, 2, 3));
+    return _mm256_cvtps_pd(_mm_maskload_ps(p, used));
   }
   static F to_float(D x) { return _mm256_cvtpd_ps(x); }
   static int in_range(F t, float lo, float hi) {
@@ -87,14 +82,15 @@ struct TriangleLanes4 {
 
 }  // namespace simd
 
-/// Tests tris[0..n) (n <= L::kWidth) as intersect() would, one after the other; returns true
-/// when `best` was replaced.
+/// Tests references [first, first + n) of `run` (n <= L::kWidth) as intersect() would, one
+/// after the other; returns true when `best` was replaced.
 template <class L>
-inline bool intersect_lanes(const RayShear& s, const Triangle* tris, uint32_t n, float tmin, float tmax, Hit& best) {
+inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t first, uint32_t n, float tmin, float tmax, Hit& best) {
   using D = typename L::D;
-  const float* base = &tris[0].v0.x;
-  // Vertex k's coordinate on `axis`, relative to the ray origin (word 3 k + axis of a record).
-  auto coordinate = [&](int k, int axis) { return L::sub(L::load(base, n, 3 * k + axis), L::set(s.org[axis])); };
+  // Vertex k's coordinate on `axis`, relative to the ray origin (triangle_run.h: one load).
+  auto coordinate = [&](int k, int axis) {
+    return L::sub(L::load(run.coords + (3 * k + axis) * run.n + first, n), L::set(s.org[axis]));
+  };
   const D sx = L::set(s.sx), sy = L::set(s.sy);
   D px[3], py[3], pz[3];  // k = 0, 1, 2 are a, b, c of the scalar test
   for (int k = 0; k < 3; ++k) {
@@ -129,7 +125,7 @@ inline bool intersect_lanes(const RayShear& s, const Triangle* tris, uint32_t n,
   bool replaced = false;
   for (; mask; mask &= mask - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(mask));
-    const int32_t prim = static_cast<int32_t>(tris[l].prim);
+    const int32_t prim = static_cast<int32_t>(run.prims[first + l]);
     if (!closer(tl[l], prim, best)) continue;
     best = {tl[l], prim, bu[l], bv[l]};
     replaced = true;
