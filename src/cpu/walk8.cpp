@@ -162,14 +162,19 @@ inline __m256i lane_mask(int bits) {
 
 template <Query Q>
 void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
-  Lanes s;
-  int active = 0;
+  // Two groups of eight lanes, stepped one after the other: the steps of a group are one
+  // dependent chain of gathers, and the other group's chain overlaps it.
+  constexpr int kGroups = 2;
+  struct Group {
+    Lanes s;
+    int active = 0;
+  } groups[kGroups];
   // Rays are set up eight at a time (start8.h) and handed to lanes as lanes free up; rays that
   // miss the root are answered at once.
   WalkRay ready[kLanes];
   size_t next = begin, ready_from = begin;
   uint32_t ready_count = 0, taken = 0;
-  auto fill = [&](int l) {
+  auto fill = [&](Group& g, int l) {
     for (;;) {
       if (taken == ready_count) {
         if (next == end) return;
@@ -182,39 +187,51 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
       const size_t i = ready_from + taken;
       const WalkRay& w = ready[taken++];
       if (w.cell != kNoCell) {
-        s.load(l, w, rays[i], i, v.leaf_count);
-        active |= 1 << l;
+        g.s.load(l, w, rays[i], i, v.leaf_count);
+        g.active |= 1 << l;
         return;
       }
       hits[i] = Hit{};
       if (stats) stats[i] = RayStats{};
     }
   };
-  auto finish = [&](int l) {
-    hits[s.ray[l]] = s.hit[l];
-    if (stats) stats[s.ray[l]] = s.stats[l];
-    active &= ~(1 << l);
-    fill(l);
+  auto finish = [&](Group& g, int l) {
+    hits[g.s.ray[l]] = g.s.hit[l];
+    if (stats) stats[g.s.ray[l]] = g.s.stats[l];
+    g.active &= ~(1 << l);
+    fill(g, l);
   };
-  for (int l = 0; l < kLanes; ++l) fill(l);
-  while (active) {
-    // The triangles of each lane's leaf, one lane at a time (four at a time per lane with AVX2).
-    int found = 0;  // any-hit lanes done: they skip the step
-    for (int todo = active; todo; todo &= todo - 1) {
-      const int l = __builtin_ctz(static_cast<unsigned>(todo));
-      const uint32_t* rec = v.cells + s.cell[l];
-      s.stats[l].cell();
-      const uint32_t count = rec[cell::kTriCount];
-      if (count == 0) continue;
-      if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, rec[cell::kTriOffset], count), rays[s.ray[l]], s.hit[l], s.stats[l]) &&
-          Q == Query::Any)
-        found |= 1 << l;
-      s.best_t[l] = s.hit[l].t;
+  for (Group& g : groups)
+    for (int l = 0; l < kLanes; ++l) fill(g, l);
+  int go[kGroups], walking[kGroups];
+  for (;;) {
+    bool any = false;
+    for (Group& g : groups) {
+      // The triangles of each lane's leaf, one lane at a time (the triangle lanes of
+      // triangle_simd.h serve one leaf's triangles).
+      Lanes& s = g.s;
+      int found = 0;  // any-hit lanes done: they skip the step
+      for (int todo = g.active; todo; todo &= todo - 1) {
+        const int l = __builtin_ctz(static_cast<unsigned>(todo));
+        const uint32_t* rec = v.cells + s.cell[l];
+        s.stats[l].cell();
+        const uint32_t count = rec[cell::kTriCount];
+        if (count == 0) continue;
+        if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, rec[cell::kTriOffset], count), rays[s.ray[l]], s.hit[l],
+                              s.stats[l]) &&
+            Q == Query::Any)
+          found |= 1 << l;
+        s.best_t[l] = s.hit[l].t;
+      }
+      walking[&g - groups] = g.active & ~found;
+      any |= g.active != 0;
     }
-    const int walking = active & ~found;
-    const int go = walking ? step(v, s, lane_mask(walking)) : 0;
+    if (!any) break;
+    // The groups' steps back to back: branch-free, so their chains overlap.
+    for (int k = 0; k < kGroups; ++k) go[k] = walking[k] ? step(v, groups[k].s, lane_mask(walking[k])) : 0;
     // Refilled lanes start at their first leaf, whose triangles the next round tests.
-    for (int done = active & ~go; done; done &= done - 1) finish(__builtin_ctz(static_cast<unsigned>(done)));
+    for (Group& g : groups)
+      for (int done = g.active & ~go[&g - groups]; done; done &= done - 1) finish(g, __builtin_ctz(static_cast<unsigned>(done)));
   }
 }
 
