@@ -50,6 +50,9 @@ struct Lanes {
   alignas(32) float tau_end[kLanes];
   alignas(32) float best_t[kLanes];
   alignas(32) uint32_t cell[kLanes];
+  alignas(32) uint32_t tri_count[kLanes];  ///< of the current leaf, read with its address
+  alignas(32) uint32_t tri_offset[kLanes];
+  alignas(32) uint32_t visits[kLanes];     ///< leaves visited (RayStats::cells)
   alignas(32) uint32_t steps[kLanes];  ///< leaves left before the corrupt-structure bound
   alignas(32) uint32_t exit_row[kLanes];
   alignas(32) uint32_t quadrant_row[kLanes];
@@ -58,7 +61,7 @@ struct Lanes {
   RayStats stats[kLanes];
   size_t ray[kLanes];
 
-  void load(int l, const WalkRay& w, const Ray& r, size_t index, uint32_t leaf_count) {
+  void load(int l, const WalkRay& w, const Ray& r, size_t index, const OctreeView& v) {
     for (int a = 0; a < 3; ++a) {
       org[a][l] = w.org[a];
       dir[a][l] = w.dir[a];
@@ -70,7 +73,10 @@ struct Lanes {
     tau_end[l] = w.tau_end;
     best_t[l] = kInf;
     cell[l] = w.cell;
-    steps[l] = leaf_count;
+    tri_count[l] = v.cells[w.cell + cell::kTriCount];
+    tri_offset[l] = v.cells[w.cell + cell::kTriOffset];
+    visits[l] = 1;
+    steps[l] = v.leaf_count;
     exit_row[l] = kExitRows.of[w.corner];
     quadrant_row[l] = kQuadrantRows.of[w.corner];
     hit[l] = Hit{};
@@ -149,6 +155,10 @@ int step(const OctreeView& v, Lanes& s, __m256i active) {
   go = _mm256_andnot_si256(_mm256_cmpeq_epi32(steps, zero), go);
   const __m256i next = _mm256_mask_i32gather_epi32(zero, cells, at, go, 4);
   _mm256_store_si256(reinterpret_cast<__m256i*>(s.cell), _mm256_blendv_epi8(addr, next, go));
+  // The next leaf's triangles, so that the triangle round visits only the lanes that have some.
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s.tri_count), _mm256_mask_i32gather_epi32(zero, cells + cell::kTriCount, next, go, 4));
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s.tri_offset), _mm256_mask_i32gather_epi32(zero, cells + cell::kTriOffset, next, go, 4));
+  _mm256_store_si256(reinterpret_cast<__m256i*>(s.visits), _mm256_sub_epi32(lane_u(s.visits), go));  // + 1 where go
   _mm256_store_si256(reinterpret_cast<__m256i*>(s.steps), steps);
   return _mm256_movemask_ps(_mm256_castsi256_ps(go));
 }
@@ -187,7 +197,7 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
       const size_t i = ready_from + taken;
       const WalkRay& w = ready[taken++];
       if (w.cell != kNoCell) {
-        g.s.load(l, w, rays[i], i, v.leaf_count);
+        g.s.load(l, w, rays[i], i, v);
         g.active |= 1 << l;
         return;
       }
@@ -197,7 +207,7 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
   };
   auto finish = [&](Group& g, int l) {
     hits[g.s.ray[l]] = g.s.hit[l];
-    if (stats) stats[g.s.ray[l]] = g.s.stats[l];
+    if (stats) stats[g.s.ray[l]] = {g.s.visits[l], g.s.stats[l].tris};
     g.active &= ~(1 << l);
     fill(g, l);
   };
@@ -211,13 +221,10 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
       // triangle_simd.h serve one leaf's triangles).
       Lanes& s = g.s;
       int found = 0;  // any-hit lanes done: they skip the step
-      for (int todo = g.active; todo; todo &= todo - 1) {
+      const __m256i empty = _mm256_cmpeq_epi32(lane_u(s.tri_count), _mm256_setzero_si256());
+      for (int todo = g.active & ~_mm256_movemask_ps(_mm256_castsi256_ps(empty)); todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
-        const uint32_t* rec = v.cells + s.cell[l];
-        s.stats[l].cell();
-        const uint32_t count = rec[cell::kTriCount];
-        if (count == 0) continue;
-        if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, rec[cell::kTriOffset], count), rays[s.ray[l]], s.hit[l],
+        if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]], s.hit[l],
                               s.stats[l]) &&
             Q == Query::Any)
           found |= 1 << l;
