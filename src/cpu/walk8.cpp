@@ -172,9 +172,10 @@ inline __m256i lane_mask(int bits) {
 
 template <Query Q>
 void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
-  // Two groups of eight lanes, stepped one after the other: the steps of a group are one
-  // dependent chain of gathers, and the other group's chain overlaps it.
-  constexpr int kGroups = 2;
+  // Groups of eight lanes, stepped one after the other: the steps of a group are one
+  // dependent chain of gathers, and the other groups' chains overlap it (measured: two groups
+  // 3-4% faster than one, three another 3%, four no more; docs/results.md).
+  constexpr int kGroups = 3;
   struct Group {
     Lanes s;
     int active = 0;
