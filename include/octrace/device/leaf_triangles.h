@@ -12,12 +12,26 @@
 
 namespace octrace {
 
-/// Tests the run's triangles; true when `best` changed (for any-hit: as soon as a hit is found).
+/// Tests the run's triangles one at a time; true when `best` changed (for any-hit: as soon as
+/// a hit is found).
+template <Query Q, class Stats>
+OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& run, const Ray& ray, Hit& best, Stats& stats) {
+  bool found = false;
+  for (uint32_t i = 0; i < run.n; ++i) {
+    stats.tri();
+    found |= intersect(shear, run[i], ray.tmin, ray.tmax, best);
+    if (Q == Query::Any && found) return true;
+  }
+  return found;
+}
+
+/// Tests the run's triangles in lanes where the host has them; true when `best` changed (for
+/// any-hit: as soon as a hit is found).
 template <Query Q, class Stats>
 OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Hit& best, Stats& stats) {
   bool found = false;
-  const uint32_t n = run.n;
 #if OCTRACE_TRIANGLE_SIMD
+  const uint32_t n = run.n;
   // Eight lanes while more than four are left (where the host has AVX-512), then four.
   for (uint32_t i = 0; i < n;) {
     const uint32_t left = n - i;
@@ -34,11 +48,7 @@ OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const TriangleRun& 
     if (Q == Query::Any && found) return true;
   }
 #else
-  for (uint32_t i = 0; i < n; ++i) {
-    stats.tri();
-    found |= intersect(shear, run[i], ray.tmin, ray.tmax, best);
-    if (Q == Query::Any && found) return true;
-  }
+  found = intersect_each<Q>(shear, run, ray, best, stats);
 #endif
   return found;
 }
