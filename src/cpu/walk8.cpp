@@ -58,7 +58,7 @@ struct Lanes {
   alignas(32) uint32_t quadrant_row[kLanes];
   Hit hit[kLanes];
   RayShear shear[kLanes];
-  RayStats stats[kLanes];
+  RayStats stats[kLanes];  ///< the triangle tests intersect_leaf counts (leaves: `visits`)
   size_t ray[kLanes];
 
   void load(int l, const WalkRay& w, const Ray& r, size_t index, const OctreeView& v) {
@@ -214,16 +214,16 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
   };
   for (Group& g : groups)
     for (int l = 0; l < kLanes; ++l) fill(g, l);
-  int go[kGroups], walking[kGroups];
+  int walking[kGroups];
   for (;;) {
     bool any = false;
-    for (Group& g : groups) {
+    for (int k = 0; k < kGroups; ++k) {
       // The triangles of each lane's leaf, one lane at a time (the triangle lanes of
       // triangle_simd.h serve one leaf's triangles).
-      Lanes& s = g.s;
+      Lanes& s = groups[k].s;
       int found = 0;  // any-hit lanes done: they skip the step
       const __m256i empty = _mm256_cmpeq_epi32(lane_u(s.tri_count), _mm256_setzero_si256());
-      for (int todo = g.active & ~_mm256_movemask_ps(_mm256_castsi256_ps(empty)); todo; todo &= todo - 1) {
+      for (int todo = groups[k].active & ~_mm256_movemask_ps(_mm256_castsi256_ps(empty)); todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
         if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]], s.hit[l],
                               s.stats[l]) &&
@@ -231,15 +231,16 @@ void trace_octree_walk8(const OctreeView& v, const Ray* rays, Hit* hits, RayStat
           found |= 1 << l;
         s.best_t[l] = s.hit[l].t;
       }
-      walking[&g - groups] = g.active & ~found;
-      any |= g.active != 0;
+      walking[k] = groups[k].active & ~found;
+      any |= groups[k].active != 0;
     }
     if (!any) break;
     // The groups' steps back to back: branch-free, so their chains overlap.
+    int go[kGroups];
     for (int k = 0; k < kGroups; ++k) go[k] = walking[k] ? step(v, groups[k].s, lane_mask(walking[k])) : 0;
     // Refilled lanes start at their first leaf, whose triangles the next round tests.
-    for (Group& g : groups)
-      for (int done = g.active & ~go[&g - groups]; done; done &= done - 1) finish(g, __builtin_ctz(static_cast<unsigned>(done)));
+    for (int k = 0; k < kGroups; ++k)
+      for (int done = groups[k].active & ~go[k]; done; done &= done - 1) finish(groups[k], __builtin_ctz(static_cast<unsigned>(done)));
   }
 }
 

@@ -10,13 +10,12 @@
 
 namespace octrace {
 
-/// One triangle reference as stored in leaf order (paper §3, array 2): the three vertices in
-/// world space and the index of the triangle in the input mesh.
+/// One triangle as the test takes it: the three vertices in world space and the index of the
+/// triangle in the input mesh. (Leaves store their triangles transposed: triangle_run.h.)
 struct Triangle {
   Vec3 v0, v1, v2;
   uint32_t prim;
 };
-static_assert(sizeof(Triangle) == 40, "serialized triangle record");
 
 /// Per-ray constants of the watertight test (WBW 2013, §3): the dominant axis of the direction
 /// becomes z, and a shear maps the direction onto +z.
