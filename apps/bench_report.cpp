@@ -233,8 +233,9 @@ void write_bar_chart(const std::string& path, const std::vector<BenchRecord>& re
       const float* c = palette[k % 6];
       fill_rect(img, x0 + static_cast<int>(k) * bar, base - h, x0 + static_cast<int>(k + 1) * bar - 2, base, c[0], c[1], c[2]);
     }
-    // The label: the mesh's name without its extension, at most 13 characters (substr, not
-    // resize: GCC 12 warns falsely on resize here, -Wrestrict).
+    // The label: the mesh's name without its extension, as wide as the group at most; a name
+    // with a space goes on two lines ("built-in" / "351k"). substr, not resize: GCC 12 warns
+    // falsely on resize here (-Wrestrict).
     std::string mesh = groups[g].first;
     for (const char* ext : {"_le.ply", ".ply.gz", ".ply", ".obj"}) {
       const size_t n = std::strlen(ext);
@@ -243,9 +244,16 @@ void write_bar_chart(const std::string& path, const std::vector<BenchRecord>& re
         break;
       }
     }
-    mesh = mesh.substr(0, 13);
+    const size_t space = mesh.find(' ');
+    std::string second = space == std::string::npos ? "" : mesh.substr(space + 1);
+    if (space != std::string::npos) mesh = mesh.substr(0, space);
+    auto fit = [&](std::string text) {
+      while (!text.empty() && text_width(text, 1) > group_w - 8) text = text.substr(0, text.size() - 1);
+      return text;
+    };
     draw_text(img, x0, base + 10, groups[g].second, 1, 0.1f, 0.1f, 0.1f);
-    draw_text(img, x0, base + 22, mesh, 1, 0.4f, 0.4f, 0.4f);
+    draw_text(img, x0, base + 22, fit(mesh), 1, 0.4f, 0.4f, 0.4f);
+    draw_text(img, x0, base + 34, fit(second), 1, 0.4f, 0.4f, 0.4f);
   }
   int lx = left;
   for (size_t k = 0; k < backends.size(); ++k) {  // legend
