@@ -32,19 +32,13 @@ OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const TriangleRun& 
   bool found = false;
 #if OCTRACE_TRIANGLE_SIMD
   const uint32_t n = run.n;
-  // Eight lanes while more than four are left (where the host has AVX-512), then four.
-  for (uint32_t i = 0; i < n;) {
-    const uint32_t left = n - i;
-#if OCTRACE_TRIANGLE_LANES8
-    const uint32_t k = left > 4 ? (left < 8 ? left : 8) : left;
-    found |= k > 4 ? intersect_lanes<simd::TriangleLanes8>(shear, run, i, k, ray.tmin, ray.tmax, best)
-                   : intersect_lanes<simd::TriangleLanes4>(shear, run, i, k, ray.tmin, ray.tmax, best);
-#else
-    const uint32_t k = left < 4 ? left : 4;
-    found |= intersect_lanes<simd::TriangleLanes4>(shear, run, i, k, ray.tmin, ray.tmax, best);
-#endif
+  // As many lanes as the host has: a masked load costs the same for a short last group
+  // (measured: eight-only beat eight-then-four by 2-5% once the runs were transposed).
+  using Lanes = simd::WidestTriangleLanes;
+  for (uint32_t i = 0; i < n; i += Lanes::kWidth) {
+    const uint32_t k = n - i < Lanes::kWidth ? n - i : Lanes::kWidth;
+    found |= intersect_lanes<Lanes>(shear, run, i, k, ray.tmin, ray.tmax, best);
     for (uint32_t j = 0; j < k; ++j) stats.tri();
-    i += k;
     if (Q == Query::Any && found) return true;
   }
 #else

@@ -80,6 +80,12 @@ struct TriangleLanes4 {
   static void store(float* out, F x) { _mm_storeu_ps(out, x); }
 };
 
+#if OCTRACE_TRIANGLE_LANES8
+using WidestTriangleLanes = TriangleLanes8;
+#else
+using WidestTriangleLanes = TriangleLanes4;
+#endif
+
 }  // namespace simd
 
 /// Tests references [first, first + n) of `run` (n <= L::kWidth) as intersect() would, one
