@@ -107,8 +107,8 @@ void BM_LeafVisit(benchmark::State& state) {
     const RayShear shear = make_shear(ray);
     const uint32_t* rec = v.cells + c.address;
     Hit best;
-    const TriangleRun run = v.leaf_triangles(rec);
-    for (uint32_t k = 0; k < run.n; ++k) intersect(shear, run[k], 0.0f, kInf, best);
+    NoStats none;
+    intersect_each<Query::Closest>(shear, v.leaf_triangles(rec), ray, best, none);
     tris += rec[cell::kTriCount];
     const LeafExit e = leaf_exit(c.w, v.boxes[rec[cell::kLeafIndex]], kInf);
     benchmark::DoNotOptimize(next_leaf(rec, e));

@@ -99,10 +99,10 @@ void start_walk8(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out)
 
   // §4.1: the cube-map texel of the entry point, for rays entering through the root's face.
   const __m256i entering = _mm256_castps_si256(_mm256_andnot_ps(_mm256_or_ps(from_inside, skip), ok));
-  const __m256i axis_b = _mm256_blendv_epi8(_mm256_add_epi32(in_axis, _mm256_set1_epi32(1)), _mm256_setzero_si256(),
-                                            _mm256_cmpeq_epi32(in_axis, _mm256_set1_epi32(2)));
-  const __m256i axis_c = _mm256_blendv_epi8(_mm256_add_epi32(axis_b, _mm256_set1_epi32(1)), _mm256_setzero_si256(),
-                                            _mm256_cmpeq_epi32(axis_b, _mm256_set1_epi32(2)));
+  auto next_axis = [](__m256i a) {  // a == 2 ? 0 : a + 1
+    return _mm256_blendv_epi8(_mm256_add_epi32(a, _mm256_set1_epi32(1)), _mm256_setzero_si256(), _mm256_cmpeq_epi32(a, _mm256_set1_epi32(2)));
+  };
+  const __m256i axis_b = next_axis(in_axis), axis_c = next_axis(axis_b);
   auto on_axis = [&](const __m256* x, __m256i axis) {
     __m256 r = x[0];
     for (int a = 1; a < 3; ++a) r = select(r, x[a], _mm256_castsi256_ps(_mm256_cmpeq_epi32(axis, _mm256_set1_epi32(a))));

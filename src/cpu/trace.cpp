@@ -30,11 +30,7 @@ void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, Ra
 
 void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
   const OctreeView v = octree.view();
-#if OCTRACE_WALK8
   const bool lanes = walk8_supports(octree.cells.size());
-#else
-  const bool lanes = false;
-#endif
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
     if (options.query == Query::Any) trace_chunk<Query::Any>(v, lanes, rays, hits, stats, begin, end);
     else trace_chunk<Query::Closest>(v, lanes, rays, hits, stats, begin, end);

@@ -12,8 +12,9 @@
 // trace_octree()'s (tested ray by ray in tests/property/walk8_test.cpp).
 #pragma once
 
-#if !defined(__CUDACC__) && defined(__AVX2__)
 #include <cstddef>
+
+#if !defined(__CUDACC__) && defined(__AVX2__)
 
 #include "octrace/device/traverse_octree.h"
 
@@ -36,4 +37,7 @@ extern template void trace_octree_walk8<Query::Any>(const OctreeView&, const Ray
 
 #else
 #define OCTRACE_WALK8 0
+namespace octrace {
+inline bool walk8_supports(size_t) { return false; }  // no lanes on this host
+}  // namespace octrace
 #endif
