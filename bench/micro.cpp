@@ -9,7 +9,7 @@
 #include <random>
 
 #include "cpu/start8.h"
-#include "cpu/walk8.h"
+#include "cpu/walk_lanes.h"
 #include "octrace/bvh.h"
 #include "octrace/device/traverse_bvh.h"
 #include "octrace/device/traverse_octree.h"
@@ -140,7 +140,7 @@ void BM_LeafTriangles(benchmark::State& state) {
   state.counters["tris_per_leaf"] = benchmark::Counter(static_cast<double>(tris) / state.iterations());
 }
 
-#if OCTRACE_WALK8
+#if OCTRACE_WALK_LANES
 /// Eight rays set up for the walk at once (start8.h).
 void BM_StartEightRays(benchmark::State& state) {
   const Fixture& f = fixture();
@@ -155,13 +155,14 @@ void BM_StartEightRays(benchmark::State& state) {
   state.SetItemsProcessed(8 * state.iterations());
 }
 
-/// The whole frame through the eight-lane walk (what trace() runs), one thread.
-void BM_FullWalkEightLanes(benchmark::State& state) {
+/// The whole frame through the lane walk, `Width` lanes (trace() runs the widest), one thread.
+template <int Width>
+void BM_FullWalkLanes(benchmark::State& state) {
   const Fixture& f = fixture();
   const OctreeView v = f.octree.view();
   std::vector<Hit> hits(f.rays.size());
   std::vector<RayStats> stats(f.rays.size());
-  for (auto _ : state) trace_octree_walk8<Query::Closest>(v, f.rays.data(), hits.data(), stats.data(), 0, f.rays.size());
+  for (auto _ : state) trace_octree_lanes<Query::Closest, Width>(v, f.rays.data(), hits.data(), stats.data(), 0, f.rays.size());
   uint64_t cells = 0, tris = 0;
   for (const RayStats& s : stats) cells += s.cells, tris += s.tris;
   const double rays = static_cast<double>(f.rays.size());
@@ -171,7 +172,10 @@ void BM_FullWalkEightLanes(benchmark::State& state) {
   state.counters["tris_per_ray"] = benchmark::Counter(tris / rays);
 }
 BENCHMARK(BM_StartEightRays);
-BENCHMARK(BM_FullWalkEightLanes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FullWalkLanes<8>)->Unit(benchmark::kMillisecond);
+#if OCTRACE_LANES16
+BENCHMARK(BM_FullWalkLanes<16>)->Unit(benchmark::kMillisecond);
+#endif
 #endif
 
 template <class Trace>

@@ -4,7 +4,7 @@
 #include "octrace/device/brute_force.h"
 #include "octrace/device/traverse_octree.h"
 #include "parallel.h"
-#include "walk8.h"
+#include "walk_lanes.h"
 
 namespace octrace {
 
@@ -13,8 +13,8 @@ constexpr size_t kGrain = 1024;  // rays per chunk: small enough to balance, lar
 
 template <Query Q>
 void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
-#if OCTRACE_WALK8
-  if (lanes) return trace_octree_walk8<Q>(v, rays, hits, stats, begin, end);
+#if OCTRACE_WALK_LANES
+  if (lanes) return trace_octree_lanes<Q, kWidestLanes>(v, rays, hits, stats, begin, end);
 #endif
   (void)lanes;
   if (stats) {
@@ -30,7 +30,7 @@ void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, Ra
 
 void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
   const OctreeView v = octree.view();
-  const bool lanes = walk8_supports(octree.cells.size());
+  const bool lanes = walk_lanes_supports(octree.cells.size());
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
     if (options.query == Query::Any) trace_chunk<Query::Any>(v, lanes, rays, hits, stats, begin, end);
     else trace_chunk<Query::Closest>(v, lanes, rays, hits, stats, begin, end);

@@ -1,12 +1,12 @@
-// The eight-lane walk (src/cpu/walk8) against the one-ray walk it transposes: for every ray the
-// same hit, bit for bit, and the same leaves and triangles counted, for both queries. Rays that
-// miss the root, invalid rays and chunks shorter than eight lanes are mixed in so that lanes
-// finish and refill at every point of the walk. (trace() runs the lanes whenever the host has
-// AVX2; the brute-force property tests check them as well.)
+// The lane walk (src/cpu/walk_lanes), at every width the host has, against the one-ray walk it
+// transposes: for every ray the same hit, bit for bit, and the same leaves and triangles
+// counted, for both queries. Rays that miss the root, invalid rays and chunks shorter than the
+// lanes are mixed in so that lanes finish and refill at every point of the walk. (trace() runs
+// the widest lanes whenever the host has AVX2; the brute-force property tests check them too.)
 #include <filesystem>
 
 #include "cpu/start8.h"
-#include "cpu/walk8.h"
+#include "cpu/walk_lanes.h"
 #include "helpers.h"
 #include "octrace/device/traverse_octree.h"
 #include "render/camera.h"
@@ -14,34 +14,69 @@
 namespace octrace::test {
 namespace {
 
-void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
-#if !OCTRACE_WALK8
-  GTEST_SKIP() << "this build has no AVX2: trace() runs the one-ray walk only";
-#endif
+/// One way of running the lanes: hits and, when asked for, counters.
+struct LaneRun {
+  std::string name;
+  std::vector<Hit> hits;
+  std::vector<RayStats> stats;  ///< empty: run without counters
+};
+
+template <Query Q>
+std::vector<LaneRun> run_lanes(const Octree& octree, const std::vector<Ray>& rays) {
+  std::vector<LaneRun> runs;
+  auto add = [&](std::string name, bool counted) -> LaneRun& {
+    runs.push_back({std::move(name), std::vector<Hit>(rays.size()), std::vector<RayStats>(counted ? rays.size() : 0)});
+    return runs.back();
+  };
+  LaneRun& counted = add("trace()", true);
+  trace(octree, rays.data(), counted.hits.data(), rays.size(), {Q, 2}, counted.stats.data());
+  LaneRun& plain = add("trace() without counters", false);
+  trace(octree, rays.data(), plain.hits.data(), rays.size(), {Q, 2});
+#if OCTRACE_WALK_LANES
+  // Each width the host has, over the whole array in one chunk.
   const OctreeView v = octree.view();
-  for (Query q : {Query::Closest, Query::Any}) {
-    std::vector<Hit> hits(rays.size());
-    std::vector<RayStats> stats(rays.size());
-    trace(octree, rays.data(), hits.data(), rays.size(), {q, 2}, stats.data());
-    std::vector<Hit> plain(rays.size());
-    trace(octree, rays.data(), plain.data(), rays.size(), {q, 2});
+  LaneRun& eight = add("8 lanes", true);
+  trace_octree_lanes<Q, 8>(v, rays.data(), eight.hits.data(), eight.stats.data(), 0, rays.size());
+#if OCTRACE_LANES16
+  LaneRun& sixteen = add("16 lanes", true);
+  trace_octree_lanes<Q, 16>(v, rays.data(), sixteen.hits.data(), sixteen.stats.data(), 0, rays.size());
+#endif
+#endif
+  return runs;
+}
+
+template <Query Q>
+void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
+  const OctreeView v = octree.view();
+  const std::string query = Q == Query::Any ? " any " : " closest ";
+  for (const LaneRun& run : run_lanes<Q>(octree, rays)) {
     size_t wrong = 0, hit = 0;
     for (size_t i = 0; i < rays.size(); ++i) {
       RayStats one;
-      const Hit h = q == Query::Closest ? trace_octree<Query::Closest>(v, rays[i], one) : trace_octree<Query::Any>(v, rays[i], one);
+      const Hit h = trace_octree<Q>(v, rays[i], one);
       hit += h.hit();
-      const bool same = std::memcmp(&h, &hits[i], sizeof(Hit)) == 0 && std::memcmp(&h, &plain[i], sizeof(Hit)) == 0 &&
-                        one.cells == stats[i].cells && one.tris == stats[i].tris;
+      const bool counted = !run.stats.empty();
+      const bool same = std::memcmp(&h, &run.hits[i], sizeof(Hit)) == 0 &&
+                        (!counted || (one.cells == run.stats[i].cells && one.tris == run.stats[i].tris));
       if (!same && ++wrong <= 5)
-        ADD_FAILURE() << label << (q == Query::Any ? " any" : " closest") << " ray " << i << ": one-ray walk prim " << h.prim << " t "
-                      << h.t << " cells " << one.cells << ", lanes prim " << hits[i].prim << " t " << hits[i].t << " cells "
-                      << stats[i].cells;
+        ADD_FAILURE() << label << query << run.name << ", ray " << i << ": one-ray walk prim " << h.prim << " t " << h.t << " cells "
+                      << one.cells << ", lanes prim " << run.hits[i].prim << " t " << run.hits[i].t << " cells "
+                      << (counted ? run.stats[i].cells : 0);
     }
-    EXPECT_EQ(wrong, 0u) << label;
+    EXPECT_EQ(wrong, 0u) << label << query << run.name;
     if (rays.size() >= 100) {
       EXPECT_GT(hit, rays.size() / 10) << label << ": too few hits to exercise the walk";
     }
   }
+}
+
+/// Both queries.
+void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
+#if !OCTRACE_WALK_LANES
+  GTEST_SKIP() << "this build has no AVX2: trace() runs the one-ray walk only";
+#endif
+  expect_lanes_match_one_ray_walk<Query::Closest>(octree, rays, label);
+  expect_lanes_match_one_ray_walk<Query::Any>(octree, rays, label);
 }
 
 /// Every fifth ray replaced by one that misses the root or is invalid.
@@ -69,8 +104,8 @@ std::vector<Ray> awkward_rays(const Mesh& mesh, size_t count, uint32_t seed) {
   return rays;
 }
 
-TEST(PropertyWalk8, StartOfEightRaysIsTheStartOfEach) {
-#if !OCTRACE_WALK8
+TEST(PropertyWalkLanes, StartOfEightRaysIsTheStartOfEach) {
+#if !OCTRACE_WALK_LANES
   GTEST_SKIP() << "this build has no AVX2";
 #else
   Mesh mesh = random_soup(2000, 47);
@@ -99,14 +134,14 @@ TEST(PropertyWalk8, StartOfEightRaysIsTheStartOfEach) {
 #endif
 }
 
-TEST(PropertyWalk8, RandomSoupWithDegenerates) {
+TEST(PropertyWalkLanes, RandomSoupWithDegenerates) {
   Mesh mesh = random_soup(3000, 41);
   add_degenerates(mesh, 300, 42);
   const Octree octree = build_octree(mesh);
   expect_lanes_match_one_ray_walk(octree, awkward_rays(mesh, 40000, 43), "soup");
 }
 
-TEST(PropertyWalk8, BuiltInSceneFromTheCameraAndFromInside) {
+TEST(PropertyWalkLanes, BuiltInSceneFromTheCameraAndFromInside) {
   const Mesh mesh = make_procedural_scene({60000, 3});
   const Octree octree = build_octree(mesh);
   Vec3 lo, hi;
@@ -115,16 +150,16 @@ TEST(PropertyWalk8, BuiltInSceneFromTheCameraAndFromInside) {
   expect_lanes_match_one_ray_walk(octree, with_misses(random_rays(mesh, 30000, 44)), "built-in random");
 }
 
-TEST(PropertyWalk8, ChunksShorterThanTheLanes) {
+TEST(PropertyWalkLanes, ChunksShorterThanTheLanes) {
   const Mesh mesh = make_procedural_scene({10000, 4});
   const Octree octree = build_octree(mesh);
   const auto rays = random_rays(mesh, 64, 45);
-  for (size_t n : {1, 3, 7, 9}) expect_lanes_match_one_ray_walk(octree, std::vector<Ray>(rays.begin(), rays.begin() + n * 2), "short");
+  for (size_t n : {1, 3, 7, 9, 17}) expect_lanes_match_one_ray_walk(octree, std::vector<Ray>(rays.begin(), rays.begin() + n * 2), "short");
   std::vector<Hit> none;
   trace(octree, rays.data(), none.data(), 0);  // no rays: nothing to do, nothing touched
 }
 
-TEST(PropertyWalk8, Bunny) {
+TEST(PropertyWalkLanes, Bunny) {
   const std::string file = mesh_path("bun_zipper_le.ply");
   if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not present";
   const Mesh mesh = load_mesh(file);

@@ -1,0 +1,111 @@
+// The operations the lane walk (walk_lanes.cpp) performs on a register of rays, for two
+// widths: eight lanes in AVX2 and sixteen in AVX-512. One walk body serves both, as one
+// triangle-test body serves two widths in device/triangle_simd.h. Every operation is one IEEE
+// operation per lane, so each lane computes what the one-ray walk computes.
+//
+// Masks: AVX2 has no mask registers, so a lane mask there is a vector of all-ones lanes;
+// AVX-512 keeps masks in k registers.
+#pragma once
+
+#if !defined(__CUDACC__) && defined(__AVX2__)
+#include <immintrin.h>
+
+#include <cstdint>
+
+namespace octrace::lanes {
+
+/// Eight lanes, AVX2.
+struct Ops8 {
+  static constexpr int kWidth = 8;
+  using F = __m256;
+  using I = __m256i;
+  using M = __m256i;
+  static F load(const float* p) { return _mm256_load_ps(p); }
+  static I load(const uint32_t* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
+  static void store(uint32_t* p, I x) { _mm256_store_si256(reinterpret_cast<__m256i*>(p), x); }
+  static F f(float x) { return _mm256_set1_ps(x); }
+  static I u(uint32_t x) { return _mm256_set1_epi32(static_cast<int>(x)); }
+  static F add(F a, F b) { return _mm256_add_ps(a, b); }
+  static F sub(F a, F b) { return _mm256_sub_ps(a, b); }
+  static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
+  static F min(F a, F b) { return _mm256_min_ps(a, b); }
+  static M positive(F x) { return _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ)); }
+  static M negative(F x) { return _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ)); }
+  static M zero(I x) { return _mm256_cmpeq_epi32(x, _mm256_setzero_si256()); }
+  static I bit(M m, uint32_t b) { return _mm256_and_si256(m, u(b)); }  ///< b where m, else 0
+  static I add(I a, I b) { return _mm256_add_epi32(a, b); }
+  static I sub(I a, I b) { return _mm256_sub_epi32(a, b); }
+  static I mul(I a, I b) { return _mm256_mullo_epi32(a, b); }
+  static I bit_and(I a, I b) { return _mm256_and_si256(a, b); }
+  static I bit_or(I a, I b) { return _mm256_or_si256(a, b); }
+  static I and_not(I a, I b) { return _mm256_andnot_si256(b, a); }  ///< a & ~b
+  static I shift_right(I a, I by) { return _mm256_srlv_epi32(a, by); }
+  static I shift_left(I a, I by) { return _mm256_sllv_epi32(a, by); }
+  static I shift_right(I a, int by) { return _mm256_srli_epi32(a, by); }
+  static I shift_left(I a, int by) { return _mm256_slli_epi32(a, by); }
+  static M both(M a, M b) { return _mm256_and_si256(a, b); }
+  static M but_not(M a, M b) { return _mm256_andnot_si256(b, a); }  ///< a and not b
+  static I blend(M m, I if_false, I if_true) { return _mm256_blendv_epi8(if_false, if_true, m); }
+  static I add_one(M m, I x) { return _mm256_sub_epi32(x, m); }  ///< x + 1 where m (m is -1 there)
+  static I gather(M m, const int* base, I at) { return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, at, m, 4); }
+  static F gather(M m, const float* base, I at) {
+    return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, at, _mm256_castsi256_ps(m), 4);
+  }
+  static int bits(M m) { return _mm256_movemask_ps(_mm256_castsi256_ps(m)); }
+  static M mask(int bits) {
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return _mm256_cmpeq_epi32(_mm256_and_si256(u(static_cast<uint32_t>(bits)), bit), bit);
+  }
+};
+
+#if defined(__AVX512F__)
+#define OCTRACE_LANES16 1
+/// Sixteen lanes, AVX-512: half the instructions per lane-step of Ops8, so the out-of-order
+/// window holds twice as many rays' record loads in flight.
+struct Ops16 {
+  static constexpr int kWidth = 16;
+  using F = __m512;
+  using I = __m512i;
+  using M = __mmask16;
+  // The maskz forms with every lane set: GCC 12 warns that the plain forms read an
+  // uninitialized register.
+  static constexpr M kAll = 0xFFFF;
+  static F load(const float* p) { return _mm512_load_ps(p); }
+  static I load(const uint32_t* p) { return _mm512_load_si512(p); }
+  static void store(uint32_t* p, I x) { _mm512_store_si512(p, x); }
+  static F f(float x) { return _mm512_set1_ps(x); }
+  static I u(uint32_t x) { return _mm512_set1_epi32(static_cast<int>(x)); }
+  static F add(F a, F b) { return _mm512_add_ps(a, b); }
+  static F sub(F a, F b) { return _mm512_sub_ps(a, b); }
+  static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
+  static F min(F a, F b) { return _mm512_maskz_min_ps(kAll, a, b); }
+  static M positive(F x) { return _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_GT_OQ); }
+  static M negative(F x) { return _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ); }
+  static M zero(I x) { return _mm512_cmpeq_epi32_mask(x, _mm512_setzero_si512()); }
+  static I bit(M m, uint32_t b) { return _mm512_maskz_mov_epi32(m, u(b)); }
+  static I add(I a, I b) { return _mm512_add_epi32(a, b); }
+  static I sub(I a, I b) { return _mm512_sub_epi32(a, b); }
+  static I mul(I a, I b) { return _mm512_mullo_epi32(a, b); }
+  static I bit_and(I a, I b) { return _mm512_and_si512(a, b); }
+  static I bit_or(I a, I b) { return _mm512_or_si512(a, b); }
+  static I and_not(I a, I b) { return _mm512_maskz_andnot_epi32(kAll, b, a); }
+  static I shift_right(I a, I by) { return _mm512_maskz_srlv_epi32(kAll, a, by); }
+  static I shift_left(I a, I by) { return _mm512_maskz_sllv_epi32(kAll, a, by); }
+  static I shift_right(I a, int by) { return _mm512_maskz_srli_epi32(kAll, a, static_cast<unsigned>(by)); }
+  static I shift_left(I a, int by) { return _mm512_maskz_slli_epi32(kAll, a, static_cast<unsigned>(by)); }
+  static M both(M a, M b) { return a & b; }
+  static M but_not(M a, M b) { return a & static_cast<M>(~b); }
+  static I blend(M m, I if_false, I if_true) { return _mm512_mask_blend_epi32(m, if_false, if_true); }
+  static I add_one(M m, I x) { return _mm512_mask_add_epi32(x, m, x, u(1)); }
+  static I gather(M m, const int* base, I at) { return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, at, base, 4); }
+  static F gather(M m, const float* base, I at) { return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), m, at, base, 4); }
+  static int bits(M m) { return m; }
+  static M mask(int bits) { return static_cast<M>(bits); }
+};
+#else
+#define OCTRACE_LANES16 0
+#endif
+
+}  // namespace octrace::lanes
+
+#endif

@@ -1,0 +1,250 @@
+// The lane walk: see walk_lanes.h for why and what it guarantees.
+#include "walk_lanes.h"
+
+#if OCTRACE_WALK_LANES
+
+#include "start8.h"
+
+namespace octrace {
+
+namespace {
+
+// The paper's tables (tables.h), cut to the row a ray needs and packed in one 32-bit word, so a
+// lane looks its entry up with one shift instead of a gather. The exit corner of a ray is fixed
+// by its direction, so its row of the exit table is too: 8 entries of 3 bits.
+constexpr uint32_t exit_row(int corner) {
+  uint32_t row = 0;
+  for (int bits = 0; bits < 8; ++bits) row |= static_cast<uint32_t>(tables::kExit.face[corner][bits]) << (3 * bits);
+  return row;
+}
+// Of the six faces only the three toward the direction's signs can be exit faces, one per axis:
+// the quadrant entries of face 2a + high_a sit at bits 8a + 2 * (sign bits), 2 bits each.
+constexpr uint32_t quadrant_row(int corner) {
+  uint32_t row = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int bits = 0; bits < 4; ++bits)
+      row |= static_cast<uint32_t>(tables::kQuadrant.quadrant[2 * a + ((corner >> a) & 1)][bits]) << (8 * a + 2 * bits);
+  return row;
+}
+constexpr auto make_rows(uint32_t (*row)(int)) {
+  struct Rows {
+    uint32_t of[8];
+  } r{};
+  for (int k = 0; k < 8; ++k) r.of[k] = row(k);
+  return r;
+}
+constexpr auto kExitRows = make_rows(exit_row);
+constexpr auto kQuadrantRows = make_rows(quadrant_row);
+
+/// The walk state of W::kWidth rays, one lane each (WalkRay, transposed).
+template <class W>
+struct Lanes {
+  static constexpr int kN = W::kWidth;
+  alignas(64) float org[3][kN];
+  alignas(64) float dir[3][kN];
+  alignas(64) float high[3][kN];
+  alignas(64) float sign[3][kN];
+  alignas(64) float t_start[kN];
+  alignas(64) float scale[kN];
+  alignas(64) float tau_end[kN];
+  alignas(64) float best_t[kN];
+  alignas(64) uint32_t cell[kN];
+  alignas(64) uint32_t tri_count[kN];  ///< of the current leaf, read with its address
+  alignas(64) uint32_t tri_offset[kN];
+  alignas(64) uint32_t visits[kN];     ///< leaves visited (RayStats::cells)
+  alignas(64) uint32_t steps[kN];  ///< leaves left before the corrupt-structure bound
+  alignas(64) uint32_t exit_row[kN];
+  alignas(64) uint32_t quadrant_row[kN];
+  Hit hit[kN];
+  RayShear shear[kN];
+  RayStats stats[kN];  ///< the triangle tests intersect_leaf counts (leaves: `visits`)
+  size_t ray[kN];
+
+  void load(int l, const WalkRay& w, const Ray& r, size_t index, const OctreeView& v) {
+    for (int a = 0; a < 3; ++a) {
+      org[a][l] = w.org[a];
+      dir[a][l] = w.dir[a];
+      high[a][l] = w.high[a];
+      sign[a][l] = w.sign[a];
+    }
+    t_start[l] = w.t_start;
+    scale[l] = w.scale;
+    tau_end[l] = w.tau_end;
+    best_t[l] = kInf;
+    cell[l] = w.cell;
+    tri_count[l] = v.cells[w.cell + cell::kTriCount];
+    tri_offset[l] = v.cells[w.cell + cell::kTriOffset];
+    visits[l] = 1;
+    steps[l] = v.leaf_count;
+    exit_row[l] = kExitRows.of[w.corner];
+    quadrant_row[l] = kQuadrantRows.of[w.corner];
+    hit[l] = Hit{};
+    shear[l] = make_shear(r);
+    stats[l] = RayStats{};
+    ray[l] = index;
+  }
+};
+
+/// One leaf step of every lane in `active`: leaf_exit() then next_leaf() of
+/// traverse_octree.h, lane by lane. Returns the lanes that go on; their `cell` is the next leaf.
+template <class W>
+int step(const OctreeView& v, Lanes<W>& s, typename W::M active) {
+  using F = typename W::F;
+  using I = typename W::I;
+  using M = typename W::M;
+  const int* cells = reinterpret_cast<const int*>(v.cells);
+  const float* boxes = &v.boxes[0].lo[0];
+  const I addr = W::load(s.cell);
+  const I leaf = W::gather(active, cells + cell::kLeafIndex, addr);
+  const I counts = W::gather(active, cells + cell::kNeighborCounts, addr);
+  const I box_at = W::shift_left(leaf, 2);
+  F lo[3];
+  for (int k = 0; k < 3; ++k) lo[k] = W::gather(active, boxes + k, box_at);
+  const F size = W::gather(active, boxes + 3, box_at);
+
+  // leaf_exit: r from the exit corner, m from the center.
+  F r[3], m[3], d[3];
+  const F half = W::mul(W::f(0.5f), size);
+  for (int k = 0; k < 3; ++k) {
+    const F o = W::load(s.org[k]);
+    d[k] = W::load(s.dir[k]);
+    r[k] = W::sub(o, W::add(lo[k], W::mul(W::load(s.high[k]), size)));
+    m[k] = W::sub(o, W::add(lo[k], half));
+  }
+  auto cross = [](F a, F b, F c, F e) { return W::sub(W::mul(a, b), W::mul(c, e)); };
+  // 1 << k in the lanes where x > 0: one sign bit of a Plücker product.
+  auto sign_bit = [](F x, int k) { return W::bit(W::positive(x), 1u << k); };
+  // §4.2.1: the exit face from three signs.
+  const I face_bits = W::bit_or(W::bit_or(sign_bit(cross(r[1], d[2], r[2], d[1]), 0), sign_bit(cross(r[2], d[0], r[0], d[2]), 1)),
+                                sign_bit(cross(r[0], d[1], r[1], d[0]), 2));
+  const I face = W::bit_and(W::shift_right(W::load(s.exit_row), W::mul(face_bits, W::u(3))), W::u(7));
+  // §4.2.2: the median signs of the three candidate faces, in leaf_exit's bit order.
+  I median = W::bit_or(sign_bit(cross(m[2], d[0], r[0], d[2]), 0), sign_bit(cross(r[0], d[1], m[1], d[0]), 1));
+  median = W::bit_or(median, W::bit_or(sign_bit(cross(m[0], d[1], r[1], d[0]), 2), sign_bit(cross(r[1], d[2], m[2], d[1]), 3)));
+  median = W::bit_or(median, W::bit_or(sign_bit(cross(m[1], d[2], r[2], d[1]), 4), sign_bit(cross(r[2], d[0], m[0], d[2]), 5)));
+  const I face_even = W::and_not(face, W::u(1));  // 2a: the exit axis times two
+  const I quadrant_bits = W::bit_and(W::shift_right(median, face_even), W::u(3));
+  const I quadrant_at = W::add(W::shift_left(face_even, 2), W::shift_left(quadrant_bits, 1));
+  const I quadrant = W::bit_and(W::shift_right(W::load(s.quadrant_row), quadrant_at), W::u(3));
+  // The stop test: the nearest hit (or the end) lies before all three exit planes.
+  const F tau_stop = W::min(W::mul(W::sub(W::load(s.best_t), W::load(s.t_start)), W::load(s.scale)), W::load(s.tau_end));
+  M before = active;
+  for (int k = 0; k < 3; ++k) before = W::both(before, W::negative(W::mul(W::add(r[k], W::mul(tau_stop, d[k])), W::load(s.sign[k]))));
+
+  // next_leaf (§4.2.3): neighbor count n of the exit face, where its addresses start, and
+  // (n / 4) * quadrant picks one of four or the only one.
+  const I face4 = W::shift_left(face, 2);
+  const I n = W::bit_and(W::shift_right(counts, face4), W::u(0xF));
+  I below = W::bit_and(counts, W::sub(W::shift_left(W::u(1), face4), W::u(1)));
+  below = W::add(W::bit_and(below, W::u(0x0F0F0F)), W::bit_and(W::shift_right(below, 4), W::u(0x0F0F0F)));
+  const I offset = W::bit_and(W::shift_right(W::mul(below, W::u(0x010101)), 16), W::u(0xFF));
+  const I at = W::add(W::add(addr, W::u(cell::kHeaderWords)), W::add(offset, W::mul(W::shift_right(n, 2), quadrant)));
+  const I steps = W::sub(W::load(s.steps), W::u(1));
+  const M go = W::but_not(W::but_not(W::but_not(active, before), W::zero(n)), W::zero(steps));
+  const I next = W::gather(go, cells, at);
+  W::store(s.cell, W::blend(go, addr, next));
+  // The next leaf's triangles, so that the triangle round visits only the lanes that have some.
+  W::store(s.tri_count, W::gather(go, cells + cell::kTriCount, next));
+  W::store(s.tri_offset, W::gather(go, cells + cell::kTriOffset, next));
+  W::store(s.visits, W::add_one(go, W::load(s.visits)));
+  W::store(s.steps, steps);
+  return W::bits(go);
+}
+
+/// trace_octree_lanes with the operations of W.
+template <Query Q, class W>
+void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+  constexpr int kN = W::kWidth;
+  // Groups of lanes, stepped one after the other: the steps of a group are one dependent
+  // chain of gathers, and the other groups' chains overlap it (docs/results.md: three groups
+  // beat two by 3% at eight lanes and by 1-2% at sixteen).
+  constexpr int kGroups = 3;
+  struct Group {
+    Lanes<W> s;
+    int active = 0;
+  } groups[kGroups];
+  // Rays are set up eight at a time (start8.h) and handed to lanes as lanes free up; rays that
+  // miss the root are answered at once.
+  constexpr uint32_t kBatch = 8;
+  WalkRay ready[kBatch];
+  size_t next = begin, ready_from = begin;
+  uint32_t ready_count = 0, taken = 0;
+  auto fill = [&](Group& g, int l) {
+    for (;;) {
+      if (taken == ready_count) {
+        if (next == end) return;
+        ready_count = static_cast<uint32_t>(end - next < kBatch ? end - next : kBatch);
+        start_walk8(v, rays + next, ready_count, ready);
+        ready_from = next;
+        next += ready_count;
+        taken = 0;
+      }
+      const size_t i = ready_from + taken;
+      const WalkRay& w = ready[taken++];
+      if (w.cell != kNoCell) {
+        g.s.load(l, w, rays[i], i, v);
+        g.active |= 1 << l;
+        return;
+      }
+      hits[i] = Hit{};
+      if (stats) stats[i] = RayStats{};
+    }
+  };
+  auto finish = [&](Group& g, int l) {
+    hits[g.s.ray[l]] = g.s.hit[l];
+    if (stats) stats[g.s.ray[l]] = {g.s.visits[l], g.s.stats[l].tris};
+    g.active &= ~(1 << l);
+    fill(g, l);
+  };
+  for (Group& g : groups)
+    for (int l = 0; l < kN; ++l) fill(g, l);
+  int walking[kGroups];
+  for (;;) {
+    bool any = false;
+    for (int k = 0; k < kGroups; ++k) {
+      // The triangles of each lane's leaf, one lane at a time (the triangle lanes of
+      // triangle_simd.h serve one leaf's triangles).
+      Lanes<W>& s = groups[k].s;
+      int found = 0;  // any-hit lanes done: they skip the step
+      for (int todo = groups[k].active & ~W::bits(W::zero(W::load(s.tri_count))); todo; todo &= todo - 1) {
+        const int l = __builtin_ctz(static_cast<unsigned>(todo));
+        if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]], s.hit[l],
+                              s.stats[l]) &&
+            Q == Query::Any)
+          found |= 1 << l;
+        s.best_t[l] = s.hit[l].t;
+      }
+      walking[k] = groups[k].active & ~found;
+      any |= groups[k].active != 0;
+    }
+    if (!any) break;
+    // The groups' steps back to back: branch-free, so their chains overlap.
+    int go[kGroups];
+    for (int k = 0; k < kGroups; ++k) go[k] = walking[k] ? step(v, groups[k].s, W::mask(walking[k])) : 0;
+    // Refilled lanes start at their first leaf, whose triangles the next round tests.
+    for (int k = 0; k < kGroups; ++k)
+      for (int done = groups[k].active & ~go[k]; done; done &= done - 1) finish(groups[k], __builtin_ctz(static_cast<unsigned>(done)));
+  }
+}
+
+}  // namespace
+
+template <Query Q, int Width>
+void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+#if OCTRACE_LANES16
+  if constexpr (Width == 16) return walk<Q, lanes::Ops16>(v, rays, hits, stats, begin, end);
+#endif
+  static_assert(Width == 8 || Width == kWidestLanes, "a width this host has");
+  if constexpr (Width == 8) walk<Q, lanes::Ops8>(v, rays, hits, stats, begin, end);
+}
+
+template void trace_octree_lanes<Query::Closest, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
+template void trace_octree_lanes<Query::Any, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
+#if OCTRACE_LANES16
+template void trace_octree_lanes<Query::Closest, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
+template void trace_octree_lanes<Query::Any, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
+#endif
+
+}  // namespace octrace
+
+#endif
