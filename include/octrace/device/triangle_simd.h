@@ -32,11 +32,13 @@ struct TriangleLanes8 {
   static D sub(D a, D b) { return _mm512_sub_pd(a, b); }
   static D mul(D a, D b) { return _mm512_mul_pd(a, b); }
   static D div(D a, D b) { return _mm512_div_pd(a, b); }
-  static M compare_gt(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
   static M compare_ge(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ); }
   static M compare_ne(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_NEQ_OQ); }
   static M both(M a, M b) { return a & b; }
-  static D select(M m, D if_false, D if_true) { return _mm512_mask_blend_pd(m, if_false, if_true); }
+  /// x with its sign flipped where `sign` has the sign bit set (exact: a negation).
+  static D flip(D x, D sign) { return _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(x), sign_bits(sign))); }
+  static D magnitude(D x) { return _mm512_castsi512_pd(_mm512_maskz_andnot_epi64(0xFF, sign_bits(set(-0.0)), _mm512_castpd_si512(x))); }
+  static __m512i sign_bits(D x) { return _mm512_and_si512(_mm512_castpd_si512(x), _mm512_castpd_si512(set(-0.0))); }
   static int bits(M m) { return m; }
   /// Floats p[0..k) as doubles, the other lanes 0 (masked: nothing past p[k-1] is read).
   static D load(const float* p, uint32_t k) {
@@ -63,11 +65,11 @@ struct TriangleLanes4 {
   static D sub(D a, D b) { return _mm256_sub_pd(a, b); }
   static D mul(D a, D b) { return _mm256_mul_pd(a, b); }
   static D div(D a, D b) { return _mm256_div_pd(a, b); }
-  static M compare_gt(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
   static M compare_ge(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
   static M compare_ne(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NEQ_OQ); }
   static M both(M a, M b) { return _mm256_and_pd(a, b); }
-  static D select(M m, D if_false, D if_true) { return _mm256_blendv_pd(if_false, if_true, m); }
+  static D flip(D x, D sign) { return _mm256_xor_pd(x, _mm256_and_pd(sign, set(-0.0))); }
+  static D magnitude(D x) { return _mm256_andnot_pd(set(-0.0), x); }
   static int bits(M m) { return _mm256_movemask_pd(m); }
   static D load(const float* p, uint32_t k) {
     const __m128i used = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(k)), _mm_setr_epi32(0, 1, 2, 3));
@@ -108,14 +110,13 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
   const D v = L::sub(L::mul(px[0], py[2]), L::mul(py[0], px[2]));
   const D w = L::sub(L::mul(px[1], py[0]), L::mul(py[1], px[0]));
   const D det = L::add(L::add(u, v), w);
-  const D zero = L::set(0.0);
-  const typename L::M positive = L::compare_gt(det, zero);
-  auto oriented = [&](D x) { return L::select(positive, L::sub(zero, x), x); };
-  const D slack = L::mul(L::set(-kEdgeTolerance), oriented(det));
-  typename L::M ok = L::compare_ne(det, zero);
-  ok = L::both(ok, L::compare_ge(oriented(u), slack));
-  ok = L::both(ok, L::compare_ge(oriented(v), slack));
-  ok = L::both(ok, L::compare_ge(oriented(w), slack));
+  // The scalar test's su = det > 0 ? u : -u is a sign flip by det's sign, and its
+  // det > 0 ? det : -det is |det| (a det of zero is refused either way).
+  const D slack = L::mul(L::set(-kEdgeTolerance), L::magnitude(det));
+  typename L::M ok = L::compare_ne(det, L::set(0.0));
+  ok = L::both(ok, L::compare_ge(L::flip(u, det), slack));
+  ok = L::both(ok, L::compare_ge(L::flip(v, det), slack));
+  ok = L::both(ok, L::compare_ge(L::flip(w, det), slack));
   int mask = L::bits(ok) & ((1 << n) - 1);
   if (!mask) return false;
   const D inv_det = L::div(L::set(1.0), det);
