@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <random>
 
-#include "cpu/start8.h"
+#include "cpu/start_lanes.h"
 #include "cpu/walk_lanes.h"
 #include "octrace/bvh.h"
 #include "octrace/device/traverse_bvh.h"
@@ -141,14 +141,14 @@ void BM_LeafTriangles(benchmark::State& state) {
 }
 
 #if OCTRACE_WALK_LANES
-/// Eight rays set up for the walk at once (start8.h).
+/// Eight rays set up for the walk at once (start_lanes.h).
 void BM_StartEightRays(benchmark::State& state) {
   const Fixture& f = fixture();
   const OctreeView v = f.octree.view();
   size_t i = 0;
   for (auto _ : state) {
     WalkRay w[8];
-    start_walk8(v, f.rays.data() + i, 8, w);
+    start_walk_lanes<8>(v, f.rays.data() + i, 8, w);
     benchmark::DoNotOptimize(w);
     i = i + 16 > f.rays.size() ? 0 : i + 8;
   }

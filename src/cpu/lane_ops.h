@@ -1,4 +1,4 @@
-// The operations the lane walk (walk_lanes.cpp) performs on a register of rays, for two
+// The operations the lane walk (walk_lanes.cpp, start_lanes.cpp) performs on a register of rays, for two
 // widths: eight lanes in AVX2 and sixteen in AVX-512. One walk body serves both, as one
 // triangle-test body serves two widths in device/triangle_simd.h. Every operation is one IEEE
 // operation per lane, so each lane computes what the one-ray walk computes.
@@ -56,6 +56,19 @@ struct Ops8 {
     const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
     return _mm256_cmpeq_epi32(_mm256_and_si256(u(static_cast<uint32_t>(bits)), bit), bit);
   }
+  // For the ray setup (start_lanes.cpp).
+  static void store(float* p, F x) { _mm256_store_ps(p, x); }
+  static F div(F a, F b) { return _mm256_div_ps(a, b); }
+  static F max(F a, F b) { return _mm256_max_ps(a, b); }
+  static F magnitude(F x) { return _mm256_andnot_ps(f(-0.0f), x); }  ///< the sign bit cleared
+  static F select(M m, F if_false, F if_true) { return _mm256_blendv_ps(if_false, if_true, _mm256_castsi256_ps(m)); }
+  template <int Predicate>
+  static M compare(F a, F b) { return _mm256_castps_si256(_mm256_cmp_ps(a, b, Predicate)); }
+  static M equal(I a, I b) { return _mm256_cmpeq_epi32(a, b); }
+  static M either(M a, M b) { return _mm256_or_si256(a, b); }
+  static I truncate(F x) { return _mm256_cvttps_epi32(x); }
+  static I min(I a, I b) { return _mm256_min_epu32(a, b); }  ///< unsigned
+  static I lane_index() { return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7); }
 };
 
 #if defined(__AVX512F__)
@@ -101,6 +114,18 @@ struct Ops16 {
   static F gather(M m, const float* base, I at) { return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), m, at, base, 4); }
   static int bits(M m) { return m; }
   static M mask(int bits) { return static_cast<M>(bits); }
+  static void store(float* p, F x) { _mm512_store_ps(p, x); }
+  static F div(F a, F b) { return _mm512_div_ps(a, b); }
+  static F max(F a, F b) { return _mm512_maskz_max_ps(kAll, a, b); }
+  static F magnitude(F x) { return _mm512_castsi512_ps(_mm512_maskz_andnot_epi32(kAll, u(0x80000000u), _mm512_castps_si512(x))); }
+  static F select(M m, F if_false, F if_true) { return _mm512_mask_blend_ps(m, if_false, if_true); }
+  template <int Predicate>
+  static M compare(F a, F b) { return _mm512_cmp_ps_mask(a, b, Predicate); }
+  static M equal(I a, I b) { return _mm512_cmpeq_epi32_mask(a, b); }
+  static M either(M a, M b) { return a | b; }
+  static I truncate(F x) { return _mm512_maskz_cvttps_epi32(kAll, x); }
+  static I min(I a, I b) { return _mm512_maskz_min_epu32(kAll, a, b); }
+  static I lane_index() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
 };
 #else
 #define OCTRACE_LANES16 0

@@ -3,7 +3,7 @@
 
 #if OCTRACE_WALK_LANES
 
-#include "start8.h"
+#include "start_lanes.h"
 
 namespace octrace {
 
@@ -163,9 +163,9 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
     Lanes<W> s;
     int active = 0;
   } groups[kGroups];
-  // Rays are set up eight at a time (start8.h) and handed to lanes as lanes free up; rays that
-  // miss the root are answered at once.
-  constexpr uint32_t kBatch = 8;
+  // Rays are set up a register at a time (start_lanes.h) and handed to lanes as lanes free up;
+  // rays that miss the root are answered at once.
+  constexpr uint32_t kBatch = kN;
   WalkRay ready[kBatch];
   size_t next = begin, ready_from = begin;
   uint32_t ready_count = 0, taken = 0;
@@ -174,7 +174,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       if (taken == ready_count) {
         if (next == end) return;
         ready_count = static_cast<uint32_t>(end - next < kBatch ? end - next : kBatch);
-        start_walk8(v, rays + next, ready_count, ready);
+        start_walk_lanes<kN>(v, rays + next, ready_count, ready);
         ready_from = next;
         next += ready_count;
         taken = 0;

@@ -5,7 +5,7 @@
 // the widest lanes whenever the host has AVX2; the brute-force property tests check them too.)
 #include <filesystem>
 
-#include "cpu/start8.h"
+#include "cpu/start_lanes.h"
 #include "cpu/walk_lanes.h"
 #include "helpers.h"
 #include "octrace/device/traverse_octree.h"
@@ -104,22 +104,21 @@ std::vector<Ray> awkward_rays(const Mesh& mesh, size_t count, uint32_t seed) {
   return rays;
 }
 
-TEST(PropertyWalkLanes, StartOfEightRaysIsTheStartOfEach) {
-#if !OCTRACE_WALK_LANES
-  GTEST_SKIP() << "this build has no AVX2";
-#else
+#if OCTRACE_WALK_LANES
+template <int Width>
+void expect_start_of_lanes_is_start_of_each() {
   Mesh mesh = random_soup(2000, 47);
   const Octree octree = build_octree(mesh);
   const OctreeView v = octree.view();
   const auto rays = awkward_rays(mesh, 20000, 48);
   size_t entered = 0;
-  for (size_t i = 0; i < rays.size(); i += 8) {
-    const auto n = static_cast<uint32_t>(std::min<size_t>(8, rays.size() - i) - (i / 8 % 5 == 0));  // some short groups
-    WalkRay lanes[8];
-    start_walk8(v, rays.data() + i, n, lanes);
+  for (size_t i = 0; i < rays.size(); i += Width) {
+    const auto n = static_cast<uint32_t>(std::min<size_t>(Width, rays.size() - i) - (i / Width % 5 == 0));  // some short groups
+    WalkRay lanes[Width];
+    start_walk_lanes<Width>(v, rays.data() + i, n, lanes);
     for (uint32_t l = 0; l < n; ++l) {
       const WalkRay one = start_walk(v, rays[i + l]);
-      ASSERT_EQ(one.cell, lanes[l].cell) << "ray " << i + l;
+      ASSERT_EQ(one.cell, lanes[l].cell) << Width << " lanes, ray " << i + l;
       if (one.cell == kNoCell) continue;
       ++entered;
       const WalkRay& w = lanes[l];
@@ -127,10 +126,21 @@ TEST(PropertyWalkLanes, StartOfEightRaysIsTheStartOfEach) {
                         std::memcmp(one.high, w.high, sizeof one.high) == 0 && std::memcmp(one.sign, w.sign, sizeof one.sign) == 0 &&
                         one.corner == w.corner && std::memcmp(&one.t_start, &w.t_start, sizeof(float)) == 0 &&
                         std::memcmp(&one.scale, &w.scale, sizeof(float)) == 0 && std::memcmp(&one.tau_end, &w.tau_end, sizeof(float)) == 0;
-      ASSERT_TRUE(same) << "ray " << i + l;
+      ASSERT_TRUE(same) << Width << " lanes, ray " << i + l;
     }
   }
   EXPECT_GT(entered, rays.size() / 2);
+}
+#endif
+
+TEST(PropertyWalkLanes, StartOfLanesIsTheStartOfEach) {
+#if !OCTRACE_WALK_LANES
+  GTEST_SKIP() << "this build has no AVX2";
+#else
+  expect_start_of_lanes_is_start_of_each<8>();
+#if OCTRACE_LANES16
+  expect_start_of_lanes_is_start_of_each<16>();
+#endif
 #endif
 }
 

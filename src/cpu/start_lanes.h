@@ -1,4 +1,5 @@
-// start_walk() for eight rays at once in AVX2 lanes (host only).
+// start_walk() for a register of rays at once (host only): eight in AVX2 lanes, sixteen in
+// AVX-512.
 //
 // Setting a ray up for the walk (clip to the root and to the scene's bounds, the cube-map
 // entry, §4.1) costs ten divisions and several unpredictable branches per ray: measured, a
@@ -10,12 +11,15 @@
 #if !defined(__CUDACC__) && defined(__AVX2__)
 #include <cstdint>
 
+#include "lane_ops.h"
 #include "octrace/device/traverse_octree.h"
 
 namespace octrace {
 
-/// out[l] = start_walk(v, rays[l]) for l < n (n <= 8).
-void start_walk8(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out);
+/// out[l] = start_walk(v, rays[l]) for l < n (n <= Width; Width 8, or 16 where the host has
+/// AVX-512).
+template <int Width>
+void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out);
 
 }  // namespace octrace
 

@@ -1,0 +1,164 @@
+// start_walk_lanes: start_walk() of traverse_octree.h, lane by lane; the comments there say
+// why each operation is there, the ones here only what is different.
+#include "start_lanes.h"
+
+#if !defined(__CUDACC__) && defined(__AVX2__)
+
+namespace octrace {
+
+namespace {
+
+template <class W>
+void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
+  using F = typename W::F;
+  using I = typename W::I;
+  using M = typename W::M;
+  constexpr int kN = W::kWidth;
+  auto le = [](F a, F b) { return W::template compare<_CMP_LE_OQ>(a, b); };
+  auto gt = [](F a, F b) { return W::template compare<_CMP_GT_OQ>(a, b); };
+  auto finite = [](F x) { return W::template compare<_CMP_EQ_OQ>(W::sub(x, x), W::f(0.0f)); };
+  // |x| with the sign bit cleared. abs_f() keeps -0 as -0; no result below depends on the sign
+  // of a zero magnitude (a zero `big` is refused either way, and 0 * 4e-7 + 1e-30 is 1e-30).
+  // min_f(a, b) = a < b ? a : b and max_f(a, b) = a > b ? a : b are exactly MINPS / MAXPS.
+  auto tilted = [](F d) {
+    const F tilt = W::select(W::template compare<_CMP_LT_OQ>(d, W::f(0.0f)), W::f(kDirectionTilt), W::f(-kDirectionTilt));
+    return W::select(W::template compare<_CMP_LT_OQ>(W::magnitude(d), W::f(kDirectionTilt)), d, tilt);
+  };
+  for (uint32_t l = 0; l < n; ++l) {
+    out[l].cell = kNoCell;
+    out[l].org[3] = out[l].dir[3] = out[l].high[3] = out[l].sign[3] = 0.0f;
+  }
+  if (v.leaf_count == 0 || n == 0) return;
+  // The rays, transposed: field k of ray l is word 8 l + k. Lanes past n read nothing.
+  const M used = W::mask(static_cast<int>((1u << n) - 1u));
+  const I at = W::shift_left(W::lane_index(), 3);
+  const float* base = &rays[0].org.x;
+  F org[3], dir[3];
+  for (int a = 0; a < 3; ++a) {
+    org[a] = W::gather(used, base + a, at);
+    dir[a] = W::gather(used, base + 4 + a, at);
+  }
+  const F tmin = W::gather(used, base + 3, at), tmax = W::gather(used, base + 7, at);
+  const F zero = W::f(0.0f), one = W::f(1.0f);
+
+  // is_valid()
+  M ok = W::both(used, W::both(finite(tmin), le(tmin, tmax)));
+  M nonzero = W::mask(0);
+  for (int a = 0; a < 3; ++a) {
+    ok = W::both(ok, W::both(finite(org[a]), finite(dir[a])));
+    nonzero = W::either(nonzero, W::template compare<_CMP_NEQ_UQ>(dir[a], zero));
+  }
+  ok = W::both(ok, nonzero);
+
+  F o[3], d[3], big = zero;
+  const F size = W::f(v.root_size);
+  for (int a = 0; a < 3; ++a) {
+    o[a] = W::div(W::sub(org[a], W::f(v.root_lo[a])), size);
+    d[a] = W::div(dir[a], size);
+    big = W::max(big, W::magnitude(d[a]));
+  }
+  ok = W::both(ok, W::both(gt(big, zero), finite(big)));
+  const F inv_big = W::div(one, big);
+  F da[3], high[3], inv[3], t_in = W::f(-kInf), t_out = W::f(kInf);
+  I corner = W::u(0), in_axis = W::u(0);
+  for (int a = 0; a < 3; ++a) {
+    da[a] = tilted(W::mul(d[a], inv_big));
+    const M up = gt(da[a], zero);
+    high[a] = W::select(up, zero, one);
+    corner = W::bit_or(corner, W::bit(up, 1u << a));
+    inv[a] = W::div(one, da[a]);
+    const F near = W::mul(W::sub(W::select(up, one, zero), o[a]), inv[a]);
+    const F far = W::mul(W::sub(high[a], o[a]), inv[a]);
+    const M take = gt(near, t_in);
+    t_in = W::select(take, t_in, near);
+    in_axis = W::blend(take, in_axis, W::u(static_cast<uint32_t>(a)));
+    t_out = W::min(t_out, far);
+  }
+  const F tau_min = W::mul(tmin, big), tau_max = W::mul(tmax, big);
+  const M from_inside = W::template compare<_CMP_GE_OQ>(tau_min, t_in);
+  const F tau = W::select(from_inside, t_in, tau_min);
+  ok = W::both(ok, W::both(le(tau, t_out), le(tau, tau_max)));
+  F s_in = tau_min, s_out = tau_max;
+  for (int a = 0; a < 3; ++a) {
+    const F near = W::mul(W::sub(W::f(v.scene_lo[a]), o[a]), inv[a]);
+    const F far = W::mul(W::sub(W::f(v.scene_hi[a]), o[a]), inv[a]);
+    s_in = W::max(s_in, W::min(near, far));
+    s_out = W::min(s_out, W::max(near, far));
+  }
+  s_out = W::add(s_out, W::add(W::mul(W::magnitude(s_out), W::f(4e-7f)), W::f(1e-30f)));
+  ok = W::both(ok, le(s_in, s_out));
+  const M skip = gt(s_in, tau);
+  const F begin = W::select(skip, tau, s_in);
+  F p[3];
+  for (int a = 0; a < 3; ++a) p[a] = W::min(W::max(W::add(o[a], W::mul(begin, da[a])), zero), one);
+
+  // §4.1: the cube-map texel of the entry point, for rays entering through the root's face.
+  const M entering = W::but_not(ok, W::either(from_inside, skip));
+  auto next_axis = [](I a) { return W::blend(W::equal(a, W::u(2)), W::add(a, W::u(1)), W::u(0)); };  // a == 2 ? 0 : a + 1
+  const I axis_b = next_axis(in_axis), axis_c = next_axis(axis_b);
+  auto on_axis = [](const F* x, I axis) {
+    F r = x[0];
+    for (int a = 1; a < 3; ++a) r = W::select(W::equal(axis, W::u(static_cast<uint32_t>(a))), r, x[a]);
+    return r;
+  };
+  const M low_side = W::template compare<_CMP_NGT_UQ>(on_axis(high, in_axis), zero);
+  const I face = W::add(W::shift_left(in_axis, 1), W::bit(low_side, 1));  // 2a + (high ? 0 : 1)
+  const F res = W::f(static_cast<float>(v.map_res));
+  const I last = W::u(v.map_res - 1u);
+  const I ub = W::min(W::truncate(W::mul(on_axis(p, axis_b), res)), last);
+  const I uc = W::min(W::truncate(W::mul(on_axis(p, axis_c), res)), last);
+  const I width = W::u(v.map_res);
+  const I texel = W::add(W::mul(W::add(W::mul(face, width), uc), width), ub);
+  const I cell = W::blend(entering, W::u(kNoCell), W::gather(entering, reinterpret_cast<const int*>(v.cube_map), texel));
+
+  alignas(64) float lanes[15][kN];
+  alignas(64) uint32_t ints[2][kN];
+  for (int a = 0; a < 3; ++a) {
+    W::store(lanes[a], p[a]);
+    W::store(lanes[3 + a], da[a]);
+    W::store(lanes[6 + a], high[a]);
+    W::store(lanes[9 + a], W::select(gt(da[a], zero), W::f(-1.0f), one));
+  }
+  W::store(lanes[12], big);
+  W::store(lanes[13], W::div(begin, big));
+  W::store(lanes[14], W::sub(s_out, begin));
+  W::store(ints[0], corner);
+  W::store(ints[1], cell);
+  const int valid = W::bits(ok);
+  for (uint32_t l = 0; l < n; ++l) {
+    if (!(valid >> l & 1)) continue;
+    WalkRay& w = out[l];
+    for (int a = 0; a < 3; ++a) {
+      w.org[a] = lanes[a][l];
+      w.dir[a] = lanes[3 + a][l];
+      w.high[a] = lanes[6 + a][l];
+      w.sign[a] = lanes[9 + a][l];
+    }
+    w.scale = lanes[12][l];
+    w.t_start = lanes[13][l];
+    w.tau_end = lanes[14][l];
+    w.corner = static_cast<int>(ints[0][l]);
+    w.cell = ints[1][l];
+    // A texel covered by several leaves, or a ray starting inside: located exactly.
+    if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org);
+  }
+}
+
+}  // namespace
+
+template <int Width>
+void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
+#if OCTRACE_LANES16
+  if constexpr (Width == 16) return start<lanes::Ops16>(v, rays, n, out);
+#endif
+  if constexpr (Width == 8) start<lanes::Ops8>(v, rays, n, out);
+}
+
+template void start_walk_lanes<8>(const OctreeView&, const Ray*, uint32_t, WalkRay*);
+#if OCTRACE_LANES16
+template void start_walk_lanes<16>(const OctreeView&, const Ray*, uint32_t, WalkRay*);
+#endif
+
+}  // namespace octrace
+
+#endif
