@@ -10,12 +10,17 @@
 
 namespace octrace {
 
+/// The leaf size for a mesh of this many triangles: 16 (leaves of about 7 triangles on
+/// average, the paper's about 6), and 32 from 2^18 triangles, where the structure outgrows the
+/// caches and fewer, larger leaves win: leaf 32 makes the Dragon's octree 42% smaller and its
+/// primary rays 15% faster, while the Bunny's are 8% slower (docs/results.md).
+inline uint32_t automatic_leaf_size(double triangles) { return triangles < 262144.0 ? 16 : 32; }
+
 struct OctreeOptions {
   /// Deepest level a leaf may reach (root = 0). 0: chosen from the triangle count, about
   /// 1 + log4(triangles), which gives the paper's depths on the Stanford meshes.
   uint32_t max_depth = 0;
-  /// A node holding more triangles than this is split. 0: automatic (the paper's leaves hold
-  /// about 6 triangles on average): 16.
+  /// A node holding more triangles than this is split. 0: automatic_leaf_size().
   uint32_t leaf_size = 0;
   /// Cube map resolution 2^map_level texels per root face. 0: automatic (as fine as the
   /// finest boundary leaf, at most 2^9 so the map stays at most 6 MiB).

@@ -84,7 +84,7 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
 
   p.options = options;
   const double tris = std::max<double>(1.0, static_cast<double>(n - p.skipped));
-  if (p.options.leaf_size == 0) p.options.leaf_size = 16;  // measured best of 4..32 on the Stanford meshes (docs/first-results.md)
+  if (p.options.leaf_size == 0) p.options.leaf_size = automatic_leaf_size(tris);
   if (p.options.max_depth == 0)
     p.options.max_depth = static_cast<uint32_t>(std::clamp(1.0 + std::ceil(0.5 * std::log2(tris)), 4.0, 16.0));
   if (p.options.max_depth > kMaxDepthLimit)
