@@ -52,6 +52,7 @@ struct Octree {
   std::vector<uint32_t> leaf_cells;  ///< derived: record address of each leaf
   std::vector<uint32_t> locate_table;  ///< derived: first leaf of each coarse cell, see OctreeView
   uint32_t locate_level = 0;
+  std::vector<LeafSlab> leaf_slabs;  ///< derived: the slab of each leaf's triangles, see LeafSlab
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};  ///< derived: padded bounds of the triangles, local frame
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
@@ -63,8 +64,8 @@ struct Octree {
   uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
   size_t references() const { return tri_prims.size(); }
   OctreeView view() const;
-  /// Recomputes leaf_keys, leaf_cells, the locate table and the scene bounds from cells,
-  /// boxes and tris.
+  /// Recomputes leaf_keys, leaf_cells, the locate table, the leaves' slabs and the scene
+  /// bounds from cells, boxes and tris.
   void derive_locator();
 };
 

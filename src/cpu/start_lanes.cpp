@@ -26,7 +26,7 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   };
   for (uint32_t l = 0; l < n; ++l) {
     out[l].cell = kNoCell;
-    out[l].org[3] = out[l].dir[3] = out[l].high[3] = out[l].sign[3] = 0.0f;
+    out[l].org[3] = out[l].dir[3] = out[l].high[3] = out[l].sign[3] = out[l].inv[3] = 0.0f;
   }
   if (v.leaf_count == 0 || n == 0) return;
   // The rays, transposed: field k of ray l is word 8 l + k. Lanes past n read nothing.
@@ -111,13 +111,14 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   const I texel = W::add(W::mul(W::add(W::mul(face, width), uc), width), ub);
   const I cell = W::blend(entering, W::u(kNoCell), W::gather(entering, reinterpret_cast<const int*>(v.cube_map), texel));
 
-  alignas(64) float lanes[15][kN];
+  alignas(64) float lanes[18][kN];
   alignas(64) uint32_t ints[2][kN];
   for (int a = 0; a < 3; ++a) {
     W::store(lanes[a], p[a]);
     W::store(lanes[3 + a], da[a]);
     W::store(lanes[6 + a], high[a]);
     W::store(lanes[9 + a], W::select(gt(da[a], zero), W::f(-1.0f), one));
+    W::store(lanes[15 + a], inv[a]);
   }
   W::store(lanes[12], big);
   W::store(lanes[13], W::div(begin, big));
@@ -133,6 +134,7 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
       w.dir[a] = lanes[3 + a][l];
       w.high[a] = lanes[6 + a][l];
       w.sign[a] = lanes[9 + a][l];
+      w.inv[a] = lanes[15 + a][l];
     }
     w.scale = lanes[12][l];
     w.t_start = lanes[13][l];

@@ -44,6 +44,7 @@ struct Lanes {
   alignas(64) float dir[3][kN];
   alignas(64) float high[3][kN];
   alignas(64) float sign[3][kN];
+  alignas(64) float inv[3][kN];
   alignas(64) float t_start[kN];
   alignas(64) float scale[kN];
   alignas(64) float tau_end[kN];
@@ -66,6 +67,7 @@ struct Lanes {
       dir[a][l] = w.dir[a];
       high[a][l] = w.high[a];
       sign[a][l] = w.sign[a];
+      inv[a][l] = w.inv[a];
     }
     t_start[l] = w.t_start;
     scale[l] = w.scale;
@@ -208,6 +210,10 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       int found = 0;  // any-hit lanes done: they skip the step
       for (int todo = groups[k].active & ~W::bits(W::zero(W::load(s.tri_count))); todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
+        const uint32_t leaf = v.cells[s.cell[l] + cell::kLeafIndex];
+        const float org[3] = {s.org[0][l], s.org[1][l], s.org[2][l]}, dir[3] = {s.dir[0][l], s.dir[1][l], s.dir[2][l]};
+        const float inv[3] = {s.inv[0][l], s.inv[1][l], s.inv[2][l]};
+        if (leaf_misses_slab(org, dir, inv, v.boxes[leaf], v.slabs[leaf])) continue;
         if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]], s.hit[l],
                               s.stats[l]) &&
             Q == Query::Any)

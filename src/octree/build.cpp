@@ -145,6 +145,46 @@ uint64_t default_memory_budget() {
   return physical / 4 * 3;
 }
 
+namespace {
+
+/// The slab of a leaf's triangles (LeafSlab): n is their area-weighted mean normal, and the
+/// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
+/// (leaf_misses_slab). Computed in double, rounded outwards.
+LeafSlab slab_of(const TriangleRun& run, Vec3 root_lo, float root_size) {
+  const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
+  auto local = [&](uint32_t i, int vertex, double p[3]) {
+    for (int a = 0; a < 3; ++a) p[a] = (static_cast<double>(run.coordinate(3 * vertex + a, i)) - root_lo[a]) / root_size;
+  };
+  double sum[3] = {0, 0, 0};
+  for (uint32_t i = 0; i < run.n; ++i) {
+    double v[3][3];
+    for (int k = 0; k < 3; ++k) local(i, k, v[k]);
+    const double e[2][3] = {{v[1][0] - v[0][0], v[1][1] - v[0][1], v[1][2] - v[0][2]}, {v[2][0] - v[0][0], v[2][1] - v[0][1], v[2][2] - v[0][2]}};
+    sum[0] += e[0][1] * e[1][2] - e[0][2] * e[1][1];
+    sum[1] += e[0][2] * e[1][0] - e[0][0] * e[1][2];
+    sum[2] += e[0][0] * e[1][1] - e[0][1] * e[1][0];
+  }
+  const double length = std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+  if (!(length > 0.0) || !std::isfinite(length)) return none;  // no triangles, or their normals cancel
+  LeafSlab slab;
+  for (int a = 0; a < 3; ++a) slab.n[a] = static_cast<float>(sum[a] / length);
+  double lo = kInf, hi = -kInf;
+  for (uint32_t i = 0; i < run.n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      double p[3];
+      local(i, k, p);
+      const double d = slab.n[0] * p[0] + slab.n[1] * p[1] + slab.n[2] * p[2];
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+  constexpr double kPad = 1.0 / (1 << 16);
+  slab.lo = std::nextafter(static_cast<float>(lo - kPad), -kInf);  // one float step below: rounded outwards
+  slab.hi = std::nextafter(static_cast<float>(hi + kPad), kInf);
+  return slab;
+}
+
+}  // namespace
+
 OctreeView Octree::view() const {
   OctreeView v;
   v.cells = cells.data();
@@ -156,6 +196,7 @@ OctreeView Octree::view() const {
   v.leaf_cells = leaf_cells.data();
   v.locate_table = locate_table.data();
   v.locate_level = locate_level;
+  v.slabs = leaf_slabs.data();
   v.leaf_count = leaf_count();
   for (int a = 0; a < 3; ++a) {
     v.scene_lo[a] = scene_lo[a];
@@ -201,6 +242,12 @@ void Octree::derive_locator() {
   for (int a = 0; a < 3; ++a) {
     scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(lo[a] - 1.0 / (1 << 16));
     scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(hi[a] + 1.0 / (1 << 16));
+  }
+  leaf_slabs.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[leaf_cells[i] + cell::kTriOffset],
+                                         cells[leaf_cells[i] + cell::kTriCount]);
+    leaf_slabs[i] = slab_of(run, root_lo, root_size);
   }
 }
 

@@ -123,7 +123,7 @@ void expect_start_of_lanes_is_start_of_each() {
       ++entered;
       const WalkRay& w = lanes[l];
       const bool same = std::memcmp(one.org, w.org, sizeof one.org) == 0 && std::memcmp(one.dir, w.dir, sizeof one.dir) == 0 &&
-                        std::memcmp(one.high, w.high, sizeof one.high) == 0 && std::memcmp(one.sign, w.sign, sizeof one.sign) == 0 &&
+                        std::memcmp(one.high, w.high, sizeof one.high) == 0 && std::memcmp(one.sign, w.sign, sizeof one.sign) == 0 && std::memcmp(one.inv, w.inv, sizeof one.inv) == 0 &&
                         one.corner == w.corner && std::memcmp(&one.t_start, &w.t_start, sizeof(float)) == 0 &&
                         std::memcmp(&one.scale, &w.scale, sizeof(float)) == 0 && std::memcmp(&one.tau_end, &w.tau_end, sizeof(float)) == 0;
       ASSERT_TRUE(same) << Width << " lanes, ray " << i + l;

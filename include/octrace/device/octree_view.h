@@ -38,6 +38,16 @@ struct LeafBox {
 };
 static_assert(sizeof(LeafBox) == 16, "serialized box record");
 
+/// The slab that holds a leaf's triangles, in the local frame: every vertex of every triangle
+/// the leaf references has lo <= n . p <= hi (n of unit length, the bounds padded for the
+/// walk's rounding; leaf_misses_slab in traverse_octree.h). A ray whose stretch through the
+/// leaf stays on one side of the slab can hit none of them there. Derived at build or load;
+/// n = 0 and infinite bounds for a leaf without triangles or without a usable normal.
+struct LeafSlab {
+  float n[3];
+  float lo, hi;
+};
+
 constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 
 struct OctreeView {
@@ -54,6 +64,8 @@ struct OctreeView {
   /// first leaf whose key is not below the cell's; it narrows the binary search to one cell.
   const uint32_t* locate_table = nullptr;
   uint32_t locate_level = 0;
+  /// Derived: one slab per leaf, indexed like `boxes`.
+  const LeafSlab* slabs = nullptr;
   /// Derived: the triangles' bounds in the local frame, padded: rays that miss them miss
   /// everything, and the walk can stop where it leaves them.
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};

@@ -37,6 +37,7 @@ struct WalkRay {
   alignas(16) float dir[4];
   alignas(16) float high[4];  ///< 1 on axes where the exit corner is the high one, else 0
   alignas(16) float sign[4];  ///< +1 or -1: the side the walk moves to on each axis
+  alignas(16) float inv[4];   ///< 1 / dir, for the slab test (leaf_misses_slab)
   int corner;     ///< exit corner index, see tables.h
   float t_start, scale;
   float tau_end;  ///< where the walk may stop: tmax, or the exit from the scene's bounds
@@ -76,7 +77,7 @@ OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
 OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   WalkRay w;
   w.cell = kNoCell;
-  w.org[3] = w.dir[3] = w.high[3] = w.sign[3] = 0.0f;
+  w.org[3] = w.dir[3] = w.high[3] = w.sign[3] = w.inv[3] = 0.0f;
   if (!is_valid(ray) || v.leaf_count == 0) return w;
   float o[3], d[3], big = 0.0f;
   for (int a = 0; a < 3; ++a) {
@@ -111,7 +112,7 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   // walk past them. The far distance is widened as in Ize 2013 so rounding culls nothing.
   float s_in = tau_min, s_out = tau_max;
   for (int a = 0; a < 3; ++a) {
-    const float inv = 1.0f / w.dir[a];
+    const float inv = w.inv[a] = 1.0f / w.dir[a];
     const float n = (v.scene_lo[a] - o[a]) * inv, f = (v.scene_hi[a] - o[a]) * inv;
     s_in = max_f(s_in, min_f(n, f));
     s_out = min_f(s_out, max_f(n, f));
@@ -217,6 +218,32 @@ OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float
 #endif
 }
 
+/// True when the walk ray's stretch through the leaf (its box padded by 2^-18 of the root,
+/// the pad of the triangle references) lies on one side of the leaf's slab: then none of the
+/// leaf's triangles can hold the nearest hit there, and their test is skipped. Measured on the
+/// Bunny's and the Dragon's primary rays: 62% of the visits to leaves with triangles.
+///
+/// Why skipping is safe: the nearest hit P lies within the root's 2^-24 of the walk ray, in the
+/// padded box of a leaf the walk visits, and on a triangle that leaf references, whose vertices
+/// lie inside the slab; so the slab meets the walk ray's stretch through that box. Computing
+/// the stretch's ends in float moves them by about 40 * 2^-24 (coordinates and tau are at most
+/// a few units in the local frame), and the slab's bounds are padded by 2^-16, more than both.
+/// A slab with n = 0 has infinite bounds and culls nothing. The lanes (src/cpu/walk_lanes.cpp)
+/// call this same function, so both walks skip the same leaves.
+OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], const float inv[3], const LeafBox& box, const LeafSlab& slab) {
+  constexpr float kPad = 1.0f / (1 << 18);
+  float t_in = -kInf, t_out = kInf;
+  for (int a = 0; a < 3; ++a) {
+    const float lo = (box.lo[a] - kPad - org[a]) * inv[a], hi = (box.lo[a] + box.size + kPad - org[a]) * inv[a];
+    t_in = max_f(t_in, min_f(lo, hi));
+    t_out = min_f(t_out, max_f(lo, hi));
+  }
+  const float at_origin = slab.n[0] * org[0] + slab.n[1] * org[1] + slab.n[2] * org[2];
+  const float rate = slab.n[0] * dir[0] + slab.n[1] * dir[1] + slab.n[2] * dir[2];
+  const float d_in = at_origin + t_in * rate, d_out = at_origin + t_out * rate;
+  return (d_in < slab.lo && d_out < slab.lo) || (d_in > slab.hi && d_out > slab.hi);
+}
+
 /// The neighbor across the exit face (§4.2.3), or kNoCell at the root's boundary. n/4 is 0
 /// for one neighbor and 1 for four, so both cases share one line.
 OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e) {
@@ -237,8 +264,11 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   for (uint32_t step = 0; step < v.leaf_count; ++step) {
     const uint32_t* rec = v.cells + address;
     stats.cell();
-    if (intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats) && Q == Query::Any) return best;
-    const LeafExit e = leaf_exit(w, v.boxes[rec[cell::kLeafIndex]], min_f((best.t - w.t_start) * w.scale, w.tau_end));
+    const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
+    if (rec[cell::kTriCount] && !leaf_misses_slab(w.org, w.dir, w.inv, box, v.slabs[rec[cell::kLeafIndex]]) &&
+        intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats) && Q == Query::Any)
+      return best;
+    const LeafExit e = leaf_exit(w, box, min_f((best.t - w.t_start) * w.scale, w.tau_end));
     if (e.stop) break;
     address = next_leaf(rec, e);
     if (address == kNoCell) break;  // left the root
