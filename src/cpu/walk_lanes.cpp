@@ -52,6 +52,13 @@ struct Lanes {
   alignas(64) uint32_t cell[kN];
   alignas(64) uint32_t tri_count[kN];  ///< of the current leaf, read with its address
   alignas(64) uint32_t tri_offset[kN];
+  // What look_ahead() found, taken by the triangle round and by settle().
+  alignas(64) uint32_t next[kN];
+  alignas(64) uint32_t next_count[kN];
+  alignas(64) uint32_t next_offset[kN];
+  alignas(64) float corner_offset[3][kN];  ///< r of leaf_exit: the walk origin from the exit corner
+  int may_go = 0;  ///< lanes whose leaf has a neighbor across the exit face
+  int test = 0;    ///< lanes whose leaf's triangles the ray may hit (leaf_misses_slab)
   alignas(64) uint32_t visits[kN];     ///< leaves visited (RayStats::cells)
   alignas(64) uint32_t steps[kN];  ///< leaves left before the corrupt-structure bound
   alignas(64) uint32_t exit_row[kN];
@@ -87,10 +94,11 @@ struct Lanes {
   }
 };
 
-/// One leaf step of every lane in `active`: leaf_exit() then next_leaf() of
-/// traverse_octree.h, lane by lane. Returns the lanes that go on; their `cell` is the next leaf.
+/// The first half of a leaf step of every lane in `active`: leaf_exit() but its stop test, and
+/// next_leaf() of traverse_octree.h, and the slab test of the leaf's triangles, lane by lane.
+/// None of it depends on the leaf's triangles, so it runs before they are tested.
 template <class W>
-int step(const OctreeView& v, Lanes<W>& s, typename W::M active) {
+void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   using F = typename W::F;
   using I = typename W::I;
   using M = typename W::M;
@@ -128,10 +136,28 @@ int step(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const I quadrant_bits = W::bit_and(W::shift_right(median, face_even), W::u(3));
   const I quadrant_at = W::add(W::shift_left(face_even, 2), W::shift_left(quadrant_bits, 1));
   const I quadrant = W::bit_and(W::shift_right(W::load(s.quadrant_row), quadrant_at), W::u(3));
-  // The stop test: the nearest hit (or the end) lies before all three exit planes.
-  const F tau_stop = W::min(W::mul(W::sub(W::load(s.best_t), W::load(s.t_start)), W::load(s.scale)), W::load(s.tau_end));
-  M before = active;
-  for (int k = 0; k < 3; ++k) before = W::both(before, W::negative(W::mul(W::add(r[k], W::mul(tau_stop, d[k])), W::load(s.sign[k]))));
+  for (int k = 0; k < 3; ++k) W::store(s.corner_offset[k], r[k]);
+
+  // leaf_misses_slab(), the same operations in the same order, for the lanes with triangles.
+  const M with_triangles = W::but_not(active, W::zero(W::load(s.tri_count)));
+  const float* slabs = &v.slabs[0].n[0];
+  const I slab_at = W::mul(leaf, W::u(sizeof(LeafSlab) / sizeof(float)));
+  const F pad = W::f(1.0f / (1 << 18));
+  F t_in = W::f(-kInf), t_out = W::f(kInf), at_origin, rate;
+  for (int k = 0; k < 3; ++k) {
+    const F o = W::load(s.org[k]), inv = W::load(s.inv[k]);
+    const F low = W::mul(W::sub(W::sub(lo[k], pad), o), inv), high = W::mul(W::sub(W::add(W::add(lo[k], size), pad), o), inv);
+    t_in = W::max(t_in, W::min(low, high));
+    t_out = W::min(t_out, W::max(low, high));
+    const F n = W::gather(with_triangles, slabs + k, slab_at);
+    at_origin = k == 0 ? W::mul(n, o) : W::add(at_origin, W::mul(n, o));
+    rate = k == 0 ? W::mul(n, d[k]) : W::add(rate, W::mul(n, d[k]));
+  }
+  const F slab_lo = W::gather(with_triangles, slabs + 3, slab_at), slab_hi = W::gather(with_triangles, slabs + 4, slab_at);
+  const F d_in = W::add(at_origin, W::mul(t_in, rate)), d_out = W::add(at_origin, W::mul(t_out, rate));
+  auto lt = [](F a, F b) { return W::template compare<_CMP_LT_OQ>(a, b); };
+  const M misses = W::either(W::both(lt(d_in, slab_lo), lt(d_out, slab_lo)), W::both(lt(slab_hi, d_in), lt(slab_hi, d_out)));
+  s.test = W::bits(W::but_not(with_triangles, misses));
 
   // next_leaf (§4.2.3): neighbor count n of the exit face, where its addresses start, and
   // (n / 4) * quadrant picks one of four or the only one.
@@ -142,14 +168,32 @@ int step(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const I offset = W::bit_and(W::shift_right(W::mul(below, W::u(0x010101)), 16), W::u(0xFF));
   const I at = W::add(W::add(addr, W::u(cell::kHeaderWords)), W::add(offset, W::mul(W::shift_right(n, 2), quadrant)));
   const I steps = W::sub(W::load(s.steps), W::u(1));
-  const M go = W::but_not(W::but_not(W::but_not(active, before), W::zero(n)), W::zero(steps));
+  const M go = W::but_not(W::but_not(active, W::zero(n)), W::zero(steps));
   const I next = W::gather(go, cells, at);
-  W::store(s.cell, W::blend(go, addr, next));
-  // The next leaf's triangles, so that the triangle round visits only the lanes that have some.
-  W::store(s.tri_count, W::gather(go, cells + cell::kTriCount, next));
-  W::store(s.tri_offset, W::gather(go, cells + cell::kTriOffset, next));
-  W::store(s.visits, W::add_one(go, W::load(s.visits)));
+  W::store(s.next, next);
+  // The next leaf's triangles, so that the next triangle round visits only the lanes that have some.
+  W::store(s.next_count, W::gather(go, cells + cell::kTriCount, next));
+  W::store(s.next_offset, W::gather(go, cells + cell::kTriOffset, next));
   W::store(s.steps, steps);
+  s.may_go = W::bits(go);
+}
+
+/// The second half, once the leaf's triangles are tested: the stop test of leaf_exit() (the
+/// nearest hit, or the end, lies before all three exit planes) for the lanes in `walking`.
+/// Returns the lanes that go on; their `cell` is the next leaf.
+template <class W>
+int settle(Lanes<W>& s, int walking) {
+  using F = typename W::F;
+  using M = typename W::M;
+  const F tau_stop = W::min(W::mul(W::sub(W::load(s.best_t), W::load(s.t_start)), W::load(s.scale)), W::load(s.tau_end));
+  M before = W::mask(walking);
+  for (int k = 0; k < 3; ++k)
+    before = W::both(before, W::negative(W::mul(W::add(W::load(s.corner_offset[k]), W::mul(tau_stop, W::load(s.dir[k]))), W::load(s.sign[k]))));
+  const M go = W::but_not(W::mask(walking & s.may_go), before);
+  W::store(s.cell, W::blend(go, W::load(s.cell), W::load(s.next)));
+  W::store(s.tri_count, W::load(s.next_count));  // lanes that stop are refilled
+  W::store(s.tri_offset, W::load(s.next_offset));
+  W::store(s.visits, W::add_one(go, W::load(s.visits)));
   return W::bits(go);
 }
 
@@ -200,33 +244,28 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
   };
   for (Group& g : groups)
     for (int l = 0; l < kN; ++l) fill(g, l);
-  int walking[kGroups];
   for (;;) {
     bool any = false;
+    for (Group& g : groups)
+      if (g.active) look_ahead(v, g.s, W::mask(g.active)), any = true;
+    if (!any) break;
+    int go[kGroups];
     for (int k = 0; k < kGroups; ++k) {
-      // The triangles of each lane's leaf, one lane at a time (the triangle lanes of
-      // triangle_simd.h serve one leaf's triangles).
+      // The triangles of each lane's leaf that the slab test left, one lane at a time (the
+      // triangle lanes of triangle_simd.h serve one leaf's triangles).
       Lanes<W>& s = groups[k].s;
-      int found = 0;  // any-hit lanes done: they skip the step
-      for (int todo = groups[k].active & ~W::bits(W::zero(W::load(s.tri_count))); todo; todo &= todo - 1) {
+      int found = 0;  // any-hit lanes done: they do not go on
+      for (int todo = s.test; todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
-        const uint32_t leaf = v.cells[s.cell[l] + cell::kLeafIndex];
-        const float org[3] = {s.org[0][l], s.org[1][l], s.org[2][l]}, dir[3] = {s.dir[0][l], s.dir[1][l], s.dir[2][l]};
-        const float inv[3] = {s.inv[0][l], s.inv[1][l], s.inv[2][l]};
-        if (leaf_misses_slab(org, dir, inv, v.boxes[leaf], v.slabs[leaf])) continue;
         if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]], s.hit[l],
                               s.stats[l]) &&
             Q == Query::Any)
           found |= 1 << l;
         s.best_t[l] = s.hit[l].t;
       }
-      walking[k] = groups[k].active & ~found;
-      any |= groups[k].active != 0;
+      const int walking = groups[k].active & ~found;
+      go[k] = walking ? settle(s, walking) : 0;
     }
-    if (!any) break;
-    // The groups' steps back to back: branch-free, so their chains overlap.
-    int go[kGroups];
-    for (int k = 0; k < kGroups; ++k) go[k] = walking[k] ? step(v, groups[k].s, W::mask(walking[k])) : 0;
     // Refilled lanes start at their first leaf, whose triangles the next round tests.
     for (int k = 0; k < kGroups; ++k)
       for (int done = groups[k].active & ~go[k]; done; done &= done - 1) finish(groups[k], __builtin_ctz(static_cast<unsigned>(done)));
