@@ -24,7 +24,7 @@ class OctreeAccelerator final : public Accelerator {
   std::vector<MemoryUse> memory() const override {
     const OctreeStatistics s = compute_statistics(octree_);
     return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes},
-            {"boxes", s.boxes_bytes}, {"locator", s.locator_bytes}};
+            {"boxes", s.boxes_bytes}, {"locator", s.locator_bytes}, {"slabs", s.slabs_bytes}};
   }
   std::vector<std::pair<std::string, double>> build_ms() const override {
     const BuildStats& s = octree_.stats;
