@@ -13,7 +13,8 @@ namespace octrace {
 /// The leaf size for a mesh of this many triangles: 16 (leaves of about 7 triangles on
 /// average, the paper's about 6), and 32 from 2^18 triangles, where the structure outgrows the
 /// caches and fewer, larger leaves win: leaf 32 makes the Dragon's octree 42% smaller and its
-/// primary rays 15% faster, while the Bunny's are 8% slower (docs/results.md).
+/// primary rays 25% faster, while on the Bunny it slows shadow rays by about 10% and leaves
+/// primary rays unchanged (docs/results.md).
 inline uint32_t automatic_leaf_size(double triangles) { return triangles < 262144.0 ? 16 : 32; }
 
 struct OctreeOptions {
