@@ -141,7 +141,7 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   // leaf_misses_slab(), the same operations in the same order, for the lanes with triangles.
   const M with_triangles = W::but_not(active, W::zero(W::load(s.tri_count)));
   const float* slabs = &v.slabs[0].n[0];
-  const I slab_at = W::mul(leaf, W::u(sizeof(LeafSlab) / sizeof(float)));
+  const I slab_at = W::mul(leaf, W::u(sizeof(LeafSlab) / sizeof(float)));  // < the cell words: records are longer
   const F pad = W::f(1.0f / (1 << 18));
   F t_in = W::f(-kInf), t_out = W::f(kInf), at_origin, rate;
   for (int k = 0; k < 3; ++k) {

@@ -8,9 +8,9 @@
 // exactly what lanes need: every lane does the same operations, only the table entries differ.
 // A lane whose ray is done takes the next ray of the chunk at once, so lanes stay busy.
 //
-// Each lane performs the IEEE operations of leaf_exit() and next_leaf() in the same order, and
-// its triangles are tested by the same intersect_leaf(), so every answer is bit-identical to
-// trace_octree()'s (tested ray by ray, at each width, in tests/property/walk_lanes_test.cpp).
+// Each lane performs the IEEE operations of leaf_exit(), leaf_misses_slab() and next_leaf() in
+// the same order, and its triangles are tested by the same intersect_leaf(), so every answer
+// is bit-identical to trace_octree()'s (tested ray by ray, at each width, in tests/property/walk_lanes_test.cpp).
 #pragma once
 
 #include <cstddef>
