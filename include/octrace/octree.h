@@ -41,7 +41,7 @@ struct BuildStats {
   uint32_t max_depth = 0, leaf_size = 0;  ///< the values used
 };
 
-/// The four arrays of §3 and the frame they live in, plus two derived lookup arrays. Owns its
+/// The four arrays of §3 and the frame they live in, plus arrays derived from them. Owns its
 /// memory; `view()` is what the traversal (CPU or GPU) reads.
 struct Octree {
   std::vector<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
@@ -65,9 +65,9 @@ struct Octree {
   uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
   size_t references() const { return tri_prims.size(); }
   OctreeView view() const;
-  /// Recomputes leaf_keys, leaf_cells, the locate table, the leaves' slabs and the scene
-  /// bounds from cells, boxes and tris.
-  void derive_locator();
+  /// Recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the leaves'
+  /// slabs) and the scene bounds from cells, boxes and tris.
+  void derive_arrays();
 };
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});

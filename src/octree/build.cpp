@@ -209,7 +209,7 @@ OctreeView Octree::view() const {
   return v;
 }
 
-void Octree::derive_locator() {
+void Octree::derive_arrays() {
   const size_t n = boxes.size();
   leaf_keys.resize(n);
   leaf_cells.resize(n);

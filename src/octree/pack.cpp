@@ -137,7 +137,7 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
       }
     }
   }, threads);
-  out.derive_locator();
+  out.derive_arrays();
   if (pack_ms) *pack_ms = ms_since(t0);
 }
 

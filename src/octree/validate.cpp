@@ -64,7 +64,7 @@ void validate_octree(Octree& o, const std::string& name) {
     next_key = key + (1ull << (3 * shift));
   }
   if (next_key != 1ull << (3 * K)) fail("leaves do not cover the root");
-  o.derive_locator();
+  o.derive_arrays();
 
   auto leaf_at = [&](uint32_t addr) -> int64_t {
     const auto it = std::lower_bound(start.begin(), start.end(), addr);

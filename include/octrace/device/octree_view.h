@@ -1,5 +1,6 @@
-// The octree as the walk sees it: plain pointers to the paper's four arrays (§3) plus two
-// arrays derived from them at build or load time for rays that start inside the root.
+// The octree as the walk sees it: plain pointers to the paper's four arrays (§3) plus arrays
+// derived from them at build or load time: the locator for rays that start inside the root,
+// and the leaves' slabs.
 #pragma once
 #include <cstdint>
 

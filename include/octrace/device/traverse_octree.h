@@ -229,7 +229,7 @@ OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float
 /// the stretch's ends in float moves them by about 40 * 2^-24 (coordinates and tau are at most
 /// a few units in the local frame), and the slab's bounds are padded by 2^-16, more than both.
 /// A slab with n = 0 has infinite bounds and culls nothing. The lanes (src/cpu/walk_lanes.cpp)
-/// call this same function, so both walks skip the same leaves.
+/// perform these operations in this order, so both walks skip the same leaves.
 OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], const float inv[3], const LeafBox& box, const LeafSlab& slab) {
   constexpr float kPad = 1.0f / (1 << 18);
   float t_in = -kInf, t_out = kInf;
