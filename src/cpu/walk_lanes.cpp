@@ -113,13 +113,13 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const F size = W::gather(active, boxes + 3, box_at);
 
   // leaf_exit: r from the exit corner, m from the center.
-  F r[3], m[3], d[3];
+  F o[3], d[3], r[3], m[3];
   const F half = W::mul(W::f(0.5f), size);
   for (int k = 0; k < 3; ++k) {
-    const F o = W::load(s.org[k]);
+    o[k] = W::load(s.org[k]);
     d[k] = W::load(s.dir[k]);
-    r[k] = W::sub(o, W::add(lo[k], W::mul(W::load(s.high[k]), size)));
-    m[k] = W::sub(o, W::add(lo[k], half));
+    r[k] = W::sub(o[k], W::add(lo[k], W::mul(W::load(s.high[k]), size)));
+    m[k] = W::sub(o[k], W::add(lo[k], half));
   }
   auto cross = [](F a, F b, F c, F e) { return W::sub(W::mul(a, b), W::mul(c, e)); };
   // 1 << k in the lanes where x > 0: one sign bit of a Plücker product.
@@ -145,12 +145,12 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const F pad = W::f(1.0f / (1 << 18));
   F t_in = W::f(-kInf), t_out = W::f(kInf), at_origin, rate;
   for (int k = 0; k < 3; ++k) {
-    const F o = W::load(s.org[k]), inv = W::load(s.inv[k]);
-    const F low = W::mul(W::sub(W::sub(lo[k], pad), o), inv), high = W::mul(W::sub(W::add(W::add(lo[k], size), pad), o), inv);
+    const F inv = W::load(s.inv[k]);
+    const F low = W::mul(W::sub(W::sub(lo[k], pad), o[k]), inv), high = W::mul(W::sub(W::add(W::add(lo[k], size), pad), o[k]), inv);
     t_in = W::max(t_in, W::min(low, high));
     t_out = W::min(t_out, W::max(low, high));
     const F n = W::gather(with_triangles, slabs + k, slab_at);
-    at_origin = k == 0 ? W::mul(n, o) : W::add(at_origin, W::mul(n, o));
+    at_origin = k == 0 ? W::mul(n, o[k]) : W::add(at_origin, W::mul(n, o[k]));
     rate = k == 0 ? W::mul(n, d[k]) : W::add(rate, W::mul(n, d[k]));
   }
   const F slab_lo = W::gather(with_triangles, slabs + 3, slab_at), slab_hi = W::gather(with_triangles, slabs + 4, slab_at);

@@ -147,13 +147,19 @@ uint64_t default_memory_budget() {
 
 namespace {
 
+/// Coordinate c (0..8 = v0.xyz v1.xyz v2.xyz) of reference i of `run` in the local frame, in
+/// double: what the scene bounds and the slabs are computed from.
+double local_coordinate(const TriangleRun& run, int c, uint32_t i, Vec3 root_lo, float root_size) {
+  return (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) / root_size;
+}
+
 /// The slab of a leaf's triangles (LeafSlab): n is their area-weighted mean normal, and the
 /// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
 /// (leaf_misses_slab). Computed in double, rounded outwards.
 LeafSlab slab_of(const TriangleRun& run, Vec3 root_lo, float root_size) {
   const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
   auto local = [&](uint32_t i, int vertex, double p[3]) {
-    for (int a = 0; a < 3; ++a) p[a] = (static_cast<double>(run.coordinate(3 * vertex + a, i)) - root_lo[a]) / root_size;
+    for (int a = 0; a < 3; ++a) p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, root_size);
   };
   double sum[3] = {0, 0, 0};
   for (uint32_t i = 0; i < run.n; ++i) {
@@ -234,7 +240,7 @@ void Octree::derive_arrays() {
     const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[address + cell::kTriOffset], cells[address + cell::kTriCount]);
     for (uint32_t i = 0; i < run.n; ++i)
       for (int c = 0; c < 9; ++c) {
-        const double x = (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) / root_size;
+        const double x = local_coordinate(run, c, i, root_lo, root_size);
         lo[c % 3] = std::min(lo[c % 3], x);
         hi[c % 3] = std::max(hi[c % 3], x);
       }

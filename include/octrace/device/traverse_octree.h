@@ -264,8 +264,9 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   for (uint32_t step = 0; step < v.leaf_count; ++step) {
     const uint32_t* rec = v.cells + address;
     stats.cell();
-    const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
-    if (rec[cell::kTriCount] && !leaf_misses_slab(w.org, w.dir, w.inv, box, v.slabs[rec[cell::kLeafIndex]]) &&
+    const uint32_t leaf = rec[cell::kLeafIndex];
+    const LeafBox& box = v.boxes[leaf];
+    if (rec[cell::kTriCount] && !leaf_misses_slab(w.org, w.dir, w.inv, box, v.slabs[leaf]) &&
         intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats) && Q == Query::Any)
       return best;
     const LeafExit e = leaf_exit(w, box, min_f((best.t - w.t_start) * w.scale, w.tau_end));
