@@ -39,7 +39,7 @@ add_library(octrace STATIC
   src/error.cpp
   src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp src/io/image.cpp
   src/scene/procedural.cpp
-  src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/validate.cpp
+  src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/trace.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp

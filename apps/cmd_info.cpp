@@ -30,6 +30,7 @@ void add_info_command(CLI::App& app) {
     const auto mb = [](uint64_t b) { return b / 1e6; };
     fmt::print("triangles:            {} ({} skipped: NaN/inf vertices)\n", o.source_triangles, o.stats.skipped_triangles);
     fmt::print("options:              max depth {}, leaf size {}, cube map 2^{} per face\n", o.stats.max_depth, o.stats.leaf_size, o.map_level);
+    if (!o.bounds_map.empty()) fmt::print("bounds map (derived):  2^{} per root side, {} texels\n", o.bounds_level, o.bounds_map.size());
     fmt::print("root cube:            lo ({:g}, {:g}, {:g}), size {:g}\n", o.root_lo.x, o.root_lo.y, o.root_lo.z, o.root_size);
     fmt::print("leaves:               {} ({} empty, {} with triangles)\n", s.leaves, s.empty_leaves, s.leaves - s.empty_leaves);
     fmt::print("leaves without 2:1:   {} (2:1 adds {:.0f}%)\n", o.stats.leaves_unbalanced,

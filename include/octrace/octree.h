@@ -54,6 +54,9 @@ struct Octree {
   std::vector<uint32_t> locate_table;  ///< derived: first leaf of each coarse cell, see OctreeView
   uint32_t locate_level = 0;
   std::vector<LeafSlab> leaf_slabs;  ///< derived: the slab of each leaf's triangles, see LeafSlab
+  std::vector<uint32_t> bounds_map;  ///< derived: the scene bounds' cube map, see OctreeView
+  BoundsFace bounds_faces[6] = {};
+  uint32_t bounds_level = 0;
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};  ///< derived: padded bounds of the triangles, local frame
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
@@ -66,7 +69,7 @@ struct Octree {
   size_t references() const { return tri_prims.size(); }
   OctreeView view() const;
   /// Recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the leaves'
-  /// slabs) and the scene bounds from cells, boxes and tris.
+  /// slabs, the bounds map) and the scene bounds from cells, boxes and tris.
   void derive_arrays();
 };
 

@@ -18,7 +18,9 @@ struct OctreeStatistics {
   std::vector<uint64_t> neighbors_histogram;     ///< leaves by total neighbor count, 0..24
   double references_per_triangle = 0;            ///< over the triangles that were placed
   uint64_t cells_bytes = 0, tris_bytes = 0, boxes_bytes = 0, cube_map_bytes = 0;
-  uint64_t locator_bytes = 0, slabs_bytes = 0;  ///< derived at build or load, not stored in files
+  /// Derived at build or load, not stored in files. The locator is what finds a ray's first
+  /// leaf besides the cube map: Morton keys, record addresses, coarse table, bounds map.
+  uint64_t locator_bytes = 0, slabs_bytes = 0;
   uint64_t total_bytes() const { return cells_bytes + tris_bytes + boxes_bytes + cube_map_bytes + locator_bytes + slabs_bytes; }
 };
 

@@ -79,10 +79,13 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   const F tau = W::select(from_inside, t_in, tau_min);
   ok = W::both(ok, W::both(le(tau, t_out), le(tau, tau_max)));
   F s_in = tau_min, s_out = tau_max;
+  I s_axis = W::u(0);
   for (int a = 0; a < 3; ++a) {
     const F near = W::mul(W::sub(W::f(v.scene_lo[a]), o[a]), inv[a]);
     const F far = W::mul(W::sub(W::f(v.scene_hi[a]), o[a]), inv[a]);
-    s_in = W::max(s_in, W::min(near, far));
+    const F entry = W::min(near, far);
+    s_axis = W::blend(W::template compare<_CMP_NGT_UQ>(s_in, entry), s_axis, W::u(static_cast<uint32_t>(a)));
+    s_in = W::max(s_in, entry);
     s_out = W::min(s_out, W::max(near, far));
   }
   s_out = W::add(s_out, W::add(W::mul(W::magnitude(s_out), W::f(4e-7f)), W::f(1e-30f)));
@@ -90,7 +93,12 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   const M skip = gt(s_in, tau);
   const F begin = W::select(skip, tau, s_in);
   F p[3];
-  for (int a = 0; a < 3; ++a) p[a] = W::min(W::max(W::add(o[a], W::mul(begin, da[a])), zero), one);
+  for (int a = 0; a < 3; ++a) {
+    p[a] = W::min(W::max(W::add(o[a], W::mul(begin, da[a])), zero), one);
+    // On the bounds' face exactly, where the ray enters them.
+    const M on_face = W::both(skip, W::equal(s_axis, W::u(static_cast<uint32_t>(a))));
+    p[a] = W::select(on_face, p[a], W::select(gt(da[a], zero), W::f(v.scene_hi[a]), W::f(v.scene_lo[a])));
+  }
 
   // §4.1: the cube-map texel of the entry point, for rays entering through the root's face.
   const M entering = W::but_not(ok, W::either(from_inside, skip));
@@ -109,7 +117,23 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   const I uc = W::min(W::truncate(W::mul(on_axis(p, axis_c), res)), last);
   const I width = W::u(v.map_res);
   const I texel = W::add(W::mul(W::add(W::mul(face, width), uc), width), ub);
-  const I cell = W::blend(entering, W::u(kNoCell), W::gather(entering, reinterpret_cast<const int*>(v.cube_map), texel));
+  I cell = W::blend(entering, W::u(kNoCell), W::gather(entering, reinterpret_cast<const int*>(v.cube_map), texel));
+  // bounds_map_leaf(), for the lanes that begin on the scene's bounds.
+  const M on_bounds = W::both(ok, skip);
+  if (v.bounds_res && W::bits(on_bounds)) {
+    const I bounds_b = next_axis(s_axis), bounds_c = next_axis(bounds_b);
+    const I bounds_face = W::add(W::shift_left(s_axis, 1), W::bit(W::template compare<_CMP_NGT_UQ>(on_axis(da, s_axis), zero), 1));
+    const int* faces = reinterpret_cast<const int*>(v.bounds_faces);
+    const I face_at = W::mul(bounds_face, W::u(sizeof(BoundsFace) / sizeof(uint32_t)));
+    const F bounds_res = W::f(static_cast<float>(v.bounds_res));
+    const I x = W::sub(W::truncate(W::mul(on_axis(p, bounds_b), bounds_res)), W::gather(on_bounds, faces + 1, face_at));
+    const I y = W::sub(W::truncate(W::mul(on_axis(p, bounds_c), bounds_res)), W::gather(on_bounds, faces + 2, face_at));
+    const I nx = W::gather(on_bounds, faces + 3, face_at), ny = W::gather(on_bounds, faces + 4, face_at);
+    auto below = [](I i, I n) { return W::equal(W::min(i, W::sub(n, W::u(1))), i); };  // i < n, unsigned
+    const M known = W::both(on_bounds, W::both(below(x, nx), below(y, ny)));
+    const I at = W::add(W::gather(known, faces, face_at), W::add(W::mul(y, nx), x));
+    cell = W::blend(known, cell, W::gather(known, reinterpret_cast<const int*>(v.bounds_map), at));
+  }
 
   alignas(64) float lanes[18][kN];
   alignas(64) uint32_t ints[2][kN];

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "../cpu/clock.h"
+#include "bounds_map.h"
 #include "build_tree.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
@@ -203,6 +204,9 @@ OctreeView Octree::view() const {
   v.locate_table = locate_table.data();
   v.locate_level = locate_level;
   v.slabs = leaf_slabs.data();
+  v.bounds_map = bounds_map.data();
+  for (int f = 0; f < 6; ++f) v.bounds_faces[f] = bounds_faces[f];
+  v.bounds_res = bounds_map.empty() ? 0u : 1u << bounds_level;
   v.leaf_count = leaf_count();
   for (int a = 0; a < 3; ++a) {
     v.scene_lo[a] = scene_lo[a];
@@ -255,6 +259,7 @@ void Octree::derive_arrays() {
                                          cells[leaf_cells[i] + cell::kTriCount]);
     leaf_slabs[i] = slab_of(run, root_lo, root_size);
   }
+  derive_bounds_map(*this);
 }
 
 }  // namespace octrace

@@ -34,7 +34,8 @@ OctreeStatistics compute_statistics(const Octree& o) {
   s.tris_bytes = o.tri_coords.size() * sizeof(float) + o.tri_prims.size() * sizeof(uint32_t);
   s.boxes_bytes = o.boxes.size() * sizeof(LeafBox);
   s.cube_map_bytes = o.cube_map.size() * sizeof(uint32_t);
-  s.locator_bytes = o.leaf_keys.size() * sizeof(uint64_t) + o.leaf_cells.size() * sizeof(uint32_t) + o.locate_table.size() * sizeof(uint32_t);
+  s.locator_bytes = o.leaf_keys.size() * sizeof(uint64_t) + o.leaf_cells.size() * sizeof(uint32_t) + o.locate_table.size() * sizeof(uint32_t) +
+                    o.bounds_map.size() * sizeof(uint32_t);
   s.slabs_bytes = o.leaf_slabs.size() * sizeof(LeafSlab);
   return s;
 }

@@ -51,6 +51,16 @@ struct LeafSlab {
 
 constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 
+/// One face of the scene-bounds map (OctreeView::bounds_map): the texels of a grid of
+/// 2^bounds_level per root side that meet the face, row by row along c, starting from texel
+/// (lo[0], lo[1]) of the grid along the face's axes b = a+1 and c = a+2 (mod 3).
+struct BoundsFace {
+  uint32_t first;  ///< index of its first texel in bounds_map
+  uint32_t lo[2];  ///< grid coordinates of its first texel along b and c
+  uint32_t n[2];   ///< texels along b and c
+};
+static_assert(sizeof(BoundsFace) == 20, "five words, gathered by the lanes");
+
 struct OctreeView {
   // Paper §3, the four arrays.
   const uint32_t* cells = nullptr;  ///< leaf records, addressed by word offset
@@ -67,6 +77,13 @@ struct OctreeView {
   uint32_t locate_level = 0;
   /// Derived: one slab per leaf, indexed like `boxes`.
   const LeafSlab* slabs = nullptr;
+  /// Derived: §4.1's cube map again, on the six faces of the scene's bounds, where the walk of a
+  /// ray that meets them after the root's face begins. A texel holds the leaf whose box holds
+  /// the whole texel on the face's plane, or kNoCell where leaves finer than the grid share it
+  /// (then the leaf is searched as for a ray from inside). Face 2a + side as for cells.
+  const uint32_t* bounds_map = nullptr;
+  BoundsFace bounds_faces[6] = {};
+  uint32_t bounds_res = 0;  ///< 2^bounds_level; 0 when there is no map (no triangles)
   /// Derived: the triangles' bounds in the local frame, padded: rays that miss them miss
   /// everything, and the walk can stop where it leaves them.
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};

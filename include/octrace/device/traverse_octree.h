@@ -71,6 +71,20 @@ OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
   return v.leaf_cells[lo];
 }
 
+/// The leaf of point p on face `face` of the scene's bounds, from the bounds map, or kNoCell
+/// where the map does not know it. The texel is the one that holds p, so the leaf's closed box
+/// holds p along b and c; along the face's axis p lies on the face's plane, which the leaf
+/// meets (bounds_map.cpp).
+OCTRACE_HD inline uint32_t bounds_map_leaf(const OctreeView& v, int face, const float p[3]) {
+  if (v.bounds_res == 0) return kNoCell;
+  const BoundsFace& f = v.bounds_faces[face];
+  const int b = face >= 4 ? 0 : face / 2 + 1, c = b == 2 ? 0 : b + 1;
+  const float res = static_cast<float>(v.bounds_res);
+  const uint32_t x = static_cast<uint32_t>(p[b] * res) - f.lo[0], y = static_cast<uint32_t>(p[c] * res) - f.lo[1];
+  if (x >= f.n[0] || y >= f.n[1]) return kNoCell;
+  return v.bounds_map[f.first + y * f.n[0] + x];
+}
+
 }  // namespace detail
 
 /// Prepares the walk; `cell` is kNoCell when the ray misses the root box or is invalid.
@@ -111,21 +125,28 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   // The triangles' own bounds: a ray that misses them is done; one that hits them need not
   // walk past them. The far distance is widened as in Ize 2013 so rounding culls nothing.
   float s_in = tau_min, s_out = tau_max;
+  int s_axis = 0;  // the axis of the face through which the ray enters the bounds
   for (int a = 0; a < 3; ++a) {
     const float inv = w.inv[a] = 1.0f / w.dir[a];
     const float n = (v.scene_lo[a] - o[a]) * inv, f = (v.scene_hi[a] - o[a]) * inv;
-    s_in = max_f(s_in, min_f(n, f));
+    const float near = min_f(n, f);
+    if (!(s_in > near)) s_axis = a;
+    s_in = max_f(s_in, near);
     s_out = min_f(s_out, max_f(n, f));
   }
   s_out += abs_f(s_out) * 4e-7f + 1e-30f;  // wider whatever its sign
   if (!(s_in <= s_out)) return w;
   // Where the scene's bounds begin after the root's face, the walk starts there: the empty
-  // leaves before them hold nothing (their pad covers the rounding of s_in).
+  // leaves before them hold nothing (their pad covers the rounding of s_in). The start point
+  // is put on the bounds' face exactly, so that the leaf the bounds map names holds it.
   const bool skip = s_in > tau;
   const float start = skip ? s_in : tau;
   for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + start * w.dir[a], 0.0f), 1.0f);
+  const bool rises = w.dir[s_axis] > 0.0f;  // enters through the low face
+  if (skip) w.org[s_axis] = rises ? v.scene_lo[s_axis] : v.scene_hi[s_axis];
   w.t_start = start / big;
   w.tau_end = s_out - start;
+  if (skip) w.cell = detail::bounds_map_leaf(v, 2 * s_axis + (rises ? 0 : 1), w.org);
   if (!from_inside && !skip) {
     // Paper §4.1: the entry point on the root's face indexes the cube map.
     const int b = in_axis == 2 ? 0 : in_axis + 1, c = b == 2 ? 0 : b + 1;
@@ -136,7 +157,8 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
     w.cell = v.cube_map[(static_cast<uint64_t>(face) * v.map_res + (uc < last ? uc : last)) * v.map_res +
                         (ub < last ? ub : last)];
   }
-  // A cube-map texel covered by several leaves (or a ray starting inside) is located exactly.
+  // A texel of either map covered by several leaves (or a ray starting inside) is located
+  // exactly.
   if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org);
   return w;
 }
