@@ -58,6 +58,7 @@ struct Octree {
   BoundsFace bounds_faces[6] = {};
   uint32_t bounds_level = 0;
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};  ///< derived: padded bounds of the triangles, local frame
+  float dop_lo[kDopDirections] = {}, dop_hi[kDopDirections] = {};  ///< derived: their k-DOP, see OctreeView
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
   uint32_t map_level = 0;
@@ -69,7 +70,7 @@ struct Octree {
   size_t references() const { return tri_prims.size(); }
   OctreeView view() const;
   /// Recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the leaves'
-  /// slabs, the bounds map) and the scene bounds from cells, boxes and tris.
+  /// slabs, the bounds map) and the scene bounds and k-DOP from cells, boxes and tris.
   void derive_arrays();
 };
 

@@ -90,6 +90,34 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   }
   s_out = W::add(s_out, W::add(W::mul(W::magnitude(s_out), W::f(4e-7f)), W::f(1e-30f)));
   ok = W::both(ok, le(s_in, s_out));
+  // The k-DOP.
+  auto dop_dots = [](const F* x, F* out) {
+    out[0] = W::add(x[0], x[1]);
+    out[1] = W::sub(x[0], x[1]);
+    out[2] = W::add(x[0], x[2]);
+    out[3] = W::sub(x[0], x[2]);
+    out[4] = W::add(x[1], x[2]);
+    out[5] = W::sub(x[1], x[2]);
+    out[6] = W::add(out[0], x[2]);
+    out[7] = W::sub(out[0], x[2]);
+    out[8] = W::add(out[1], x[2]);
+    out[9] = W::sub(out[4], x[0]);
+  };
+  F no[kDopDirections], nd[kDopDirections];
+  dop_dots(o, no);
+  dop_dots(da, nd);
+  const F widen = W::mul(W::add(W::add(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(9.5367432e-7f));
+  F k_in = s_in, k_out = s_out;
+  for (int k = 0; k < kDopDirections; ++k) {
+    const F inv = W::div(one, tilted(nd[k]));
+    const F near = W::mul(W::sub(W::sub(W::f(v.dop_lo[k]), widen), no[k]), inv);
+    const F far = W::mul(W::sub(W::add(W::f(v.dop_hi[k]), widen), no[k]), inv);
+    k_in = W::max(k_in, W::min(near, far));
+    k_out = W::min(k_out, W::max(near, far));
+  }
+  k_out = W::add(k_out, W::add(W::mul(W::magnitude(k_out), W::f(4e-7f)), W::f(1e-30f)));
+  ok = W::both(ok, le(k_in, k_out));
+  s_out = W::min(s_out, k_out);
   const M skip = gt(s_in, tau);
   const F begin = W::select(skip, tau, s_in);
   F p[3];

@@ -212,6 +212,10 @@ OctreeView Octree::view() const {
     v.scene_lo[a] = scene_lo[a];
     v.scene_hi[a] = scene_hi[a];
   }
+  for (int k = 0; k < kDopDirections; ++k) {
+    v.dop_lo[k] = dop_lo[k];
+    v.dop_hi[k] = dop_hi[k];
+  }
   v.map_res = 1u << map_level;
   v.key_level = key_level;
   v.root_lo = root_lo;
@@ -240,18 +244,35 @@ void Octree::derive_arrays() {
   // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
   // empty (lo > hi) when there are none.
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  double dlo[kDopDirections], dhi[kDopDirections];
+  std::fill(dlo, dlo + kDopDirections, 1e300);
+  std::fill(dhi, dhi + kDopDirections, -1e300);
   for (uint32_t address : leaf_cells) {
     const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[address + cell::kTriOffset], cells[address + cell::kTriCount]);
     for (uint32_t i = 0; i < run.n; ++i)
-      for (int c = 0; c < 9; ++c) {
-        const double x = local_coordinate(run, c, i, root_lo, root_size);
-        lo[c % 3] = std::min(lo[c % 3], x);
-        hi[c % 3] = std::max(hi[c % 3], x);
+      for (int vertex = 0; vertex < 3; ++vertex) {
+        double p[3];
+        for (int a = 0; a < 3; ++a) {
+          p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, root_size);
+          lo[a] = std::min(lo[a], p[a]);
+          hi[a] = std::max(hi[a], p[a]);
+        }
+        const double n[kDopDirections] = {p[0] + p[1], p[0] - p[1], p[0] + p[2], p[0] - p[2],        p[1] + p[2],
+                                          p[1] - p[2], p[0] + p[1] + p[2], p[0] + p[1] - p[2], p[0] - p[1] + p[2], p[1] + p[2] - p[0]};
+        for (int k = 0; k < kDopDirections; ++k) {
+          dlo[k] = std::min(dlo[k], n[k]);
+          dhi[k] = std::max(dhi[k], n[k]);
+        }
       }
   }
+  constexpr double kPad = 1.0 / (1 << 16);
   for (int a = 0; a < 3; ++a) {
-    scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(lo[a] - 1.0 / (1 << 16));
-    scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(hi[a] + 1.0 / (1 << 16));
+    scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(lo[a] - kPad);
+    scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(hi[a] + kPad);
+  }
+  for (int k = 0; k < kDopDirections; ++k) {
+    dop_lo[k] = tri_prims.empty() ? 1e30f : static_cast<float>(dlo[k] - kPad);
+    dop_hi[k] = tri_prims.empty() ? 1e30f : static_cast<float>(dhi[k] + kPad);
   }
   leaf_slabs.resize(n);
   for (size_t i = 0; i < n; ++i) {

@@ -84,24 +84,26 @@ TEST(PropertyBoundsMap, FlatMeshAndAxisRays) {
 }
 
 TEST(PropertyBoundsMap, LeavesFinerThanTheGridOnAFace) {
-  // Thousands of tiny triangles on the low x face: its leaves are much finer than any grid the
-  // map may use, so most of that face stays kNoCell, beside texels that name coarser leaves.
+  // Thousands of tiny triangles in a small patch of the low x face: its leaves are much finer
+  // than the grid the map chooses for the rest, so the patch stays kNoCell, beside texels that
+  // name coarser leaves.
   Mesh mesh = random_soup(500, 67);
+  Vec3 lo, hi;
+  mesh.bounds(lo, hi);
   std::mt19937 rng(68);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  for (uint32_t t = 0; t < 4000; ++t) {
-    const float y = unit(rng), z = unit(rng), x = -0.2f + 0.001f * unit(rng);
+  for (uint32_t t = 0; t < 2000; ++t) {  // a patch of 1/300 of the face's side: below 2^-10 of its area
+    const float y = 0.5f + 0.003f * unit(rng), z = 0.5f + 0.003f * unit(rng), x = lo.x - 1e-4f * unit(rng), e = 1e-4f;
     const auto base = static_cast<uint32_t>(mesh.vertex_count());
-    for (const float* p : {std::initializer_list<float>{x, y, z}.begin(), std::initializer_list<float>{x + 0.001f, y, z}.begin(),
-                           std::initializer_list<float>{x, y + 0.001f, z + 0.001f}.begin()})
-      mesh.positions.insert(mesh.positions.end(), p, p + 3);
+    const float corners[9] = {x, y, z, x + e, y, z, x, y + e, z + e};
+    mesh.positions.insert(mesh.positions.end(), corners, corners + 9);
     mesh.indices.insert(mesh.indices.end(), {base, base + 1, base + 2});
   }
   const Octree o = build_octree(mesh);
   expect_texels_inside_their_leaves(o, "fine face", 0.0);
   size_t unknown = 0;
   for (uint32_t t : o.bounds_map) unknown += t == kNoCell;
-  EXPECT_GT(unknown, 0u) << "the test meant to leave texels to the search";
+  EXPECT_GT(unknown, 0u) << "the test meant to leave texels to the search; level " << o.bounds_level << ", " << o.bounds_map.size() << " texels";
   EXPECT_GT(expect_start_leaves_hold_start_points(o, random_rays(mesh, 40000, 69), "fine face"), 1000u);
 }
 

@@ -51,6 +51,27 @@ struct LeafSlab {
 
 constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 
+/// The triangles' bounding k-DOP beyond their box (Kay & Kajiya 1986): ten more slab directions,
+/// the cube's six face diagonals and four body diagonals, with components -1, 0 and 1 so that
+/// n . p is a few additions. In one frame of the Bunny, 23% of the rays that cross the box
+/// pass beside the mesh inside it and miss these slabs (docs/results.md).
+constexpr int kDopDirections = 10;
+
+/// n_k . p for the ten directions (1,1,0) (1,-1,0) (1,0,1) (1,0,-1) (0,1,1) (0,1,-1) (1,1,1)
+/// (1,1,-1) (1,-1,1) (-1,1,1), in this order of operations (the lanes repeat it).
+OCTRACE_HD inline void dop_dots(const float p[3], float out[kDopDirections]) {
+  out[0] = p[0] + p[1];
+  out[1] = p[0] - p[1];
+  out[2] = p[0] + p[2];
+  out[3] = p[0] - p[2];
+  out[4] = p[1] + p[2];
+  out[5] = p[1] - p[2];
+  out[6] = out[0] + p[2];
+  out[7] = out[0] - p[2];
+  out[8] = out[1] + p[2];
+  out[9] = out[4] - p[0];
+}
+
 /// One face of the scene-bounds map (OctreeView::bounds_map): the texels of a grid of
 /// 2^bounds_level per root side that meet the face, row by row along c, starting from texel
 /// (lo[0], lo[1]) of the grid along the face's axes b = a+1 and c = a+2 (mod 3).
@@ -87,6 +108,9 @@ struct OctreeView {
   /// Derived: the triangles' bounds in the local frame, padded: rays that miss them miss
   /// everything, and the walk can stop where it leaves them.
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};
+  /// Derived: the k-DOP's slabs in the local frame, padded like the bounds (both 1e30, which
+  /// no ray reaches, when there are no triangles).
+  float dop_lo[kDopDirections] = {}, dop_hi[kDopDirections] = {};
   uint32_t leaf_count = 0;
   uint32_t map_res = 0;    ///< cube map cells per side of a root face (2^map_level)
   uint32_t key_level = 0;  ///< the deepest leaf level: resolution of `leaf_keys`

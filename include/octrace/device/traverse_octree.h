@@ -136,6 +136,24 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   }
   s_out += abs_f(s_out) * 4e-7f + 1e-30f;  // wider whatever its sign
   if (!(s_in <= s_out)) return w;
+  // The triangles' k-DOP (octree_view.h) culls rays that pass beside them inside their box, and
+  // ends the walk where a ray leaves it. Its slabs are widened by the rounding of n . o, which
+  // grows with the origin's distance (2^-20 of |o|_1 against at most 2^-23 of it, besides the
+  // 2^-16 pad of the derived bounds); the far distance is widened as the box's.
+  float no[kDopDirections], nd[kDopDirections];
+  dop_dots(o, no);
+  dop_dots(w.dir, nd);
+  const float widen = (abs_f(o[0]) + abs_f(o[1]) + abs_f(o[2])) * 9.5367432e-7f;  // 2^-20
+  float k_in = s_in, k_out = s_out;
+  for (int k = 0; k < kDopDirections; ++k) {
+    const float inv = 1.0f / tilted(nd[k]);
+    const float n = (v.dop_lo[k] - widen - no[k]) * inv, f = (v.dop_hi[k] + widen - no[k]) * inv;
+    k_in = max_f(k_in, min_f(n, f));
+    k_out = min_f(k_out, max_f(n, f));
+  }
+  k_out += abs_f(k_out) * 4e-7f + 1e-30f;
+  if (!(k_in <= k_out)) return w;
+  s_out = min_f(s_out, k_out);
   // Where the scene's bounds begin after the root's face, the walk starts there: the empty
   // leaves before them hold nothing (their pad covers the rounding of s_in). The start point
   // is put on the bounds' face exactly, so that the leaf the bounds map names holds it.
