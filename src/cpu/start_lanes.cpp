@@ -90,7 +90,7 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   }
   s_out = W::add(s_out, W::add(W::mul(W::magnitude(s_out), W::f(4e-7f)), W::f(1e-30f)));
   ok = W::both(ok, le(s_in, s_out));
-  // The k-DOP.
+  // start_walk's k-DOP test, the same operations in the same order.
   auto dop_dots = [](const F* x, F* out) {
     out[0] = W::add(x[0], x[1]);
     out[1] = W::sub(x[0], x[1]);
