@@ -257,8 +257,8 @@ void Octree::derive_arrays() {
           lo[a] = std::min(lo[a], p[a]);
           hi[a] = std::max(hi[a], p[a]);
         }
-        const double n[kDopDirections] = {p[0] + p[1], p[0] - p[1], p[0] + p[2], p[0] - p[2],        p[1] + p[2],
-                                          p[1] - p[2], p[0] + p[1] + p[2], p[0] + p[1] - p[2], p[0] - p[1] + p[2], p[1] + p[2] - p[0]};
+        double n[kDopDirections];
+        dop_dots(p, n);
         for (int k = 0; k < kDopDirections; ++k) {
           dlo[k] = std::min(dlo[k], n[k]);
           dhi[k] = std::max(dhi[k], n[k]);

@@ -58,8 +58,10 @@ constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 constexpr int kDopDirections = 10;
 
 /// n_k . p for the ten directions (1,1,0) (1,-1,0) (1,0,1) (1,0,-1) (0,1,1) (0,1,-1) (1,1,1)
-/// (1,1,-1) (1,-1,1) (-1,1,1), in this order of operations (the lanes repeat it).
-OCTRACE_HD inline void dop_dots(const float p[3], float out[kDopDirections]) {
+/// (1,1,-1) (1,-1,1) (-1,1,1), in this order of operations (the lanes repeat it): in float for
+/// the walk, in double for the derived bounds.
+template <class T>
+OCTRACE_HD inline void dop_dots(const T p[3], T out[kDopDirections]) {
   out[0] = p[0] + p[1];
   out[1] = p[0] - p[1];
   out[2] = p[0] + p[2];
