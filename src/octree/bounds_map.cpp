@@ -26,11 +26,14 @@ uint32_t level_of(const LeafBox& b) { return static_cast<uint32_t>(-std::ilogb(b
 
 double overlap(float lo, float size, float a, float b) { return std::max(0.0, std::min<double>(lo + size, b) - std::max<double>(lo, a)); }
 
+/// x clamped to [0, 1], and NaN to 0: the bounds of a damaged file's triangles may be anything.
+float unit_clamped(float x) { return x >= 0.0f ? (x <= 1.0f ? x : 1.0f) : 0.0f; }
+
 /// Grid coordinates of the first texel and the texel count that [lo, hi] of [0,1] meets.
 void texel_range(float lo, float hi, float res, uint32_t& first, uint32_t& count) {
   const uint32_t top = static_cast<uint32_t>(res) - 1u;
-  first = std::min(static_cast<uint32_t>(std::max(lo, 0.0f) * res), top);
-  count = std::min(static_cast<uint32_t>(std::max(hi, 0.0f) * res), top) - first + 1u;
+  first = std::min(static_cast<uint32_t>(unit_clamped(lo) * res), top);
+  count = std::max(std::min(static_cast<uint32_t>(unit_clamped(hi) * res), top), first) - first + 1u;
 }
 
 }  // namespace
