@@ -64,6 +64,24 @@ void validate_octree(Octree& o, const std::string& name) {
     next_key = key + (1ull << (3 * shift));
   }
   if (next_key != 1ull << (3 * K)) fail("leaves do not cover the root");
+
+  // Triangles: finite, and inside the root, which the build makes enclose them all (the
+  // derived bounds, k-DOP and bounds map below are computed from them).
+  if (o.tri_coords.size() != 9 * o.tri_prims.size()) fail("triangle arrays disagree in length");
+  for (size_t i = 0; i < o.tri_prims.size(); ++i)
+    if (o.tri_prims[i] >= o.source_triangles) fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
+  for (size_t i = 0; i < o.tri_coords.size(); ++i)
+    if (!is_finite_f(o.tri_coords[i])) fail("triangle coordinate " + std::to_string(i) + " is not finite");
+  for (size_t k = 0; k < leaves; ++k) {
+    const uint32_t* rec = o.cells.data() + start[k];
+    const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
+    for (uint32_t i = 0; i < run.n; ++i)
+      for (int c = 0; c < 9; ++c) {
+        const double local = (static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3]) / o.root_size;
+        if (!(local >= 0.0 && local <= 1.0))
+          fail("leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i) + " has a vertex outside the root");
+      }
+  }
   o.derive_arrays();
 
   auto leaf_at = [&](uint32_t addr) -> int64_t {
@@ -113,12 +131,6 @@ void validate_octree(Octree& o, const std::string& name) {
       }
     }
   }
-
-  if (o.tri_coords.size() != 9 * o.tri_prims.size()) fail("triangle arrays disagree in length");
-  for (size_t i = 0; i < o.tri_prims.size(); ++i)
-    if (o.tri_prims[i] >= o.source_triangles) fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
-  for (size_t i = 0; i < o.tri_coords.size(); ++i)
-    if (!is_finite_f(o.tri_coords[i])) fail("triangle coordinate " + std::to_string(i) + " is not finite");
 
   // Cube map: each entry is a boundary leaf on that face covering the texel, or kNoCell.
   const uint32_t res = 1u << o.map_level;

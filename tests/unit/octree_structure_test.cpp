@@ -86,6 +86,8 @@ TEST(OctreeStructure, CorruptLinksAreRejected) {
   expect_invalid("box off grid", [&](Octree& o) { o.boxes[3].lo[0] += 1e-3f; });
   expect_invalid("bad prim", [&](Octree& o) { o.tri_prims[0] = 1u << 30; });
   expect_invalid("NaN coordinate", [&](Octree& o) { o.tri_coords[5] = std::nanf(""); });
+  expect_invalid("vertex far outside the root", [&](Octree& o) { o.tri_coords[5] = 1e30f; });
+  expect_invalid("vertex below the root", [&](Octree& o) { o.tri_coords[0] = o.root_lo.x - 1e-3f * o.root_size; });
   expect_invalid("triangle arrays of different lengths", [&](Octree& o) { o.tri_coords.pop_back(); });
   expect_invalid("cube map", [&](Octree& o) {
     for (auto& e : o.cube_map) if (e != kNoCell && e != rec) { e = rec; break; }
