@@ -178,8 +178,14 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   W::store(ints[0], corner);
   W::store(ints[1], cell);
   const int valid = W::bits(ok);
+  // Far origins take start_walk's start point in double: one ray at a time (see kFarOrigin).
+  const int far = W::bits(W::template compare<_CMP_GT_OQ>(W::max(W::max(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(kFarOrigin)));
   for (uint32_t l = 0; l < n; ++l) {
     if (!(valid >> l & 1)) continue;
+    if (far >> l & 1) {
+      out[l] = start_walk(v, rays[l]);
+      continue;
+    }
     WalkRay& w = out[l];
     for (int a = 0; a < 3; ++a) {
       w.org[a] = lanes[a][l];

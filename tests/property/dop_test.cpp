@@ -30,7 +30,7 @@ void expect_slabs_hold_vertices(const Mesh& mesh, const Octree& o) {
 }
 
 /// Rays through the extreme vertices of every slab, at right angles to its normal (grazing
-/// it) and at random angles, from 1, 10 and 100 scene sizes away (docs/robustness.md: much farther origins are a known limit).
+/// it) and at random angles, from 1 to 10^4 scene sizes away.
 std::vector<Ray> grazing_rays(const Mesh& mesh, uint32_t seed) {
   Vec3 lo, hi;
   mesh.bounds(lo, hi);
@@ -46,7 +46,7 @@ std::vector<Ray> grazing_rays(const Mesh& mesh, uint32_t seed) {
       for (size_t i = 0; i < mesh.vertex_count(); ++i)
         if (side * dot(n, mesh.vertex(i)) > side * dot(n, mesh.vertex(best))) best = i;
       const Vec3 v = mesh.vertex(best);
-      for (float distance : {1.0f, 10.0f, 100.0f})
+      for (float distance : {1.0f, 10.0f, 100.0f, 1e3f, 1e4f})
         for (int j = 0; j < 40; ++j) {
           Vec3 g{normal(rng), normal(rng), normal(rng)};
           if (j % 2 == 0) g = cross(g, n);  // along the slab's plane

@@ -85,7 +85,30 @@ OCTRACE_HD inline uint32_t bounds_map_leaf(const OctreeView& v, int face, const 
   return v.bounds_map[f.first + y * f.n[0] + x];
 }
 
+/// The walk's start point computed in double from the ray itself: where the ray meets the
+/// plane `plane` of axis `axis`, or at tmin when `axis` < 0; false (out untouched) for a ray
+/// parallel to that plane. See kFarOrigin.
+OCTRACE_HD inline bool start_point_exactly(const OctreeView& v, const Ray& ray, int axis, float plane, float out[3]) {
+  double o[3], d[3];
+  for (int a = 0; a < 3; ++a) {
+    o[a] = (static_cast<double>(ray.org[a]) - v.root_lo[a]) / v.root_size;
+    d[a] = static_cast<double>(ray.dir[a]) / v.root_size;
+  }
+  if (axis >= 0 && d[axis] == 0.0) return false;
+  const double t = axis >= 0 ? (plane - o[axis]) / d[axis] : static_cast<double>(ray.tmin);
+  for (int a = 0; a < 3; ++a) out[a] = min_f(max_f(static_cast<float>(o[a] + t * d[a]), 0.0f), 1.0f);
+  if (axis >= 0) out[axis] = plane;
+  return true;
+}
+
 }  // namespace detail
+
+/// An origin farther than this from the root's corner, in root sizes on some axis, gets its
+/// start point in double (start_walk). In float, o + start * dir rounds by up to about
+/// 4 * 2^-24 of that distance, and beside the walk's own 40 * 2^-24 it must stay inside the
+/// leaves' 2^-18 pad; rays aimed at the Bunny's extreme vertices from 1000 sizes away missed
+/// or hit a neighbor (3 of 2400) before (docs/robustness.md).
+constexpr float kFarOrigin = 4.0f;
 
 /// Prepares the walk; `cell` is kNoCell when the ray misses the root box or is invalid.
 OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
@@ -162,6 +185,11 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + start * w.dir[a], 0.0f), 1.0f);
   const bool rises = w.dir[s_axis] > 0.0f;  // enters through the low face
   if (skip) w.org[s_axis] = rises ? v.scene_lo[s_axis] : v.scene_hi[s_axis];
+  if (max_f(max_f(abs_f(o[0]), abs_f(o[1])), abs_f(o[2])) > kFarOrigin) {
+    if (skip) detail::start_point_exactly(v, ray, s_axis, w.org[s_axis], w.org);
+    else if (from_inside) detail::start_point_exactly(v, ray, -1, 0.0f, w.org);
+    else detail::start_point_exactly(v, ray, in_axis, 1.0f - w.high[in_axis], w.org);  // the root's face
+  }
   w.t_start = start / big;
   w.tau_end = s_out - start;
   if (skip) w.cell = detail::bounds_map_leaf(v, 2 * s_axis + (rises ? 0 : 1), w.org);
