@@ -128,15 +128,47 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
     p[a] = W::select(on_face, p[a], W::select(gt(da[a], zero), W::f(v.scene_hi[a]), W::f(v.scene_lo[a])));
   }
 
-  // §4.1: the cube-map texel of the entry point, for rays entering through the root's face.
-  const M entering = W::but_not(ok, W::either(from_inside, skip));
   auto next_axis = [](I a) { return W::blend(W::equal(a, W::u(2)), W::add(a, W::u(1)), W::u(0)); };  // a == 2 ? 0 : a + 1
-  const I axis_b = next_axis(in_axis), axis_c = next_axis(axis_b);
   auto on_axis = [](const F* x, I axis) {
     F r = x[0];
     for (int a = 1; a < 3; ++a) r = W::select(W::equal(axis, W::u(static_cast<uint32_t>(a))), r, x[a]);
     return r;
   };
+  // Far origins (kFarOrigin): detail::start_point_exactly(), in double half a register at a
+  // time. Both of its points, through the entry plane and at tmin, are computed; each lane
+  // keeps its own.
+  const M far = W::both(ok, gt(W::max(W::max(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(kFarOrigin)));
+  if (W::bits(far)) {
+    using D = typename W::D;
+    const I axis = W::blend(skip, in_axis, s_axis);
+    const F plane = W::select(skip, W::sub(one, on_axis(high, in_axis)), on_axis(p, s_axis));
+    const M at_tmin = W::but_not(from_inside, skip);
+    const M exact = W::both(far, W::either(at_tmin, W::template compare<_CMP_NEQ_UQ>(on_axis(dir, axis), zero)));
+    const F root_lo[3] = {W::f(v.root_lo[0]), W::f(v.root_lo[1]), W::f(v.root_lo[2])};
+    const D inv_size = W::d(1.0 / v.root_size);
+    auto local = [&](F org_a, F lo_a, int h) { return W::mul(W::sub(W::half_to_double(org_a, h), W::half_to_double(lo_a, h)), inv_size); };
+    D via_plane[3][2], via_tmin[3][2];
+    for (int h = 0; h < 2; ++h) {
+      const D through = W::div(W::sub(W::half_to_double(plane, h), local(on_axis(org, axis), on_axis(root_lo, axis), h)),
+                               W::mul(W::half_to_double(on_axis(dir, axis), h), inv_size));
+      const D at = W::half_to_double(tmin, h);
+      for (int a = 0; a < 3; ++a) {
+        const D od = local(org[a], root_lo[a], h), dd = W::mul(W::half_to_double(dir[a], h), inv_size);
+        via_plane[a][h] = W::add(od, W::mul(through, dd));
+        via_tmin[a][h] = W::add(od, W::mul(at, dd));
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      F q = W::select(at_tmin, W::from_doubles(via_plane[a][0], via_plane[a][1]), W::from_doubles(via_tmin[a][0], via_tmin[a][1]));
+      q = W::min(W::max(q, zero), one);
+      q = W::select(W::but_not(W::equal(axis, W::u(static_cast<uint32_t>(a))), at_tmin), q, plane);
+      p[a] = W::select(exact, p[a], q);
+    }
+  }
+
+  // §4.1: the cube-map texel of the entry point, for rays entering through the root's face.
+  const M entering = W::but_not(ok, W::either(from_inside, skip));
+  const I axis_b = next_axis(in_axis), axis_c = next_axis(axis_b);
   const M low_side = W::template compare<_CMP_NGT_UQ>(on_axis(high, in_axis), zero);
   const I face = W::add(W::shift_left(in_axis, 1), W::bit(low_side, 1));  // 2a + (high ? 0 : 1)
   const F res = W::f(static_cast<float>(v.map_res));
@@ -178,14 +210,8 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   W::store(ints[0], corner);
   W::store(ints[1], cell);
   const int valid = W::bits(ok);
-  // Far origins take start_walk's start point in double: one ray at a time (see kFarOrigin).
-  const int far = W::bits(W::template compare<_CMP_GT_OQ>(W::max(W::max(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(kFarOrigin)));
   for (uint32_t l = 0; l < n; ++l) {
     if (!(valid >> l & 1)) continue;
-    if (far >> l & 1) {
-      out[l] = start_walk(v, rays[l]);
-      continue;
-    }
     WalkRay& w = out[l];
     for (int a = 0; a < 3; ++a) {
       w.org[a] = lanes[a][l];

@@ -110,7 +110,15 @@ void expect_start_of_lanes_is_start_of_each() {
   Mesh mesh = random_soup(2000, 47);
   const Octree octree = build_octree(mesh);
   const OctreeView v = octree.view();
-  const auto rays = awkward_rays(mesh, 20000, 48);
+  auto rays = awkward_rays(mesh, 20000, 48);
+  // Every fourth ray from far away (kFarOrigin: the start point in double), half of them with
+  // a tmin that brings them back inside the root.
+  for (size_t i = 3; i < rays.size(); i += 4) {
+    Ray& r = rays[i];
+    const float back = (i % 8 == 3 ? 50.0f : 5000.0f) / std::sqrt(dot(r.dir, r.dir));
+    r.org = r.org - r.dir * back;
+    if (i % 16 == 3) r.tmin += back, r.tmax += back;
+  }
   size_t entered = 0;
   for (size_t i = 0; i < rays.size(); i += Width) {
     const auto n = static_cast<uint32_t>(std::min<size_t>(Width, rays.size() - i) - (i / Width % 5 == 0));  // some short groups

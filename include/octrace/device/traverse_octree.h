@@ -89,13 +89,14 @@ OCTRACE_HD inline uint32_t bounds_map_leaf(const OctreeView& v, int face, const 
 /// plane `plane` of axis `axis`, or at tmin when `axis` < 0; false (out untouched) for a ray
 /// parallel to that plane. See kFarOrigin.
 OCTRACE_HD inline bool start_point_exactly(const OctreeView& v, const Ray& ray, int axis, float plane, float out[3]) {
+  if (axis >= 0 && ray.dir[axis] == 0.0f) return false;
+  const double inv_size = 1.0 / v.root_size;
   double o[3], d[3];
   for (int a = 0; a < 3; ++a) {
-    o[a] = (static_cast<double>(ray.org[a]) - v.root_lo[a]) / v.root_size;
-    d[a] = static_cast<double>(ray.dir[a]) / v.root_size;
+    o[a] = (static_cast<double>(ray.org[a]) - static_cast<double>(v.root_lo[a])) * inv_size;
+    d[a] = static_cast<double>(ray.dir[a]) * inv_size;
   }
-  if (axis >= 0 && d[axis] == 0.0) return false;
-  const double t = axis >= 0 ? (plane - o[axis]) / d[axis] : static_cast<double>(ray.tmin);
+  const double t = axis >= 0 ? (static_cast<double>(plane) - o[axis]) / d[axis] : static_cast<double>(ray.tmin);
   for (int a = 0; a < 3; ++a) out[a] = min_f(max_f(static_cast<float>(o[a] + t * d[a]), 0.0f), 1.0f);
   if (axis >= 0) out[axis] = plane;
   return true;
@@ -107,7 +108,8 @@ OCTRACE_HD inline bool start_point_exactly(const OctreeView& v, const Ray& ray, 
 /// start point in double (start_walk). In float, o + start * dir rounds by up to about
 /// 4 * 2^-24 of that distance, and beside the walk's own 40 * 2^-24 it must stay inside the
 /// leaves' 2^-18 pad; rays aimed at the Bunny's extreme vertices from 1000 sizes away missed
-/// or hit a neighbor (3 of 2400) before (docs/robustness.md).
+/// or hit a neighbor (3 of 2400) before (docs/robustness.md). The lanes repeat these
+/// operations (start_lanes.cpp).
 constexpr float kFarOrigin = 4.0f;
 
 /// Prepares the walk; `cell` is kNoCell when the ray misses the root box or is invalid.
