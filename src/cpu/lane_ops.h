@@ -12,6 +12,8 @@
 
 #include <cstdint>
 
+#include "octrace/device/triangle_simd.h"
+
 namespace octrace::lanes {
 
 /// Eight lanes, AVX2.
@@ -69,18 +71,16 @@ struct Ops8 {
   static I truncate(F x) { return _mm256_cvttps_epi32(x); }
   static I min(I a, I b) { return _mm256_min_epu32(a, b); }  ///< unsigned
   static I lane_index() { return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7); }
-  // Doubles, half a register at a time (the start point of far origins, start_lanes.cpp).
-  using D = __m256d;
-  static D half_to_double(F x, int half) { return _mm256_cvtps_pd(half ? _mm256_extractf128_ps(x, 1) : _mm256_castps256_ps128(x)); }
-  static F from_doubles(D low, D high) { return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm256_cvtpd_ps(low)), _mm256_cvtpd_ps(high), 1); }
-  static D d(double x) { return _mm256_set1_pd(x); }
-  static D add(D a, D b) { return _mm256_add_pd(a, b); }
-  static D sub(D a, D b) { return _mm256_sub_pd(a, b); }
-  static D mul(D a, D b) { return _mm256_mul_pd(a, b); }
-  static D div(D a, D b) { return _mm256_div_pd(a, b); }
+  // Doubles, half a register at a time (the start point of far origins, start_lanes.cpp): the
+  // arithmetic of the triangle test's double lanes, and the conversions to and from them.
+  using Doubles = simd::TriangleLanes4;
+  static Doubles::D half_to_double(F x, int half) { return _mm256_cvtps_pd(half ? _mm256_extractf128_ps(x, 1) : _mm256_castps256_ps128(x)); }
+  static F from_doubles(Doubles::D low, Doubles::D high) {
+    return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm256_cvtpd_ps(low)), _mm256_cvtpd_ps(high), 1);
+  }
 };
 
-#if defined(__AVX512F__)
+#if OCTRACE_TRIANGLE_LANES8  // AVX-512 F and VL
 #define OCTRACE_LANES16 1
 /// Sixteen lanes, AVX-512: half the instructions per lane-step of Ops8, so the out-of-order
 /// window holds twice as many rays' record loads in flight.
@@ -135,18 +135,13 @@ struct Ops16 {
   static I truncate(F x) { return _mm512_maskz_cvttps_epi32(kAll, x); }
   static I min(I a, I b) { return _mm512_maskz_min_epu32(kAll, a, b); }
   static I lane_index() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
-  using D = __m512d;
-  static D half_to_double(F x, int half) {
+  using Doubles = simd::TriangleLanes8;
+  static Doubles::D half_to_double(F x, int half) {
     return _mm512_maskz_cvtps_pd(0xFF, half ? _mm512_maskz_extractf32x8_ps(0xFF, x, 1) : _mm512_maskz_extractf32x8_ps(0xFF, x, 0));
   }
-  static F from_doubles(D low, D high) {
+  static F from_doubles(Doubles::D low, Doubles::D high) {
     return _mm512_maskz_insertf32x8(kAll, _mm512_castps256_ps512(_mm512_maskz_cvtpd_ps(0xFF, low)), _mm512_maskz_cvtpd_ps(0xFF, high), 1);
   }
-  static D d(double x) { return _mm512_set1_pd(x); }
-  static D add(D a, D b) { return _mm512_add_pd(a, b); }
-  static D sub(D a, D b) { return _mm512_sub_pd(a, b); }
-  static D mul(D a, D b) { return _mm512_mul_pd(a, b); }
-  static D div(D a, D b) { return _mm512_div_pd(a, b); }
 };
 #else
 #define OCTRACE_LANES16 0

@@ -139,23 +139,24 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   // keeps its own.
   const M far = W::both(ok, gt(W::max(W::max(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(kFarOrigin)));
   if (W::bits(far)) {
-    using D = typename W::D;
+    using L = typename W::Doubles;
+    using D = typename L::D;
     const I axis = W::blend(skip, in_axis, s_axis);
     const F plane = W::select(skip, W::sub(one, on_axis(high, in_axis)), on_axis(p, s_axis));
     const M at_tmin = W::but_not(from_inside, skip);
     const M exact = W::both(far, W::either(at_tmin, W::template compare<_CMP_NEQ_UQ>(on_axis(dir, axis), zero)));
     const F root_lo[3] = {W::f(v.root_lo[0]), W::f(v.root_lo[1]), W::f(v.root_lo[2])};
-    const D inv_size = W::d(1.0 / v.root_size);
-    auto local = [&](F org_a, F lo_a, int h) { return W::mul(W::sub(W::half_to_double(org_a, h), W::half_to_double(lo_a, h)), inv_size); };
+    const D inv_size = L::set(1.0 / v.root_size);
+    auto local = [&](F org_a, F lo_a, int h) { return L::mul(L::sub(W::half_to_double(org_a, h), W::half_to_double(lo_a, h)), inv_size); };
     D via_plane[3][2], via_tmin[3][2];
     for (int h = 0; h < 2; ++h) {
-      const D through = W::div(W::sub(W::half_to_double(plane, h), local(on_axis(org, axis), on_axis(root_lo, axis), h)),
-                               W::mul(W::half_to_double(on_axis(dir, axis), h), inv_size));
+      const D through = L::div(L::sub(W::half_to_double(plane, h), local(on_axis(org, axis), on_axis(root_lo, axis), h)),
+                               L::mul(W::half_to_double(on_axis(dir, axis), h), inv_size));
       const D at = W::half_to_double(tmin, h);
       for (int a = 0; a < 3; ++a) {
-        const D od = local(org[a], root_lo[a], h), dd = W::mul(W::half_to_double(dir[a], h), inv_size);
-        via_plane[a][h] = W::add(od, W::mul(through, dd));
-        via_tmin[a][h] = W::add(od, W::mul(at, dd));
+        const D od = local(org[a], root_lo[a], h), dd = L::mul(W::half_to_double(dir[a], h), inv_size);
+        via_plane[a][h] = L::add(od, L::mul(through, dd));
+        via_tmin[a][h] = L::add(od, L::mul(at, dd));
       }
     }
     for (int a = 0; a < 3; ++a) {
