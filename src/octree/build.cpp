@@ -148,12 +148,6 @@ uint64_t default_memory_budget() {
 
 namespace {
 
-/// Coordinate c (0..8 = v0.xyz v1.xyz v2.xyz) of reference i of `run` in the local frame, in
-/// double: what the scene bounds and the slabs are computed from.
-double local_coordinate(const TriangleRun& run, int c, uint32_t i, Vec3 root_lo, float root_size) {
-  return (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) / root_size;
-}
-
 /// The slab of a leaf's triangles (LeafSlab): n is their area-weighted mean normal, and the
 /// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
 /// (leaf_misses_slab). Computed in double, rounded outwards.

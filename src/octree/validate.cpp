@@ -77,7 +77,7 @@ void validate_octree(Octree& o, const std::string& name) {
     const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
     for (uint32_t i = 0; i < run.n; ++i)
       for (int c = 0; c < 9; ++c) {
-        const double local = (static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3]) / o.root_size;
+        const double local = local_coordinate(run, c, i, o.root_lo, o.root_size);
         if (!(local >= 0.0 && local <= 1.0))
           fail("leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i) + " has a vertex outside the root");
       }

@@ -29,6 +29,12 @@ struct TriangleRun {
   }
 };
 
+/// Coordinate c of reference i of `run` in the octree's local frame (root = [0,1]^3), in
+/// double: what the builder's derived bounds and slabs, and the loader's checks, use.
+OCTRACE_HD inline double local_coordinate(const TriangleRun& run, int c, uint32_t i, Vec3 root_lo, float root_size) {
+  return (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) / root_size;
+}
+
 /// The run of n references starting at reference `first`.
 OCTRACE_HD inline TriangleRun triangle_run(const float* coords, const uint32_t* prims, uint32_t first, uint32_t n) {
   return {coords + 9ull * first, prims + first, n};
