@@ -50,12 +50,10 @@ struct Lanes {
   alignas(64) float tau_end[kN];
   alignas(64) float best_t[kN];
   alignas(64) uint32_t cell[kN];
-  alignas(64) uint32_t tri_count[kN];  ///< of the current leaf, read with its address
-  alignas(64) uint32_t tri_offset[kN];
   // What look_ahead() found, taken by the triangle round and by settle().
+  alignas(64) uint32_t tri_count[kN];  ///< of the current leaf
+  alignas(64) uint32_t tri_offset[kN];
   alignas(64) uint32_t next[kN];
-  alignas(64) uint32_t next_count[kN];
-  alignas(64) uint32_t next_offset[kN];
   alignas(64) float corner_offset[3][kN];  ///< r of leaf_exit: the walk origin from the exit corner
   int may_go = 0;  ///< lanes whose leaf has a neighbor across the exit face
   int test = 0;    ///< lanes whose leaf's triangles the ray may hit (leaf_misses_slab)
@@ -81,8 +79,6 @@ struct Lanes {
     tau_end[l] = w.tau_end;
     best_t[l] = kInf;
     cell[l] = w.cell;
-    tri_count[l] = v.cells[w.cell + cell::kTriCount];
-    tri_offset[l] = v.cells[w.cell + cell::kTriOffset];
     visits[l] = 1;
     steps[l] = v.leaf_count;
     exit_row[l] = kExitRows.of[w.corner];
@@ -107,6 +103,11 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const I addr = W::load(s.cell);
   const I leaf = W::gather(active, cells + cell::kLeafIndex, addr);
   const I counts = W::gather(active, cells + cell::kNeighborCounts, addr);
+  // The leaf's triangles from the record just gathered: read here and not with the next leaf's
+  // address in the previous step, where they were a second cache miss in the step's chain.
+  const I tri_count = W::gather(active, cells + cell::kTriCount, addr);
+  W::store(s.tri_count, tri_count);
+  W::store(s.tri_offset, W::gather(active, cells + cell::kTriOffset, addr));
   const I box_at = W::shift_left(leaf, 2);
   F lo[3];
   for (int k = 0; k < 3; ++k) lo[k] = W::gather(active, boxes + k, box_at);
@@ -139,7 +140,7 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   for (int k = 0; k < 3; ++k) W::store(s.corner_offset[k], r[k]);
 
   // leaf_misses_slab(), the same operations in the same order, for the lanes with triangles.
-  const M with_triangles = W::but_not(active, W::zero(W::load(s.tri_count)));
+  const M with_triangles = W::but_not(active, W::zero(tri_count));
   const float* slabs = &v.slabs[0].n[0];
   const I slab_at = W::mul(leaf, W::u(sizeof(LeafSlab) / sizeof(float)));  // < the cell words: records are longer
   const F pad = W::f(1.0f / (1 << 18));
@@ -171,9 +172,6 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const M go = W::but_not(W::but_not(active, W::zero(n)), W::zero(steps));
   const I next = W::gather(go, cells, at);
   W::store(s.next, next);
-  // The next leaf's triangles, so that the next triangle round visits only the lanes that have some.
-  W::store(s.next_count, W::gather(go, cells + cell::kTriCount, next));
-  W::store(s.next_offset, W::gather(go, cells + cell::kTriOffset, next));
   W::store(s.steps, steps);
   s.may_go = W::bits(go);
 }
@@ -191,8 +189,6 @@ int settle(Lanes<W>& s, int walking) {
     before = W::both(before, W::negative(W::mul(W::add(W::load(s.corner_offset[k]), W::mul(tau_stop, W::load(s.dir[k]))), W::load(s.sign[k]))));
   const M go = W::but_not(W::mask(walking & s.may_go), before);
   W::store(s.cell, W::blend(go, W::load(s.cell), W::load(s.next)));
-  W::store(s.tri_count, W::load(s.next_count));  // lanes that stop are refilled
-  W::store(s.tri_offset, W::load(s.next_offset));
   W::store(s.visits, W::add_one(go, W::load(s.visits)));
   return W::bits(go);
 }

@@ -95,6 +95,10 @@ using WidestTriangleLanes = TriangleLanes4;
 template <class L>
 inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t first, uint32_t n, float tmin, float tmax, Hit& best) {
   using D = typename L::D;
+  // The ids are read only for triangles that pass, after the coordinates' loads have come back;
+  // asked for now, their cache miss overlaps the coordinates' instead of following it (-2% on
+  // the Dragon's primary rays, docs/results.md).
+  __builtin_prefetch(run.prims + first);
   // Vertex k's coordinate on `axis`, relative to the ray origin (triangle_run.h: one load).
   auto coordinate = [&](int k, int axis) {
     return L::sub(L::load(run.coords + (3 * k + axis) * run.n + first, n), L::set(s.org[axis]));
