@@ -83,10 +83,13 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
   std::string md = fmt::format("# octrace bench, {}\n\nMachine: {}, {} cores, {} threads; {}. Every backend's answers were checked "
                                "ray by ray against the octree's before timing.\n\n",
                                machine.date, machine.cpu, machine.cores, machine.threads, machine.compiler);
-  md += "## Table 1: leaves without / with the 2:1 constraint\n\n| mesh | triangles | without 2:1 | with 2:1 | ratio |\n|---|---:|---:|---:|---:|\n";
-  for (const auto& m : meshes)
-    md += fmt::format("| {} | {} | {} | {} | {:.0f}% |\n", m.name, m.triangles, m.leaves_unbalanced, m.leaves,
-                      100.0 * m.leaves / std::max<double>(1.0, m.leaves_unbalanced));
+  md += "## Table 1: leaves without / with the 2:1 constraint (the paper's), and with octrace's 4:1\n\n"
+        "| mesh | triangles | without | with 2:1 | ratio | with 4:1 | ratio |\n|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& m : meshes) {
+    const double free_leaves = std::max<double>(1.0, static_cast<double>(m.leaves_unbalanced));
+    md += fmt::format("| {} | {} | {} | {} | {:.0f}% | {} | {:.0f}% |\n", m.name, m.triangles, m.leaves_unbalanced, m.leaves_2to1,
+                      100.0 * static_cast<double>(m.leaves_2to1) / free_leaves, m.leaves, 100.0 * static_cast<double>(m.leaves) / free_leaves);
+  }
 
   const auto backends = distinct(records, [](const BenchRecord& r) { return r.backend; });
   const auto mesh_names = distinct(records, [](const BenchRecord& r) { return r.mesh; });

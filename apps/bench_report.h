@@ -26,7 +26,7 @@ struct BenchRecord {
 
 struct BenchMesh {
   std::string name;
-  uint64_t triangles = 0, leaves_unbalanced = 0, leaves = 0;
+  uint64_t triangles = 0, leaves_unbalanced = 0, leaves_2to1 = 0, leaves = 0;  ///< leaves: with octrace's 4:1
 };
 
 struct Machine {

@@ -126,7 +126,7 @@ void run_bench(const Args& args) {
       build_ms.push_back(clock.ms());
     }
     const Octree& octree = *accels[0]->octree();
-    meshes.push_back({label, mesh.triangle_count(), octree.stats.leaves_unbalanced, octree.leaf_count()});
+    meshes.push_back({label, mesh.triangle_count(), octree.stats.leaves_unbalanced, count_leaves_2to1(mesh, scene.build), octree.leaf_count()});
 
     Vec3 lo, hi;
     mesh.bounds(lo, hi);

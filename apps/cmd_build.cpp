@@ -18,14 +18,16 @@ void add_build_command(CLI::App& app) {
   add_scene_options(cmd, args->scene);
   cmd->add_option("-o,--output", args->output, "Output .oct file");
   cmd->add_flag("--no-balance", args->no_balance,
-                "Only count the leaves without the 2:1 constraint (paper Table 1) and with it; writes nothing");
+                "Only count the leaves without a balance, with the paper's 2:1 (its Table 1) and with octrace's 4:1; writes nothing");
   cmd->callback([args] {
     if (is_octree_file(args->scene.input)) throw Error(args->scene.input + ": already an octree; build takes a mesh");
     if (args->no_balance) {
-      const Octree o = build_octree(load_mesh_or_scene(args->scene), args->scene.build);  // counts both
-      const uint64_t free_leaves = o.stats.leaves_unbalanced;
-      fmt::print("leaves without 2:1: {}\nleaves with 2:1:    {}\nratio:              {:.0f}%\n", free_leaves, o.leaf_count(),
-                 100.0 * o.leaf_count() / static_cast<double>(free_leaves));
+      const Mesh mesh = load_mesh_or_scene(args->scene);
+      const Octree o = build_octree(mesh, args->scene.build);  // counts before and after its balance
+      const uint64_t free_leaves = o.stats.leaves_unbalanced, paper = count_leaves_2to1(mesh, args->scene.build);
+      auto ratio = [&](uint64_t n) { return 100.0 * static_cast<double>(n) / static_cast<double>(free_leaves); };
+      fmt::print("leaves without balance: {}\nleaves with 2:1 (paper): {} ({:.0f}%)\nleaves with 4:1:         {} ({:.0f}%)\n", free_leaves,
+                 paper, ratio(paper), o.leaf_count(), ratio(o.leaf_count()));
       return;
     }
     if (args->output.empty()) throw CLI::RequiredError("--output");

@@ -33,7 +33,7 @@ void add_info_command(CLI::App& app) {
     if (!o.bounds_map.empty()) fmt::print("bounds map (derived):  2^{} per root side, {} texels\n", o.bounds_level, o.bounds_map.size());
     fmt::print("root cube:            lo ({:g}, {:g}, {:g}), size {:g}\n", o.root_lo.x, o.root_lo.y, o.root_lo.z, o.root_size);
     fmt::print("leaves:               {} ({} empty, {} with triangles)\n", s.leaves, s.empty_leaves, s.leaves - s.empty_leaves);
-    fmt::print("leaves without 2:1:   {} (2:1 adds {:.0f}%)\n", o.stats.leaves_unbalanced,
+    fmt::print("leaves without 4:1:   {} (the 4:1 balance adds {:.0f}%)\n", o.stats.leaves_unbalanced,
                o.stats.leaves_unbalanced ? 100.0 * (static_cast<double>(s.leaves) / o.stats.leaves_unbalanced - 1.0) : 0.0);
     fmt::print("leaves per depth:    ");
     for (size_t d = 0; d < s.leaves_per_depth.size(); ++d)
@@ -42,7 +42,7 @@ void add_info_command(CLI::App& app) {
     fmt::print("  histogram:         ");
     for (size_t k = 0; k < s.tris_per_leaf_histogram.size(); ++k)
       if (s.tris_per_leaf_histogram[k]) fmt::print(" {}{}:{}", k, k + 1 == s.tris_per_leaf_histogram.size() ? "+" : "", s.tris_per_leaf_histogram[k]);
-    fmt::print("\nneighbors per leaf:   mean {:.2f}\n  histogram:         ", s.neighbors_per_leaf);
+    fmt::print("\nneighbors per leaf:   mean {:.2f}, {} faces with 16\n  histogram:         ", s.neighbors_per_leaf, s.sixteen_faces);
     for (size_t k = 0; k < s.neighbors_histogram.size(); ++k)
       if (s.neighbors_histogram[k]) fmt::print(" {}:{}", k, s.neighbors_histogram[k]);
     fmt::print("\nreferences/triangle:  {:.2f} ({} references)\n", s.references_per_triangle, s.references);

@@ -87,10 +87,11 @@ void BM_NeighborStep(benchmark::State& state) {
   const Fixture& f = fixture();
   const auto cases = step_cases(f);
   std::vector<LeafExit> exits;
-  for (const auto& c : cases) exits.push_back(leaf_exit(c.w, f.octree.boxes[f.octree.cells[c.address + cell::kLeafIndex]], kInf));
+  auto box_of = [&](const StepCase& c) -> const LeafBox& { return f.octree.boxes[f.octree.cells[c.address + cell::kLeafIndex]]; };
+  for (const auto& c : cases) exits.push_back(leaf_exit(c.w, box_of(c), kInf));
   size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(next_leaf(f.octree.cells.data() + cases[i].address, exits[i]));
+    benchmark::DoNotOptimize(next_leaf(f.octree.cells.data() + cases[i].address, exits[i], cases[i].w, box_of(cases[i])));
     i = i + 1 == cases.size() ? 0 : i + 1;
   }
   state.SetItemsProcessed(state.iterations());
@@ -110,8 +111,9 @@ void BM_LeafVisit(benchmark::State& state) {
     NoStats none;
     intersect_each<Query::Closest>(shear, v.leaf_triangles(rec), ray, best, none);
     tris += rec[cell::kTriCount];
-    const LeafExit e = leaf_exit(c.w, v.boxes[rec[cell::kLeafIndex]], kInf);
-    benchmark::DoNotOptimize(next_leaf(rec, e));
+    const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
+    const LeafExit e = leaf_exit(c.w, box, kInf);
+    benchmark::DoNotOptimize(next_leaf(rec, e, c.w, box));
     benchmark::DoNotOptimize(best);
     i = i + 1 == cases.size() ? 0 : i + 1;
   }

@@ -1,4 +1,5 @@
-// The octree of Portalez & Duguet 2016: build from a mesh (§2.2), 2:1 balance and face links,
+// The octree of Portalez & Duguet 2016: build from a mesh (§2.2), balance (4:1, where the paper
+// has 2:1) and face links,
 // the four serialized arrays (§3), and its file.
 #pragma once
 #include <cstdint>
@@ -36,7 +37,7 @@ struct OctreeOptions {
 /// Milliseconds per stage and the numbers the paper's Table 1 compares.
 struct BuildStats {
   double subdivide_ms = 0, balance_ms = 0, link_ms = 0, pack_ms = 0;
-  uint64_t leaves_unbalanced = 0;   ///< leaves before the 2:1 constraint (Table 1)
+  uint64_t leaves_unbalanced = 0;   ///< leaves before the balance (Table 1)
   uint64_t skipped_triangles = 0;   ///< triangles with a NaN or infinite vertex: never hit
   uint32_t max_depth = 0, leaf_size = 0;  ///< the values used
 };
@@ -80,9 +81,11 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});
 /// budget of builds and file reads.
 uint64_t default_memory_budget();
 
-/// Leaves of the octree subdivided as by build_octree but without the 2:1 constraint, for
-/// Table 1 (such a tree cannot be walked: a face may have any number of neighbors).
+/// Leaves of the octree subdivided as by build_octree but without the balance, for Table 1
+/// (such a tree cannot be walked: a face may have any number of neighbors).
 uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options = {});
+/// Leaves of the same octree under the paper's 2:1 constraint instead of octrace's 4:1 (Table 1).
+uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options = {});
 
 /// `.oct` file: magic, version, sizes, CRC-32 of each array; written atomically.
 void save_octree(const Octree& octree, const std::string& path);

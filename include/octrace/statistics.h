@@ -16,6 +16,7 @@ struct OctreeStatistics {
   std::vector<uint64_t> tris_per_leaf_histogram;  ///< buckets 0,1,2,...,15, 16+
   double neighbors_per_leaf = 0;
   std::vector<uint64_t> neighbors_histogram;     ///< leaves by total neighbor count, 0..24
+  uint64_t sixteen_faces = 0;                    ///< leaf faces with 16 neighbors (4:1)
   double references_per_triangle = 0;            ///< over the triangles that were placed
   uint64_t cells_bytes = 0, tris_bytes = 0, boxes_bytes = 0, cube_map_bytes = 0;
   /// Derived at build or load, not stored in files. The locator is what finds a ray's first

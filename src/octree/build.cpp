@@ -118,7 +118,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   out.stats.leaves_unbalanced = count_leaves(tree);
 
   t0 = Clock::now();
-  balance_2to1(tree);
+  balance(tree, cell::kMaxLevelStep);
   out.stats.balance_ms = ms_since(t0);
   if (p.options.progress) std::fprintf(stderr, "  balance: %llu -> %llu leaves\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
                                        static_cast<unsigned long long>(count_leaves(tree)));
@@ -131,6 +131,14 @@ uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options)
   Prepared p = prepare(mesh, options);
   BuildTree tree(std::move(p.local), p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
+  return count_leaves(tree);
+}
+
+uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options) {
+  Prepared p = prepare(mesh, options);
+  BuildTree tree(std::move(p.local), p.valid);
+  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
+  balance(tree, 1);
   return count_leaves(tree);
 }
 

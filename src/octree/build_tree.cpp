@@ -106,7 +106,7 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
   if (progress && isatty(2)) std::fprintf(stderr, "\n");
 }
 
-void balance_2to1(BuildTree& tree) {
+void balance(BuildTree& tree, uint32_t max_step) {
   std::vector<uint32_t> work;
   for (uint32_t n = 0; n < tree.nodes.size(); ++n)
     if (tree.nodes[n].leaf()) work.push_back(n);
@@ -115,7 +115,7 @@ void balance_2to1(BuildTree& tree) {
     work.pop_back();
     if (!tree.nodes[n].leaf()) continue;
     const uint32_t level = tree.nodes[n].level;
-    if (level < 2) continue;
+    if (level < max_step + 1) continue;
     const uint32_t c[3] = {tree.nodes[n].x, tree.nodes[n].y, tree.nodes[n].z};
     const uint32_t last = (1u << level) - 1u;
     for (int face = 0; face < 6; ++face) {
@@ -125,7 +125,7 @@ void balance_2to1(BuildTree& tree) {
       q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
       for (;;) {
         const uint32_t m = tree.descend(level, q[0], q[1], q[2]);
-        if (!tree.nodes[m].leaf() || tree.nodes[m].level + 1 >= level) break;
+        if (!tree.nodes[m].leaf() || tree.nodes[m].level + max_step >= level) break;
         tree.split(m);
         const auto first = static_cast<uint32_t>(tree.nodes[m].first_child);
         for (uint32_t k = 0; k < 8; ++k) work.push_back(first + k);

@@ -52,9 +52,10 @@ inline uint64_t estimated_build_bytes(uint64_t triangles, uint64_t references, u
   return 112 * triangles + 48 * references + 120 * nodes;
 }
 
-/// The regularity constraint (§2.2): splits leaves until face neighbors differ by at most
-/// one level, so every leaf face has 0, 1 or 4 neighbors.
-void balance_2to1(BuildTree& tree);
+/// The regularity constraint (§2.2), with a step: splits leaves until face neighbors differ by
+/// at most `max_step` levels. The paper's 2:1 is a step of 1 (a face has 0, 1 or 4 neighbors);
+/// octrace builds with cell::kMaxLevelStep = 2, the 4:1 balance (0, 1, 4 or 16 neighbors).
+void balance(BuildTree& tree, uint32_t max_step);
 
 uint64_t count_leaves(const BuildTree& tree);
 

@@ -20,7 +20,9 @@ namespace octrace {
 namespace {
 
 constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
-constexpr uint32_t kVersion = 2;  // 1: triangles as 40-byte records (AoS)
+// 1: triangles as 40-byte records (AoS). 2: the 2:1 balance. 3: the 4:1 balance (faces of 16
+// neighbors); a version-2 file is a valid version-3 tree and is read as one.
+constexpr uint32_t kVersion = 3, kOldestReadable = 2;
 
 struct FileHeader {
   char magic[8];
@@ -108,9 +110,9 @@ Octree parse_octree(const std::string& path, const std::string& bytes) {
   if (bytes.size() < sizeof h) fail("not an .oct file (shorter than its header)");
   std::memcpy(&h, bytes.data(), sizeof h);
   if (std::memcmp(h.magic, kMagic, 8) != 0) fail("not an .oct file (bad magic)");
-  if (h.version != kVersion)
-    fail("file format version " + std::to_string(h.version) + ", this octrace reads version " + std::to_string(kVersion) +
-         ": rebuild it with `octrace build`");
+  if (h.version < kOldestReadable || h.version > kVersion)
+    fail("file format version " + std::to_string(h.version) + ", this octrace reads versions " + std::to_string(kOldestReadable) + " to " +
+         std::to_string(kVersion) + ": rebuild it with `octrace build`");
   if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
   if (crc_of(&h, offsetof(FileHeader, crc_header)) != h.crc_header) fail("corrupt header (checksum mismatch)");
   const uint64_t avail = bytes.size() - sizeof h;

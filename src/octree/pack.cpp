@@ -25,8 +25,10 @@ std::vector<uint32_t> leaves_in_morton_order(const BuildTree& tree) {
   return order;
 }
 
-/// The leaves across `face` of leaf `n`, in quadrant order (tables.h). Returns their count.
-int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[4]) {
+/// The leaves across `face` of leaf `n`: 1, 4 in quadrant order, or 16 in quadrant order of
+/// quadrant order (entry 4q + s is sub-quadrant s of quadrant q, tables.h; a leaf one level
+/// finer fills its quadrant's four entries). Returns their count.
+int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[16]) {
   const BuildNode& leaf = tree.nodes[n];
   const int a = face >> 1, b = (a + 1) % 3, c = (a + 2) % 3;
   uint32_t q[3] = {leaf.x, leaf.y, leaf.z};
@@ -38,16 +40,27 @@ int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[4])
     out[0] = m;
     return 1;
   }
-  // A finer neighbor: the four children of m that touch the shared face. 2:1 balance makes
-  // them leaves.
+  // A finer neighbor: the children of m that touch the shared face, and theirs where those
+  // are split too. The balance makes them leaves.
   const int near_side = (face & 1) ? 0 : 1;
+  auto touching = [&](uint32_t node, int quadrant) {
+    return static_cast<uint32_t>(tree.nodes[node].first_child + (near_side << a | (quadrant & 1) << b | (quadrant >> 1) << c));
+  };
+  bool deeper = false;
+  for (int quadrant = 0; quadrant < 4; ++quadrant) deeper |= !tree.nodes[touching(m, quadrant)].leaf();
   for (int quadrant = 0; quadrant < 4; ++quadrant) {
-    const int child = near_side << a | (quadrant & 1) << b | (quadrant >> 1) << c;
-    const auto k = static_cast<uint32_t>(tree.nodes[m].first_child + child);
-    OCTRACE_CHECK(tree.nodes[k].leaf());
-    out[quadrant] = k;
+    const uint32_t k = touching(m, quadrant);
+    if (!deeper) {
+      out[quadrant] = k;
+      continue;
+    }
+    for (int sub = 0; sub < 4; ++sub) {
+      const uint32_t j = tree.nodes[k].leaf() ? k : touching(k, sub);
+      OCTRACE_CHECK(tree.nodes[j].leaf());
+      out[4 * quadrant + sub] = j;
+    }
   }
-  return 4;
+  return deeper ? 16 : 4;
 }
 
 }  // namespace
@@ -64,10 +77,13 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
   // Pass 1: neighbor counts, hence record sizes and addresses.
   std::vector<uint32_t> counts(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
-    uint32_t tmp[4];
+    uint32_t tmp[16];
     for (size_t i = begin; i < end; ++i) {
       uint32_t packed = 0;
-      for (int f = 0; f < 6; ++f) packed |= static_cast<uint32_t>(face_neighbors(tree, order[i], f, tmp)) << (4 * f);
+      for (int f = 0; f < 6; ++f) {
+        const int k = face_neighbors(tree, order[i], f, tmp);
+        packed |= static_cast<uint32_t>(k == 16 ? cell::kSixteen : k) << (4 * f);
+      }
       counts[i] = packed;
     }
   }, threads);
@@ -88,7 +104,7 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
   out.tri_prims.resize(tri_offset[leaves]);
   out.boxes.resize(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
-    uint32_t nb[4];
+    uint32_t nb[16];
     for (size_t i = begin; i < end; ++i) {
       const BuildNode& node = tree.nodes[order[i]];
       uint32_t* rec = out.cells.data() + address[i];

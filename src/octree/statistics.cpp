@@ -21,6 +21,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
     s.max_tris_per_leaf = std::max(s.max_tris_per_leaf, n);
     ++s.tris_per_leaf_histogram[std::min<uint32_t>(n, 16)];
     const uint32_t nb = cell::total_neighbors(rec[cell::kNeighborCounts]);
+    for (int f = 0; f < 6; ++f) s.sixteen_faces += cell::neighbor_count(rec[cell::kNeighborCounts], f) == 16;
     neighbors += nb;
     ++s.neighbors_histogram[std::min<uint32_t>(nb, 24)];
   }

@@ -33,7 +33,7 @@ void validate_octree(Octree& o, const std::string& name) {
     if (counts >> 24) fail("leaf " + std::to_string(k) + " neighbor counts have stray bits");
     for (int f = 0; f < 6; ++f) {
       const uint32_t n = cell::neighbor_count(counts, f);
-      if (n != 0 && n != 1 && n != 4) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));
+      if (n != 0 && n != 1 && n != 4 && n != 16) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));
     }
     if (static_cast<uint64_t>(rec[cell::kTriOffset]) + rec[cell::kTriCount] > o.tri_prims.size())
       fail("leaf " + std::to_string(k) + " triangle range out of bounds");
@@ -89,7 +89,7 @@ void validate_octree(Octree& o, const std::string& name) {
     return (it != start.end() && *it == addr) ? it - start.begin() : -1;
   };
 
-  // Links: adjacency, 2:1, quadrant order and symmetry.
+  // Links: adjacency, the 4:1 balance, quadrant order and symmetry.
   for (size_t k = 0; k < leaves; ++k) {
     const uint32_t* rec = o.cells.data() + start[k];
     const uint32_t counts = rec[cell::kNeighborCounts];
@@ -104,8 +104,10 @@ void validate_octree(Octree& o, const std::string& name) {
         const int64_t m = leaf_at(rec[cell::kHeaderWords + cell::neighbor_offset(counts, f) + j]);
         if (m < 0) fail(where + ": neighbor address is not a leaf record");
         const Cell& d = cells[m];
-        const bool ok_level = n == 1 ? d.level <= c.level && d.level + 1 >= c.level : d.level == c.level + 1;
-        if (!ok_level) fail(where + ": neighbor level breaks the 2:1 constraint");
+        const bool ok_level = n == 1    ? d.level <= c.level && d.level + cell::kMaxLevelStep >= c.level
+                              : n == 4 ? d.level == c.level + 1
+                                       : d.level == c.level + 1 || d.level == c.level + 2;
+        if (!ok_level) fail(where + ": neighbor level breaks the 4:1 constraint");
         // Compare at the finer of the two levels.
         const uint32_t L = std::max(c.level, d.level), sc = L - c.level, sd = L - d.level;
         const int64_t c_lo_a = int64_t(c.q[a]) << sc, c_hi_a = (int64_t(c.q[a]) + 1) << sc;
@@ -119,6 +121,11 @@ void validate_octree(Octree& o, const std::string& name) {
         if (n == 4) {
           const uint32_t quadrant = (d.q[b] & 1) | (d.q[cc] & 1) << 1;
           if (quadrant != j) fail(where + ": neighbors out of quadrant order");
+        }
+        if (n == 16) {  // entry 4q + s covers sub-quadrant s of quadrant q, two levels down
+          const uint32_t q = j >> 2, sub = j & 3, down = c.level + 2 - d.level;
+          const uint32_t eb = (c.q[b] << 2) + 2 * (q & 1) + (sub & 1), ec = (c.q[cc] << 2) + 2 * (q >> 1) + (sub >> 1);
+          if (eb >> down != d.q[b] || ec >> down != d.q[cc]) fail(where + ": neighbors out of quadrant order");
         }
         // Symmetry: the neighbor links back across the opposite face.
         const uint32_t* back = o.cells.data() + start[m];

@@ -7,7 +7,7 @@
 namespace octrace {
 
 /// Checks that the records are well formed and in order, that the leaves tile the root in
-/// Morton order, that every face link is in range, geometrically adjacent, 2:1 balanced and
+/// Morton order, that every face link is in range, geometrically adjacent, 4:1 balanced and
 /// symmetric, that triangles and cube-map entries are valid; then derives the locator arrays.
 /// Throws octrace::Error naming `name` and the first defect found.
 void validate_octree(Octree& octree, const std::string& name);

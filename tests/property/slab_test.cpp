@@ -157,7 +157,8 @@ TEST(PropertySlab, RaysSkipMostLeavesTheyCross) {
     for (uint32_t step = 0; address != kNoCell && step < stats.cells; ++step) {
       const uint32_t* rec = v.cells + address;
       held += rec[cell::kTriCount];
-      address = next_leaf(rec, leaf_exit(w, v.boxes[rec[cell::kLeafIndex]], kInf));
+      const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
+      address = next_leaf(rec, leaf_exit(w, box, kInf), w, box);
     }
   }
   EXPECT_GT(tested, 0u);

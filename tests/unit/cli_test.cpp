@@ -104,7 +104,8 @@ TEST(Cli, RenderAndInfoReport) {
     EXPECT_NE(info.out.find(field), std::string::npos) << field;
   const CliResult table1 = run("build --triangles 10000 --no-balance");
   ASSERT_EQ(table1.code, 0) << table1.out;
-  EXPECT_NE(table1.out.find("leaves without 2:1"), std::string::npos);
+  for (const char* field : {"leaves without balance", "leaves with 2:1 (paper)", "leaves with 4:1"})
+    EXPECT_NE(table1.out.find(field), std::string::npos) << table1.out;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// The built structure: leaves tile the root, 2:1 holds, links are symmetric and in range
+// The built structure: leaves tile the root, 4:1 holds, links are symmetric and in range
 // (validate_octree checks all of it), and each leaf lists exactly the triangles it overlaps.
 #include <gtest/gtest.h>
 
@@ -47,7 +47,7 @@ TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
       for (int j = 0; j < 3; ++j)
         for (int a = 0; a < 3; ++a) d.v[j][a] = (double(v[j][a]) - o.root_lo[a]) / double(o.root_size);
       const bool overlap = overlaps_box(d, center, 0.5 * b.size + kOverlapPad);
-      // A leaf made by the 2:1 pass may hold a superset only through its parents' lists,
+      // A leaf made by the balance may hold a superset only through its parents' lists,
       // which are themselves exact: listed == overlap either way.
       ASSERT_EQ(static_cast<bool>(listed[t]), overlap) << "leaf " << k << " triangle " << t;
       refs[t] += listed[t];
@@ -89,6 +89,24 @@ TEST(OctreeStructure, CorruptLinksAreRejected) {
   expect_invalid("vertex far outside the root", [&](Octree& o) { o.tri_coords[5] = 1e30f; });
   expect_invalid("vertex below the root", [&](Octree& o) { o.tri_coords[0] = o.root_lo.x - 1e-3f * o.root_size; });
   expect_invalid("triangle arrays of different lengths", [&](Octree& o) { o.tri_coords.pop_back(); });
+  // A face of sixteen: its entries out of order, and a count of sixteen on a face of four.
+  uint32_t sixteen = kNoCell, four = kNoCell;
+  int sixteen_face = 0, four_face = 0;
+  for (uint32_t k = 0; k < good.leaf_count(); ++k)
+    for (int f = 0; f < 6; ++f) {
+      const uint32_t n = cell::neighbor_count(good.cells[good.leaf_cells[k] + cell::kNeighborCounts], f);
+      if (n == 16 && sixteen == kNoCell) sixteen = good.leaf_cells[k], sixteen_face = f;
+      if (n == 4 && four == kNoCell) four = good.leaf_cells[k], four_face = f;
+    }
+  ASSERT_NE(sixteen, kNoCell) << "the test scene needs a face of sixteen neighbors";
+  ASSERT_NE(four, kNoCell);
+  expect_invalid("sixteen out of order", [&](Octree& o) {
+    uint32_t* list = o.cells.data() + sixteen + cell::kHeaderWords + cell::neighbor_offset(o.cells[sixteen + cell::kNeighborCounts], sixteen_face);
+    std::swap(list[0], list[15]);
+  });
+  expect_invalid("sixteen where there are four", [&](Octree& o) {
+    o.cells[four + cell::kNeighborCounts] |= cell::kSixteen << (4 * four_face);
+  });
   expect_invalid("cube map", [&](Octree& o) {
     for (auto& e : o.cube_map) if (e != kNoCell && e != rec) { e = rec; break; }
   });

@@ -12,21 +12,29 @@
 namespace octrace {
 
 /// Words of a leaf record in `cells` (paper eq. 3): tCount | tOffset | i | nCount | N...
-/// nCount packs the neighbor count of face f (0, 1 or 4) in bits [4f, 4f+4); the neighbor
-/// addresses follow face by face, in quadrant order for a face with four.
+/// nCount packs the neighbor count of face f in bits [4f, 4f+4): 0, 1, 4, or kSixteen for
+/// sixteen; the neighbor addresses follow face by face, four in quadrant order, sixteen in
+/// quadrant order within quadrant order (tables.h).
 namespace cell {
 constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3;
 constexpr uint32_t kHeaderWords = 4;
+/// Leaves across a face differ by at most this many levels: the paper's 2:1 balance (§2.2)
+/// has one, octrace has two (4:1), so that the walk crosses fewer of the small empty leaves
+/// that grade down to the surface (docs/results.md). A face then has 0, 1, 4 or 16 neighbors.
+constexpr uint32_t kMaxLevelStep = 2;
 
+constexpr uint32_t kSixteen = 0xF;  ///< the nibble of a face with 16 neighbors
 OCTRACE_HD inline uint32_t neighbor_count(uint32_t counts, int face) {
-  return (counts >> (4 * face)) & 0xFu;
+  const uint32_t n = (counts >> (4 * face)) & 0xFu;
+  return n + (n == kSixteen);
 }
 /// Sum of the counts of the faces before `face`: where that face's addresses start.
-/// Branch-free nibble sum (counts are at most 4, so byte sums cannot overflow).
+/// Branch-free nibble sum (byte sums of nibbles cannot overflow), plus one for each kSixteen.
 OCTRACE_HD inline uint32_t neighbor_offset(uint32_t counts, int face) {
   uint32_t below = counts & ((1u << (4 * face)) - 1u);
+  const uint32_t sixteens = below & (below >> 1) & (below >> 2) & (below >> 3) & 0x111111u;
   below = (below & 0x0F0F0Fu) + ((below >> 4) & 0x0F0F0Fu);
-  return (below * 0x010101u >> 16) & 0xFFu;
+  return ((below * 0x010101u >> 16) & 0xFFu) + ((sixteens * 0x111111u >> 20) & 0xFu);
 }
 OCTRACE_HD inline uint32_t total_neighbors(uint32_t counts) { return neighbor_offset(counts, 6); }
 }  // namespace cell

@@ -1,11 +1,12 @@
 // The leaf-to-leaf walk of the paper (§4): entry leaf from the cube map (§4.1), exit face from
 // three Plücker signs (§4.2.1), the neighbor among four from two more (§4.2.2), one code path
-// for one or four neighbors (§4.2.3). Host and device share this code.
+// for one, four or sixteen neighbors (§4.2.3; sixteen is octrace's 4:1 balance, build_tree.h).
+// Host and device share this code.
 //
-// Why the walk always ends: every exit face lies on the side of the direction's sign (tables.h)
-// and faces are 2:1 balanced, so each step raises sum_a s_a * center_a of the current leaf by at
-// least a quarter of its size: no leaf is visited twice, and `leaf_count` bounds the steps even
-// on a corrupt structure.
+// Why the walk ends: every exit face lies on the side of the direction's sign (tables.h), so
+// the leaves follow the ray's line in the order it crosses them and none is visited twice; a
+// sign that rounding flips picks a neighbor whose closed box lies within rounding of the line
+// (docs/design.md, "Termination"). `leaf_count` bounds the steps even on a corrupt structure.
 #pragma once
 #include <cstdint>
 
@@ -314,14 +315,28 @@ OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], 
   return (d_in < slab.lo && d_out < slab.lo) || (d_in > slab.hi && d_out > slab.hi);
 }
 
+/// For a face with sixteen neighbors (the 4:1 balance, build_tree.h): the quarter of the chosen
+/// quadrant the ray crosses, from the same two signs as §4.2.2's against the median lines of
+/// that quadrant (at 1/4 or 3/4 of the face, exact in float: the box is dyadic).
+OCTRACE_HD inline int exit_sub_quadrant(const WalkRay& w, const LeafBox& box, int face, int quadrant) {
+  const int a = face >> 1, b = a == 2 ? 0 : a + 1, c = b == 2 ? 0 : b + 1;
+  const float r_a = w.org[a] - (box.lo[a] + w.high[a] * box.size);  // as leaf_exit's r
+  const float m_b = w.org[b] - (box.lo[b] + ((quadrant & 1) ? 0.75f : 0.25f) * box.size);
+  const float m_c = w.org[c] - (box.lo[c] + ((quadrant >> 1) ? 0.75f : 0.25f) * box.size);
+  const uint32_t bits = (m_c * w.dir[a] - r_a * w.dir[c] > 0.0f) | (r_a * w.dir[b] - m_b * w.dir[a] > 0.0f) << 1;
+  return tables::exit_quadrant(face, static_cast<int>(bits));
+}
+
 /// The neighbor across the exit face (§4.2.3), or kNoCell at the root's boundary. n/4 is 0
-/// for one neighbor and 1 for four, so both cases share one line.
-OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e) {
+/// for one neighbor, 1 for four and 4 for sixteen, n/16 is 1 for sixteen only, so the three
+/// cases share one line: entry (n/4) q + (n/16) s of the face's list.
+OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e, const WalkRay& w, const LeafBox& box) {
   const uint32_t counts = rec[cell::kNeighborCounts];
   const uint32_t n = cell::neighbor_count(counts, e.face);
   if (n == 0) return kNoCell;
   const int q = tables::exit_quadrant(e.face, (e.median_bits >> (e.face & ~1)) & 3u);
-  return rec[cell::kHeaderWords + cell::neighbor_offset(counts, e.face) + (n >> 2) * q];
+  const int sub = n == 16 ? exit_sub_quadrant(w, box, e.face, q) : 0;
+  return rec[cell::kHeaderWords + cell::neighbor_offset(counts, e.face) + (n >> 2) * q + (n >> 4) * sub];
 }
 
 template <Query Q = Query::Closest, class Stats = NoStats>
@@ -341,7 +356,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
       return best;
     const LeafExit e = leaf_exit(w, box, min_f((best.t - w.t_start) * w.scale, w.tau_end));
     if (e.stop) break;
-    address = next_leaf(rec, e);
+    address = next_leaf(rec, e, w, box);
     if (address == kNoCell) break;  // left the root
   }
   return best;
