@@ -160,38 +160,40 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
   const M misses = W::either(W::both(lt(d_in, slab_lo), lt(d_out, slab_lo)), W::both(lt(slab_hi, d_in), lt(slab_hi, d_out)));
   s.test = W::bits(W::but_not(with_triangles, misses));
 
-  // next_leaf (§4.2.3): neighbor count n of the exit face, where its addresses start, and
-  // (n / 4) * quadrant picks one of four or the only one.
+  // next_leaf (§4.2.3): neighbor count n of the exit face (a nibble of kSixteen is 16), where
+  // its addresses start, and entry (n / 4) q + (n / 16) s of them: the only one, quadrant q of
+  // four, or sub-quadrant s of quadrant q of sixteen.
   const I face4 = W::shift_left(face, 2);
   const I nibble = W::bit_and(W::shift_right(counts, face4), W::u(0xF));
-  const I n = W::add_one(W::equal(nibble, W::u(cell::kSixteen)), nibble);  // 15 means 16
+  const M sixteen = W::equal(nibble, W::u(cell::kSixteen));
+  const I n = W::add_one(sixteen, nibble);
   I below = W::bit_and(counts, W::sub(W::shift_left(W::u(1), face4), W::u(1)));
-  I sixteens = W::bit_and(below, W::shift_right(below, 1));
+  I sixteens = W::bit_and(below, W::shift_right(below, 1));  // bit 4f: face f below has sixteen
   sixteens = W::bit_and(W::bit_and(sixteens, W::shift_right(sixteens, 2)), W::u(0x111111));
   below = W::add(W::bit_and(below, W::u(0x0F0F0F)), W::bit_and(W::shift_right(below, 4), W::u(0x0F0F0F)));
   const I offset = W::add(W::bit_and(W::shift_right(W::mul(below, W::u(0x010101)), 16), W::u(0xFF)),
                           W::bit_and(W::shift_right(W::mul(sixteens, W::u(0x111111)), 20), W::u(0xF)));
-  const M sixteen = W::equal(nibble, W::u(cell::kSixteen));
+  // exit_sub_quadrant(), the same operations, when some lane's face has sixteen: a tenth of
+  // the lane steps of a primary frame, in about half the group steps (Bunny 46%, Dragon 57%);
+  // the other half skip its 50 operations.
   const I sub = !W::bits(sixteen) ? W::u(0) : [&] {
-    // The sub-quadrant, for a face with sixteen neighbors: the same two signs against the median
-    // lines of the chosen quadrant, on the exit axis a and the two others b = a + 1, c = a + 2.
     const I axis = W::shift_right(face, 1);
     const M axis0 = W::equal(axis, W::u(0)), axis1 = W::equal(axis, W::u(1));
-    auto pick = [&](const F* x, int shift) {  // x[(a + shift) % 3] in each lane
+    auto pick = [&](const F* x, int shift) {  // x[(a + shift) % 3] in each lane, a the exit axis
       return W::select(axis0, W::select(axis1, x[(2 + shift) % 3], x[(1 + shift) % 3]), x[shift]);
     };
     const F r_a = pick(r, 0), d_a = pick(d, 0), d_b = pick(d, 1), d_c = pick(d, 2);
-    auto quarter = [&](int shift, uint32_t bit) {  // lo + (1/4 or 3/4) size on axis b (1) or c (2)
-      const M upper = W::nonzero(W::bit_and(quadrant, W::u(bit)));
+    auto quarter_line = [&](int shift, uint32_t quadrant_bit) {  // o - (lo + 1/4 or 3/4 of the size) on axis b or c
+      const M upper = W::nonzero(W::bit_and(quadrant, W::u(quadrant_bit)));
       return W::sub(pick(o, shift), W::add(pick(lo, shift), W::mul(W::select(upper, W::f(0.25f), W::f(0.75f)), size)));
     };
-    const F m_b = quarter(1, 1), m_c = quarter(2, 2);
+    const F m_b = quarter_line(1, 1), m_c = quarter_line(2, 2);
     const I sub_bits = W::bit_or(sign_bit(cross(m_c, d_a, r_a, d_c), 0), sign_bit(cross(r_a, d_b, m_b, d_a), 1));
     const I sub_at = W::add(W::shift_left(face_even, 2), W::shift_left(sub_bits, 1));
     return W::bit_and(W::shift_right(W::load(s.quadrant_row), sub_at), W::u(3));
   }();
-  const I pick_at = W::add(W::mul(W::shift_right(n, 2), quadrant), W::mul(W::shift_right(n, 4), sub));
-  const I at = W::add(W::add(addr, W::u(cell::kHeaderWords)), W::add(offset, pick_at));
+  const I entry = W::add(W::mul(W::shift_right(n, 2), quadrant), W::mul(W::shift_right(n, 4), sub));
+  const I at = W::add(W::add(addr, W::u(cell::kHeaderWords)), W::add(offset, entry));
   const I steps = W::sub(W::load(s.steps), W::u(1));
   const M go = W::but_not(W::but_not(active, W::zero(n)), W::zero(steps));
   const I next = W::gather(go, cells, at);
