@@ -1,5 +1,5 @@
 // Recomputes an .oct file's CRCs over whatever bytes it holds, so that fuzzed files reach the
-// structural validation instead of stopping at the checksum. Layout (version 2):
+// structural validation instead of stopping at the checksum. Layout (versions 2 and 3):
 // src/octree/octree_file.cpp (array sizes at bytes 56..87, the five array CRCs at 136..155, the
 // header CRC at 156 over 0..155).
 #pragma once

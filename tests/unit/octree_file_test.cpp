@@ -1,11 +1,14 @@
 // Save -> load gives the same structure; damaged files are rejected with a reason.
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <fstream>
 
 #include "helpers.h"
 #include "io/file_bytes.h"
 #include "octrace/error.h"
+#include "octrace/statistics.h"
 
 namespace octrace::test {
 namespace {
@@ -69,6 +72,24 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   expect_rejected("coords.oct", flipped(160 + 4 * cell_words + 1), "corrupt triangle coordinates");
   expect_rejected("map.oct", flipped(good.size() - 3), "corrupt cube map");
   expect_rejected("none.oct", "", "shorter than its header");
+}
+
+TEST(OctreeFile, ReadsVersionTwoTrees) {
+  // Version 2 had the 2:1 balance: a tree without faces of sixteen, as a shallow one is, is the
+  // same bytes under version 2 or 3. Only the version word and the header's checksum change.
+  const Octree o = build_octree(random_soup(300, 2), {1, 1, 0, 0, false});
+  ASSERT_EQ(compute_statistics(o).sixteen_faces, 0u);
+  const std::string path = ::testing::TempDir() + "v3.oct";
+  save_octree(o, path);
+  std::string bytes = io::read_file_bytes(path);
+  const uint32_t two = 2;
+  std::memcpy(&bytes[8], &two, 4);
+  constexpr size_t kHeaderChecksum = 156;  // the last word of the 160-byte header
+  const auto crc = static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(bytes.data()), kHeaderChecksum));
+  std::memcpy(&bytes[kHeaderChecksum], &crc, 4);
+  const Octree back = parse_octree("v2.oct", bytes);
+  EXPECT_EQ(back.cells, o.cells);
+  EXPECT_EQ(back.leaf_count(), o.leaf_count());
 }
 
 }  // namespace

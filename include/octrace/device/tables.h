@@ -9,7 +9,8 @@
 //   corner k = sum over axes of (1 << a) when the corner is on the high side of axis a.
 //          The exit corner of a ray is the corner named by the signs of its direction.
 //   quadrant of a face split into four: q = hb + 2 hc, with hb (hc) = 1 for the upper half
-//          along b (c). A face's four neighbors are stored in quadrant order.
+//          along b (c). A face's four neighbors are stored in quadrant order, sixteen as
+//          4q + s with s the quadrant of quadrant q (the 4:1 balance, octree_view.h).
 #pragma once
 #include <cstdint>
 
