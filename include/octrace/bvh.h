@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "device/bvh_view.h"
+#include "large_array.h"
 #include "mesh.h"
 
 namespace octrace {
@@ -16,9 +17,9 @@ struct BvhOptions {
 };
 
 struct Bvh {
-  std::vector<BvhNode> nodes;
-  std::vector<float> tri_coords;    ///< triangles in leaf order, transposed per leaf (triangle_run.h)
-  std::vector<uint32_t> tri_prims;
+  LargeArray<BvhNode> nodes;
+  LargeArray<float> tri_coords;    ///< triangles in leaf order, transposed per leaf (triangle_run.h)
+  LargeArray<uint32_t> tri_prims;
   uint32_t source_triangles = 0;
   double build_ms = 0;
   BvhView view() const { return {nodes.data(), tri_coords.data(), tri_prims.data(), static_cast<uint32_t>(nodes.size())}; }

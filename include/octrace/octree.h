@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "large_array.h"
+
 #include "device/octree_view.h"
 #include "mesh.h"
 
@@ -45,17 +47,17 @@ struct BuildStats {
 /// The four arrays of §3 and the frame they live in, plus arrays derived from them. Owns its
 /// memory; `view()` is what the traversal (CPU or GPU) reads.
 struct Octree {
-  std::vector<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
-  std::vector<float> tri_coords;   ///< triangle references in leaf order, 9 coordinates each, transposed per leaf (triangle_run.h)
-  std::vector<uint32_t> tri_prims; ///< their indices in the mesh
-  std::vector<LeafBox> boxes;      ///< one box per leaf
-  std::vector<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
-  std::vector<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
-  std::vector<uint32_t> leaf_cells;  ///< derived: record address of each leaf
-  std::vector<uint32_t> locate_table;  ///< derived: first leaf of each coarse cell, see OctreeView
+  LargeArray<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
+  LargeArray<float> tri_coords;   ///< triangle references in leaf order, 9 coordinates each, transposed per leaf (triangle_run.h)
+  LargeArray<uint32_t> tri_prims; ///< their indices in the mesh
+  LargeArray<LeafBox> boxes;      ///< one box per leaf
+  LargeArray<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
+  LargeArray<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
+  LargeArray<uint32_t> leaf_cells;  ///< derived: record address of each leaf
+  LargeArray<uint32_t> locate_table;  ///< derived: first leaf of each coarse cell, see OctreeView
   uint32_t locate_level = 0;
-  std::vector<LeafSlab> leaf_slabs;  ///< derived: the slab of each leaf's triangles, see LeafSlab
-  std::vector<uint32_t> bounds_map;  ///< derived: the scene bounds' cube map, see OctreeView
+  LargeArray<LeafSlab> leaf_slabs;  ///< derived: the slab of each leaf's triangles, see LeafSlab
+  LargeArray<uint32_t> bounds_map;  ///< derived: the scene bounds' cube map, see OctreeView
   BoundsFace bounds_faces[6] = {};
   uint32_t bounds_level = 0;
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};  ///< derived: padded bounds of the triangles, local frame

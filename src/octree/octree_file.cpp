@@ -52,12 +52,12 @@ uint32_t crc_of(const void* data, size_t bytes) {
 }
 
 template <class T>
-void append(std::string& out, const std::vector<T>& v) {
+void append(std::string& out, const LargeArray<T>& v) {
   out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
 template <class T>
-void take(const std::string& bytes, size_t& pos, uint64_t count, std::vector<T>& v) {
+void take(const std::string& bytes, size_t& pos, uint64_t count, LargeArray<T>& v) {
   v.resize(count);
   if (count) std::memcpy(v.data(), bytes.data() + pos, count * sizeof(T));  // data() of an empty vector may be null
   pos += count * sizeof(T);

@@ -8,7 +8,7 @@ namespace octrace::test {
 namespace {
 
 template <class T>
-uint64_t fingerprint(const std::vector<T>& v) {  // FNV-1a over the bytes
+uint64_t fingerprint(const LargeArray<T>& v) {  // FNV-1a over the bytes
   uint64_t h = 1469598103934665603ull;
   const auto* p = reinterpret_cast<const unsigned char*>(v.data());
   for (size_t i = 0; i < v.size() * sizeof(T); ++i) h = (h ^ p[i]) * 1099511628211ull;
