@@ -17,7 +17,9 @@ for target in ply obj oct npy; do
   scratch=$(mktemp -d)
   echo "fuzz_${target}: ${seconds} s"
   status=0
-  ./build-fuzz/fuzz/fuzz_${target} -max_total_time="$seconds" -max_len=4096 -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+  max_len=4096
+  [ "$target" = oct ] && max_len=16384  # the seed with faces of sixteen neighbors is 14.5 KB
+  ./build-fuzz/fuzz/fuzz_${target} -max_total_time="$seconds" -max_len=$max_len -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
     -artifact_prefix=build-fuzz/artifacts/${target}- "$scratch" fuzz/corpus/${target} >build-fuzz/fuzz_${target}.log 2>&1 || status=$?
   grep -E "^stat::number_of_executed_units|ERROR|SUMMARY" build-fuzz/fuzz_${target}.log || true
   rm -rf "$scratch"
