@@ -1,4 +1,4 @@
-// Faces with sixteen neighbors, octrace's 4:1 balance (build_tree.h): the built trees have them,
+// Faces with sixteen neighbors, octrace's 4:1 balance (cell::kMaxLevelStep): the built trees have them,
 // the neighbor the walk picks behind one holds the point where the ray crosses that face, and
 // rays that cross them get the brute force's answers.
 #include <filesystem>
