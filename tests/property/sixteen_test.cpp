@@ -1,6 +1,6 @@
-// Faces with sixteen neighbors, octrace's 4:1 balance (cell::kMaxLevelStep): the built trees have them,
-// the neighbor the walk picks behind one holds the point where the ray crosses that face, and
-// rays that cross them get the brute force's answers.
+// Faces with sixteen neighbors, octrace's 4:1 balance (cell::kMaxLevelStep): the built trees
+// have them, the neighbor the walk picks behind one holds the point where the ray crosses that
+// face, and rays that cross them get the brute force's answers.
 #include <filesystem>
 
 #include "helpers.h"

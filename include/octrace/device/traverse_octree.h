@@ -1,7 +1,7 @@
 // The leaf-to-leaf walk of the paper (§4): entry leaf from the cube map (§4.1), exit face from
 // three Plücker signs (§4.2.1), the neighbor among four from two more (§4.2.2), one code path
-// for one, four or sixteen neighbors (§4.2.3; sixteen is octrace's 4:1 balance, cell::kMaxLevelStep).
-// Host and device share this code.
+// for one, four or sixteen neighbors (§4.2.3; sixteen come from octrace's 4:1 balance,
+// cell::kMaxLevelStep). Host and device share this code.
 //
 // Why the walk ends: every exit face lies on the side of the direction's sign (tables.h), so
 // the leaves follow the ray's line in the order it crosses them and none is visited twice; a
@@ -315,9 +315,9 @@ OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], 
   return (d_in < slab.lo && d_out < slab.lo) || (d_in > slab.hi && d_out > slab.hi);
 }
 
-/// For a face with sixteen neighbors (the 4:1 balance, cell::kMaxLevelStep): the quarter of the chosen
-/// quadrant the ray crosses, from the same two signs as §4.2.2's against the median lines of
-/// that quadrant (at 1/4 or 3/4 of the face, exact in float: the box is dyadic).
+/// For a face with sixteen neighbors (the 4:1 balance, cell::kMaxLevelStep): the quarter of
+/// the chosen quadrant the ray crosses, from the same two signs as §4.2.2's against the median
+/// lines of that quadrant (at 1/4 or 3/4 of the face, exact in float: the box is dyadic).
 OCTRACE_HD inline int exit_sub_quadrant(const WalkRay& w, const LeafBox& box, int face, int quadrant) {
   const int a = face >> 1, b = a == 2 ? 0 : a + 1, c = b == 2 ? 0 : b + 1;
   const float r_a = w.org[a] - (box.lo[a] + w.high[a] * box.size);  // as leaf_exit's r
