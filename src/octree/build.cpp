@@ -127,20 +127,20 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   return out;
 }
 
-uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options) {
+namespace {
+/// Leaves after build_octree's subdivision, balanced with `max_step` levels (0: not at all).
+uint64_t count_subdivided_leaves(const Mesh& mesh, const OctreeOptions& options, uint32_t max_step) {
   Prepared p = prepare(mesh, options);
   BuildTree tree(std::move(p.local), p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
+  if (max_step) balance(tree, max_step);
   return count_leaves(tree);
 }
+}  // namespace
 
-uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options) {
-  Prepared p = prepare(mesh, options);
-  BuildTree tree(std::move(p.local), p.valid);
-  subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
-  balance(tree, 1);
-  return count_leaves(tree);
-}
+uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options) { return count_subdivided_leaves(mesh, options, 0); }
+
+uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options) { return count_subdivided_leaves(mesh, options, 1); }
 
 uint64_t default_memory_budget() {
   // OCTRACE_MAX_MEMORY_MIB overrides it for every command (and lets tests shrink it).
