@@ -47,7 +47,7 @@ void BM_TriangleTest(benchmark::State& state) {
   const RayShear shear = make_shear(f.rays[f.rays.size() / 2]);
   size_t i = 0;
   for (auto _ : state) {
-    Hit h;
+    Nearest h;
     benchmark::DoNotOptimize(intersect(shear, f.tris[i], 0.0f, kInf, h));
     benchmark::DoNotOptimize(h);
     i = i + 1 == f.tris.size() ? 0 : i + 1;
@@ -107,7 +107,7 @@ void BM_LeafVisit(benchmark::State& state) {
     const Ray& ray = f.rays[0];
     const RayShear shear = make_shear(ray);
     const uint32_t* rec = v.cells + c.address;
-    Hit best;
+    Nearest best;
     NoStats none;
     intersect_each<Query::Closest>(shear, v.leaf_triangles(rec), ray, best, none);
     tris += rec[cell::kTriCount];
@@ -133,7 +133,7 @@ void BM_LeafTriangles(benchmark::State& state) {
   NoStats none;
   for (auto _ : state) {
     const uint32_t* rec = v.cells + leaves[i];
-    Hit best;
+    Nearest best;
     benchmark::DoNotOptimize(intersect_leaf<Query::Closest>(shear, v.leaf_triangles(rec), f.rays[0], best, none));
     tris += rec[cell::kTriCount];
     i = i + 1 == leaves.size() ? 0 : i + 1;

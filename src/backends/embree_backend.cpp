@@ -5,9 +5,11 @@
 #if defined(OCTRACE_HAVE_EMBREE)
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <climits>
+#include <cmath>
 
 #include "../cpu/parallel.h"
 
@@ -23,6 +25,41 @@ bool count_bytes(void* user, ssize_t bytes, bool /*post*/) {
 
 // Any-hit answers from Embree say only that something is hit: prim is kOccluded, t is tmin.
 constexpr int32_t kOccluded = INT32_MAX;
+
+/// A ray as Embree takes it. Embree asserts tnear >= 0 and a direction whose square it can
+/// form (|d| >= 1e19 aborted the process, as did tmin < 0), so a ray outside that domain is
+/// moved into it: the direction scaled by a power of two into [1, 2) (exact: t scales back
+/// exactly), and a window that begins behind the origin begun at tmin, the origin moved there
+/// (rounded to float, as Embree's answers are anyway). Rays inside it, every ray of the
+/// benchmarks, are handed over as they are.
+struct EmbreeRay {
+  float org[3], dir[3], tnear, tfar;
+  double scale = 1.0;   ///< t = offset + scale * Embree's t
+  double offset = 0.0;
+
+  explicit EmbreeRay(const Ray& r) {
+    const float big = std::max({std::fabs(r.dir.x), std::fabs(r.dir.y), std::fabs(r.dir.z)});
+    const bool scaled = !(big >= 0x1p-32f && big <= 0x1p32f), shifted = r.tmin < 0.0f;
+    for (int a = 0; a < 3; ++a) org[a] = r.org[a], dir[a] = r.dir[a];
+    tnear = r.tmin;
+    tfar = r.tmax;
+    if (!scaled && !shifted) return;
+    if (scaled) scale = std::ldexp(1.0, std::ilogb(big));  // |dir| / scale in [1, 2)
+    if (shifted) {
+      offset = r.tmin;
+      for (int a = 0; a < 3; ++a) org[a] = static_cast<float>(static_cast<double>(r.org[a]) + offset * r.dir[a]);
+    }
+    for (int a = 0; a < 3; ++a) dir[a] = static_cast<float>(r.dir[a] / scale);
+    tnear = static_cast<float>((static_cast<double>(r.tmin) - offset) * scale);
+    tfar = static_cast<float>((static_cast<double>(r.tmax) - offset) * scale);  // inf stays inf
+  }
+  /// Embree's answer as the contract's: t back in the ray's units, inside the window, a float.
+  Hit hit(const Ray& r, float t, uint32_t prim, float u, float v) const {
+    const double back = offset + static_cast<double>(t) / scale;
+    if (!in_window(back, r.tmin, r.tmax)) return {};
+    return {static_cast<float>(back), static_cast<int32_t>(prim), u, v};
+  }
+};
 
 class EmbreeAccelerator final : public Accelerator {
  public:
@@ -74,11 +111,12 @@ class EmbreeAccelerator final : public Accelerator {
   Hit trace1(RTCIntersectContext& ctx, const Ray& r, bool any) const {
     Hit h;
     if (!is_valid(r)) return h;
+    const EmbreeRay e(r);
     RTCRayHit rh{};
-    rh.ray.org_x = r.org.x; rh.ray.org_y = r.org.y; rh.ray.org_z = r.org.z;
-    rh.ray.dir_x = r.dir.x; rh.ray.dir_y = r.dir.y; rh.ray.dir_z = r.dir.z;
-    rh.ray.tnear = r.tmin;
-    rh.ray.tfar = r.tmax;
+    rh.ray.org_x = e.org[0]; rh.ray.org_y = e.org[1]; rh.ray.org_z = e.org[2];
+    rh.ray.dir_x = e.dir[0]; rh.ray.dir_y = e.dir[1]; rh.ray.dir_z = e.dir[2];
+    rh.ray.tnear = e.tnear;
+    rh.ray.tfar = e.tfar;
     rh.ray.mask = UINT_MAX;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     if (any) {
@@ -87,21 +125,24 @@ class EmbreeAccelerator final : public Accelerator {
       return h;
     }
     rtcIntersect1(scene_, &ctx, &rh);
-    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) h = {rh.ray.tfar, static_cast<int32_t>(rh.hit.primID), rh.hit.u, rh.hit.v};
+    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) h = e.hit(r, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v);
     return h;
   }
 
   void trace8(RTCIntersectContext& ctx, const Ray* r, Hit* out, size_t n, bool any) const {
     alignas(32) int valid[8];
     alignas(32) RTCRayHit8 rh;
+    const EmbreeRay none(r[0]);
+    EmbreeRay lanes[8] = {none, none, none, none, none, none, none, none};
     for (size_t k = 0; k < 8; ++k) {
       const bool ok = k < n && is_valid(r[k]);
       valid[k] = ok ? -1 : 0;
-      const Ray& q = ok ? r[k] : r[0];
-      rh.ray.org_x[k] = q.org.x; rh.ray.org_y[k] = q.org.y; rh.ray.org_z[k] = q.org.z;
-      rh.ray.dir_x[k] = q.dir.x; rh.ray.dir_y[k] = q.dir.y; rh.ray.dir_z[k] = q.dir.z;
-      rh.ray.tnear[k] = q.tmin;
-      rh.ray.tfar[k] = q.tmax;
+      if (ok && k > 0) lanes[k] = EmbreeRay(r[k]);
+      const EmbreeRay& q = lanes[k];
+      rh.ray.org_x[k] = q.org[0]; rh.ray.org_y[k] = q.org[1]; rh.ray.org_z[k] = q.org[2];
+      rh.ray.dir_x[k] = q.dir[0]; rh.ray.dir_y[k] = q.dir[1]; rh.ray.dir_z[k] = q.dir[2];
+      rh.ray.tnear[k] = q.tnear;
+      rh.ray.tfar[k] = q.tfar;
       rh.ray.time[k] = 0.0f;
       rh.ray.mask[k] = UINT_MAX;
       rh.ray.flags[k] = 0;
@@ -115,7 +156,7 @@ class EmbreeAccelerator final : public Accelerator {
         if (any) {
           if (rh.ray.tfar[k] < 0.0f) { h.t = r[k].tmin; h.prim = kOccluded; }
         } else if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-          h = {rh.ray.tfar[k], static_cast<int32_t>(rh.hit.primID[k]), rh.hit.u[k], rh.hit.v[k]};
+          h = lanes[k].hit(r[k], rh.ray.tfar[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
         }
       }
       out[k] = h;

@@ -2,6 +2,7 @@
 // the plane of least surface-area cost splits them (Wald 2007). Subtrees are built in parallel.
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <future>
 
 #include "../cpu/clock.h"
@@ -189,6 +190,16 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
   Builder builder(prims, options);
   const uint32_t root = builder.build(0, static_cast<uint32_t>(prims.size()), 0);
   const auto& nodes = builder.nodes();
+  // Boxes are widened by 2^-20 of the scene's extent (and at least one float step) so that
+  // they hold every point the triangle test accepts: edges are inclusive by 1e-7 in barycentric
+  // terms, up to 3e-7 of a triangle's extent outside it, and a direction's zero component is
+  // tilted by 2^-60 per unit of travel (vec.h), which behind the origin (tmin < 0) leaves a
+  // flat box whose plane holds the ray. Unpadded, the BVH missed edge-touching hits of a
+  // grid-aligned mesh that the brute force returns.
+  const Box& all = nodes[root].box;
+  float pad = 0.0f;
+  for (int a = 0; a < 3; ++a) pad = std::max(pad, (all.hi[a] - all.lo[a]) * 9.5367432e-7f);
+  auto widen = [pad](float x, float toward) { return std::nextafter(toward < 0 ? x - pad : x + pad, toward); };
   auto is_leaf = [&](uint32_t n) { return nodes[n].count > 0; };
 
   // Aila-Laine layout: inner nodes only, each holding its children's boxes, depth first.
@@ -211,8 +222,8 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
   auto set_child = [&](BvhNode& out, int slot, uint32_t n) {
     const Node& c = nodes[n];
     for (int a = 0; a < 3; ++a) {
-      out.lo[slot][a] = c.box.lo[a];
-      out.hi[slot][a] = c.box.hi[a];
+      out.lo[slot][a] = widen(c.box.lo[a], -kInf);
+      out.hi[slot][a] = widen(c.box.hi[a], kInf);
     }
     if (is_leaf(n)) {
       out.child[slot] = references;

@@ -57,7 +57,10 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
     d[a] = W::div(dir[a], size);
     big = W::max(big, W::magnitude(d[a]));
   }
-  ok = W::both(ok, W::both(gt(big, zero), finite(big)));
+  // detail::ordinary_scale(): the other lanes are start_walk's (below).
+  const M ordinary = W::both(W::template compare<_CMP_GE_OQ>(big, W::f(7.8886091e-31f)), le(big, W::f(1.2676506e30f)));
+  const int extreme = W::bits(W::but_not(ok, ordinary));
+  ok = W::both(ok, ordinary);
   const F inv_big = W::div(one, big);
   F da[3], high[3], inv[3], t_in = W::f(-kInf), t_out = W::f(kInf);
   I corner = W::u(0), in_axis = W::u(0);
@@ -136,8 +139,10 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
   };
   // Far origins (kFarOrigin): detail::start_point_exactly(), in double half a register at a
   // time. Both of its points, through the entry plane and at tmin, are computed; each lane
-  // keeps its own.
+  // keeps its own, and its t (t_through, or tmin) as t_start.
+  alignas(64) double t_through[kN];
   const M far = W::both(ok, gt(W::max(W::max(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(kFarOrigin)));
+  int exact_start = 0, at_tmin_start = 0;
   if (W::bits(far)) {
     using L = typename W::Doubles;
     using D = typename L::D;
@@ -149,16 +154,20 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
     const D inv_size = L::set(1.0 / v.root_size);
     auto local = [&](F org_a, F lo_a, int h) { return L::mul(L::sub(W::half_to_double(org_a, h), W::half_to_double(lo_a, h)), inv_size); };
     D via_plane[3][2], via_tmin[3][2];
+    constexpr int kHalf = static_cast<int>(L::kWidth);
     for (int h = 0; h < 2; ++h) {
       const D through = L::div(L::sub(W::half_to_double(plane, h), local(on_axis(org, axis), on_axis(root_lo, axis), h)),
                                L::mul(W::half_to_double(on_axis(dir, axis), h), inv_size));
       const D at = W::half_to_double(tmin, h);
+      L::store(t_through + h * kHalf, through);
       for (int a = 0; a < 3; ++a) {
         const D od = local(org[a], root_lo[a], h), dd = L::mul(W::half_to_double(dir[a], h), inv_size);
         via_plane[a][h] = L::add(od, L::mul(through, dd));
         via_tmin[a][h] = L::add(od, L::mul(at, dd));
       }
     }
+    exact_start = W::bits(exact);
+    at_tmin_start = W::bits(at_tmin);
     for (int a = 0; a < 3; ++a) {
       F q = W::select(at_tmin, W::from_doubles(via_plane[a][0], via_plane[a][1]), W::from_doubles(via_tmin[a][0], via_tmin[a][1]));
       q = W::min(W::max(q, zero), one);
@@ -206,7 +215,7 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
     W::store(lanes[15 + a], inv[a]);
   }
   W::store(lanes[12], big);
-  W::store(lanes[13], W::div(begin, big));
+  W::store(lanes[13], begin);
   W::store(lanes[14], W::sub(s_out, begin));
   W::store(ints[0], corner);
   W::store(ints[1], cell);
@@ -222,12 +231,17 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
       w.inv[a] = lanes[15 + a][l];
     }
     w.scale = lanes[12][l];
-    w.t_start = lanes[13][l];
+    w.t_start = static_cast<double>(lanes[13][l]) / w.scale;
+    if (exact_start >> l & 1) w.t_start = at_tmin_start >> l & 1 ? static_cast<double>(rays[l].tmin) : t_through[l];
     w.tau_end = lanes[14][l];
     w.corner = static_cast<int>(ints[0][l]);
     w.cell = ints[1][l];
     // A texel covered by several leaves, or a ray starting inside: located exactly.
     if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org);
+  }
+  for (int todo = extreme; todo; todo &= todo - 1) {
+    const int l = __builtin_ctz(static_cast<unsigned>(todo));
+    out[l] = start_walk(v, rays[l]);
   }
 }
 

@@ -45,10 +45,8 @@ struct Lanes {
   alignas(64) float high[3][kN];
   alignas(64) float sign[3][kN];
   alignas(64) float inv[3][kN];
-  alignas(64) float t_start[kN];
-  alignas(64) float scale[kN];
   alignas(64) float tau_end[kN];
-  alignas(64) float best_t[kN];
+  alignas(64) float tau_stop[kN];  ///< stop_tau() of the nearest hit so far, or tau_end
   alignas(64) uint32_t cell[kN];
   // What look_ahead() found, taken by the triangle round and by settle().
   alignas(64) uint32_t tri_count[kN];  ///< of the current leaf
@@ -61,7 +59,8 @@ struct Lanes {
   alignas(64) uint32_t steps[kN];  ///< leaves left before the corrupt-structure bound
   alignas(64) uint32_t exit_row[kN];
   alignas(64) uint32_t quadrant_row[kN];
-  Hit hit[kN];
+  Nearest best[kN];
+  double t_start[kN], scale[kN];  ///< for stop_tau(), one lane at a time
   RayShear shear[kN];
   RayStats stats[kN];  ///< the triangle tests intersect_leaf counts (leaves: `visits`)
   size_t ray[kN];
@@ -77,13 +76,13 @@ struct Lanes {
     t_start[l] = w.t_start;
     scale[l] = w.scale;
     tau_end[l] = w.tau_end;
-    best_t[l] = kInf;
+    tau_stop[l] = w.tau_end;
     cell[l] = w.cell;
     visits[l] = 1;
     steps[l] = v.leaf_count;
     exit_row[l] = kExitRows.of[w.corner];
     quadrant_row[l] = kQuadrantRows.of[w.corner];
-    hit[l] = Hit{};
+    best[l] = Nearest{};
     shear[l] = make_shear(r);
     stats[l] = RayStats{};
     ray[l] = index;
@@ -209,7 +208,7 @@ template <class W>
 int settle(Lanes<W>& s, int walking) {
   using F = typename W::F;
   using M = typename W::M;
-  const F tau_stop = W::min(W::mul(W::sub(W::load(s.best_t), W::load(s.t_start)), W::load(s.scale)), W::load(s.tau_end));
+  const F tau_stop = W::load(s.tau_stop);
   M before = W::mask(walking);
   for (int k = 0; k < 3; ++k)
     before = W::both(before, W::negative(W::mul(W::add(W::load(s.corner_offset[k]), W::mul(tau_stop, W::load(s.dir[k]))), W::load(s.sign[k]))));
@@ -259,7 +258,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
     }
   };
   auto finish = [&](Group& g, int l) {
-    hits[g.s.ray[l]] = g.s.hit[l];
+    hits[g.s.ray[l]] = g.s.best[l].hit;
     if (stats) stats[g.s.ray[l]] = {g.s.visits[l], g.s.stats[l].tris};
     g.active &= ~(1 << l);
     fill(g, l);
@@ -279,11 +278,11 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       int found = 0;  // any-hit lanes done: they do not go on
       for (int todo = s.test; todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
-        if (intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]], s.hit[l],
-                              s.stats[l]) &&
-            Q == Query::Any)
-          found |= 1 << l;
-        s.best_t[l] = s.hit[l].t;
+        if (!intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]],
+                               s.best[l], s.stats[l]))
+          continue;
+        if (Q == Query::Any) found |= 1 << l;
+        s.tau_stop[l] = stop_tau(s.best[l].t, s.t_start[l], s.scale[l], s.tau_end[l]);
       }
       const int walking = groups[k].active & ~found;
       go[k] = walking ? settle(s, walking) : 0;

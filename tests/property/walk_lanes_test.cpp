@@ -119,6 +119,8 @@ void expect_start_of_lanes_is_start_of_each() {
     r.org = r.org - r.dir * back;
     if (i % 16 == 3) r.tmin += back, r.tmax += back;
   }
+  // Directions whose scale a float cannot hold (detail::ordinary_scale: start_walk's own).
+  for (size_t i = 1; i < rays.size(); i += 10) rays[i].dir = rays[i].dir * (i % 20 == 1 ? 1e34f : 1e-36f), rays[i].tmax = kInf;
   size_t entered = 0;
   for (size_t i = 0; i < rays.size(); i += Width) {
     const auto n = static_cast<uint32_t>(std::min<size_t>(Width, rays.size() - i) - (i / Width % 5 == 0));  // some short groups
@@ -132,8 +134,8 @@ void expect_start_of_lanes_is_start_of_each() {
       const WalkRay& w = lanes[l];
       const bool same = std::memcmp(one.org, w.org, sizeof one.org) == 0 && std::memcmp(one.dir, w.dir, sizeof one.dir) == 0 &&
                         std::memcmp(one.high, w.high, sizeof one.high) == 0 && std::memcmp(one.sign, w.sign, sizeof one.sign) == 0 && std::memcmp(one.inv, w.inv, sizeof one.inv) == 0 &&
-                        one.corner == w.corner && std::memcmp(&one.t_start, &w.t_start, sizeof(float)) == 0 &&
-                        std::memcmp(&one.scale, &w.scale, sizeof(float)) == 0 && std::memcmp(&one.tau_end, &w.tau_end, sizeof(float)) == 0;
+                        one.corner == w.corner && std::memcmp(&one.t_start, &w.t_start, sizeof(double)) == 0 &&
+                        std::memcmp(&one.scale, &w.scale, sizeof(double)) == 0 && std::memcmp(&one.tau_end, &w.tau_end, sizeof(float)) == 0;
       ASSERT_TRUE(same) << Width << " lanes, ray " << i + l;
     }
   }

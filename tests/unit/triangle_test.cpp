@@ -1,6 +1,7 @@
 // The watertight ray/triangle test: values, orientation, degeneracy, no cracks, tie rule.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "octrace/device/triangle.h"
@@ -9,9 +10,9 @@ namespace octrace {
 namespace {
 
 Hit cast(const Triangle& t, const Ray& r) {
-  Hit h;
+  Nearest h;
   intersect(make_shear(r), t, r.tmin, r.tmax, h);
-  return h;
+  return h.hit;
 }
 
 TEST(Triangle, HitGivesDistanceAndBarycentrics) {
@@ -60,11 +61,11 @@ TEST(Triangle, SharedEdgeHasNoCrack) {
     const Vec3 target = a + (c - a) * s;
     const Vec3 o{n(rng) * 3.0f, n(rng) * 3.0f, 2.0f + u(rng)};
     const Ray r{o, 0.0f, target - o, kInf};
-    Hit h;
+    Nearest h;
     const RayShear sh = make_shear(r);
     intersect(sh, t0, r.tmin, r.tmax, h);
     intersect(sh, t1, r.tmin, r.tmax, h);
-    ASSERT_TRUE(h.hit()) << "crack at s=" << s;
+    ASSERT_TRUE(h.hit.hit()) << "crack at s=" << s;
   }
 }
 
@@ -72,14 +73,68 @@ TEST(Triangle, EqualDistanceGoesToTheSmallerIndex) {
   const Triangle t0{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 5}, t1{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 3};
   const Ray r{{0.2f, 0.2f, 1}, 0.0f, {0, 0, -1}, kInf};
   const RayShear sh = make_shear(r);
-  Hit h;
+  Nearest h;
   intersect(sh, t0, r.tmin, r.tmax, h);
   intersect(sh, t1, r.tmin, r.tmax, h);
-  EXPECT_EQ(h.prim, 3);
-  Hit g;
+  EXPECT_EQ(h.hit.prim, 3);
+  Nearest g;
   intersect(sh, t1, r.tmin, r.tmax, g);
   intersect(sh, t0, r.tmin, r.tmax, g);
-  EXPECT_EQ(g.prim, 3);
+  EXPECT_EQ(g.hit.prim, 3);
+}
+
+TEST(Triangle, OriginOnTheTriangleHitsAtZero) {
+  // The triangle in z = 0, the origin on it, directions of every slope: x or y dominant too,
+  // where the sheared numerator rounded to -1e-17 and tmin = 0 refused it.
+  const Triangle t{{-1, -1, 0}, {2, -1, 0}, {-1, 2, 0}, 0};
+  std::mt19937 rng(3);
+  std::normal_distribution<float> n;
+  for (int i = 0; i < 20000; ++i) {
+    const Ray r{{0.1f * n(rng), 0.1f * n(rng), 0.0f}, 0.0f, {n(rng), n(rng), 0.05f * n(rng)}, kInf};
+    const Hit h = cast(t, r);
+    ASSERT_TRUE(h.hit()) << "ray " << i;
+    ASSERT_EQ(h.t, 0.0f) << "ray " << i;
+  }
+  // From its first vertex, in any plane.
+  const Triangle slanted{{0.3f, 0.1f, 0.7f}, {1.3f, 0.4f, 0.2f}, {0.5f, 1.1f, 0.9f}, 1};
+  for (int i = 0; i < 20000; ++i) {
+    const Hit h = cast(slanted, {slanted.v0, 0.0f, {n(rng), n(rng), n(rng)}, kInf});
+    ASSERT_TRUE(h.hit() && h.t == 0.0f) << "ray " << i;
+  }
+}
+
+TEST(Triangle, TheWindowAndTiesAreOnTheDoubleT) {
+  // A t whose double value lies just below tmin rounds up to it in float: outside the window.
+  const Triangle t{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0};
+  const Ray r{{0.2f, 0.2f, 1.0f}, 0.0f, {0, 0, -3.0f}, kInf};  // t = 1/3
+  Nearest n;
+  intersect(make_shear(r), t, r.tmin, r.tmax, n);
+  ASSERT_TRUE(n.hit.hit());
+  const bool rounded_up = static_cast<double>(n.hit.t) > n.t;
+  Ray cut = r;
+  (rounded_up ? cut.tmin : cut.tmax) = n.hit.t;
+  EXPECT_FALSE(cast(t, cut).hit()) << "the float t is on the window's edge, the double t outside";
+  (rounded_up ? cut.tmax : cut.tmin) = n.hit.t;
+  (rounded_up ? cut.tmin : cut.tmax) = rounded_up ? 0.0f : kInf;
+  EXPECT_TRUE(cast(t, cut).hit());
+  // Two triangles 1e-9 apart along the ray: one float t, two double t; the nearer wins although
+  // its index is larger.
+  const Triangle nearer{{0, 0, 1e-9f}, {1, 0, 1e-9f}, {0, 1, 1e-9f}, 9}, farther{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 2};
+  const RayShear sh = make_shear(r);
+  Nearest both;
+  intersect(sh, farther, r.tmin, r.tmax, both);
+  intersect(sh, nearer, r.tmin, r.tmax, both);
+  EXPECT_EQ(both.hit.prim, 9);
+}
+
+TEST(Triangle, TBeyondTheFloatRangeIsAMiss) {
+  const Triangle t{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0};
+  const Hit far = cast(t, {{0.2f, 0.2f, 1.0f}, 0.0f, {0, 0, -1e-39f}, kInf});  // t = 1e39
+  EXPECT_FALSE(far.hit());
+  EXPECT_TRUE(std::isinf(far.t));
+  const Hit tiny = cast(t, {{0.2f, 0.2f, 1.0f}, 0.0f, {0, 0, -1e38f}, kInf});  // t = 1e-38
+  ASSERT_TRUE(tiny.hit());
+  EXPECT_FLOAT_EQ(tiny.t, 1e-38f);
 }
 
 }  // namespace

@@ -10,12 +10,12 @@ namespace octrace {
 
 template <Query Q = Query::Closest>
 OCTRACE_HD Hit trace_brute_force(const Triangle* tris, uint32_t count, const Ray& ray) {
-  Hit best;
-  if (!is_valid(ray)) return best;
+  Nearest best;
+  if (!is_valid(ray)) return best.hit;
   const RayShear shear = make_shear(ray);
   for (uint32_t i = 0; i < count; ++i)
-    if (intersect(shear, tris[i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best;
-  return best;
+    if (intersect(shear, tris[i], ray.tmin, ray.tmax, best) && Q == Query::Any) return best.hit;
+  return best.hit;
 }
 
 }  // namespace octrace

@@ -15,7 +15,7 @@ namespace octrace {
 /// Tests the run's triangles one at a time; true when `best` changed (for any-hit: as soon as
 /// a hit is found).
 template <Query Q, class Stats>
-OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& run, const Ray& ray, Hit& best, Stats& stats) {
+OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
   for (uint32_t i = 0; i < run.n; ++i) {
     stats.tri();
@@ -28,7 +28,7 @@ OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& 
 /// Tests the run's triangles in lanes where the host has them; true when `best` changed (for
 /// any-hit: as soon as a hit is found).
 template <Query Q, class Stats>
-OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Hit& best, Stats& stats) {
+OCTRACE_HD inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
 #if OCTRACE_TRIANGLE_SIMD
   const uint32_t n = run.n;

@@ -27,11 +27,26 @@ struct Hit {
 };
 static_assert(sizeof(Hit) == 16, "Hit must match the structured .npy layout");
 
-/// Tie rule shared by every backend and the brute force: the smallest t wins and, at equal t
-/// (a ray through an edge shared by two triangles), the smaller triangle index. This makes the
-/// answer independent of the order in which a structure happens to test triangles.
-OCTRACE_HD inline bool closer(float t, int32_t prim, const Hit& h) {
-  return t < h.t || (t == h.t && static_cast<uint32_t>(prim) < static_cast<uint32_t>(h.prim));
+/// The search state of one ray: the nearest hit so far and its t as the triangle test computed
+/// it, in double, before rounding to float. The window test and the tie rule compare this t:
+/// two triangles whose t round to one float are told apart, and a t just below tmin that rounds
+/// up to it stays outside the window, in every backend alike (README, "Answers you can rely on").
+struct Nearest {
+  double t = __builtin_huge_val();
+  Hit hit;
+};
+
+/// Tie rule shared by every backend and the brute force: the smallest double t wins and, at
+/// equal t (a ray through an edge shared by two triangles), the smaller triangle index. This
+/// makes the answer independent of the order in which a structure happens to test triangles.
+OCTRACE_HD inline bool closer(double t, int32_t prim, const Nearest& n) {
+  return t < n.t || (t == n.t && static_cast<uint32_t>(prim) < static_cast<uint32_t>(n.hit.prim));
+}
+
+/// The window of the contract, on the double t: tmin <= t <= tmax, and t a finite float (a hit
+/// beyond 3.4e38 would read as a miss, so it is one). NaN is outside.
+OCTRACE_HD inline bool in_window(double t, float tmin, float tmax) {
+  return t >= static_cast<double>(tmin) && t <= static_cast<double>(tmax) && t <= 3.4028234663852886e38;
 }
 
 /// A ray is traced only when its origin and direction are finite, the direction is not zero

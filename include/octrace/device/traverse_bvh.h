@@ -16,9 +16,15 @@ namespace octrace {
 namespace detail {
 
 constexpr int kBvhStack = 64;  // SAH trees from binning stay far below 64 levels
-// Ize 2013, "Robust BVH Ray Traversal": scaling the far distance by 1 + 2 gamma(3) makes the
-// float slab test conservative, so no box that the ray touches is culled by rounding.
-constexpr float kFarScale = 1.0f + 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f);
+// Ize 2013, "Robust BVH Ray Traversal": every slab distance is computed within gamma(3) of its
+// exact value, relative, so a box that the ray meets between t0 and t1 passes the float test
+// t0 <= t1 + 2 gamma(3) (|t0| + |t1|). Where t0 >= 0 (tmin >= 0) that is Ize's t0 <= t1 (1 +
+// 2 gamma(3)); a window behind the origin (tmin < 0) takes the sum of magnitudes, since the
+// scaled form narrows a negative t1: it refused every flat box behind the origin (316 of 2000
+// rays with [-6.35, -2] missed on a CAD part). The general form on every ray cost 18% of the
+// BVH's frame time (Bunny, 1 thread). Two more 2^-24 cover the far distance: the nearest hit's
+// t rounded to float, times the scale.
+constexpr float kSlabSlack = 2.0f * (3.0f * 5.9604645e-8f) / (1.0f - 3.0f * 5.9604645e-8f) + 2.0f * 5.9604645e-8f;
 
 /// The ray for box tests: the direction scaled so its largest component is 1 (distances along
 /// it are t * scale), then zero components tilted by 2^-60, as in the octree walk. Scaling first
@@ -27,6 +33,7 @@ struct BoxRay {
   float org[3];
   float inv[3];
   float scale;
+  bool behind;  ///< tmin < 0: the slab test's general form
 };
 
 OCTRACE_HD inline bool slab(const BoxRay& r, const float lo[3], const float hi[3], float tmin, float tmax, float& entry) {
@@ -37,15 +44,15 @@ OCTRACE_HD inline bool slab(const BoxRay& r, const float lo[3], const float hi[3
     t1 = min_f(t1, max_f(n, f));
   }
   entry = t0;
-  return t0 <= t1 * kFarScale;
+  return r.behind ? t0 <= t1 + kSlabSlack * (abs_f(t0) + abs_f(t1)) : t0 <= t1 * (1.0f + kSlabSlack);
 }
 
 }  // namespace detail
 
 template <Query Q = Query::Closest, class Stats = NoStats>
 OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
-  Hit best;
-  if (!is_valid(ray) || v.node_count == 0) return best;
+  Nearest best;
+  if (!is_valid(ray) || v.node_count == 0) return best.hit;
   const RayShear shear = make_shear(ray);
   detail::BoxRay br;
   br.scale = max_f(abs_f(ray.dir.x), max_f(abs_f(ray.dir.y), abs_f(ray.dir.z)));
@@ -53,6 +60,7 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
     br.org[a] = ray.org[a];
     br.inv[a] = 1.0f / tilted(ray.dir[a] / br.scale);
   }
+  br.behind = ray.tmin < 0.0f;
   const float near = ray.tmin * br.scale;
   uint32_t stack_ref[detail::kBvhStack], stack_count[detail::kBvhStack];
   int sp = 0;
@@ -62,7 +70,7 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
     while (count == 0) {
       const BvhNode& n = v.nodes[ref];
       stats.cell();
-      const float far = (Q == Query::Closest ? min_f(best.t, ray.tmax) : ray.tmax) * br.scale;
+      const float far = (Q == Query::Closest ? min_f(best.hit.t, ray.tmax) : ray.tmax) * br.scale;
       float e0, e1;
       const bool h0 = detail::slab(br, n.lo[0], n.hi[0], near, far, e0);
       const bool h1 = detail::slab(br, n.lo[1], n.hi[1], near, far, e1);
@@ -77,7 +85,7 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
         ref = n.child[h0 ? 0 : 1];
         count = n.count[h0 ? 0 : 1];
       } else {
-        if (sp == 0) return best;
+        if (sp == 0) return best.hit;
         --sp;
         ref = stack_ref[sp];
         count = stack_count[sp];
@@ -86,8 +94,8 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
     // The leaf.
     // One triangle at a time: leaves hold one or two (1.1 tested per primary ray), and the lane
     // test's larger code slows the whole loop (measured: Bunny 194 -> 165 ms per frame).
-    if (intersect_each<Q>(shear, triangle_run(v.tri_coords, v.tri_prims, ref, count), ray, best, stats) && Q == Query::Any) return best;
-    if (sp == 0) return best;
+    if (intersect_each<Q>(shear, triangle_run(v.tri_coords, v.tri_prims, ref, count), ray, best, stats) && Q == Query::Any) return best.hit;
+    if (sp == 0) return best.hit;
     --sp;
     ref = stack_ref[sp];
     count = stack_count[sp];

@@ -40,8 +40,12 @@ struct WalkRay {
   alignas(16) float sign[4];  ///< +1 or -1: the side the walk moves to on each axis
   alignas(16) float inv[4];   ///< 1 / dir, for the slab test (leaf_misses_slab)
   int corner;     ///< exit corner index, see tables.h
-  float t_start, scale;
   float tau_end;  ///< where the walk may stop: tmax, or the exit from the scene's bounds
+  /// tau = (t - t_start) * scale, in double: the stop test takes the nearest hit's double t
+  /// to tau (stop_tau), where a float t 10^4 scene sizes away rounds by more than the leaves'
+  /// 2^-18 pad and the walk stopped one leaf early (57 of 4414 windows cut at a hit, 10^5
+  /// sizes away).
+  double t_start, scale;
   uint32_t cell;  ///< address of the first leaf, kNoCell on a miss of the root
 };
 
@@ -87,10 +91,10 @@ OCTRACE_HD inline uint32_t bounds_map_leaf(const OctreeView& v, int face, const 
 }
 
 /// The walk's start point computed in double from the ray itself: where the ray meets the
-/// plane `plane` of axis `axis`, or at tmin when `axis` < 0; false (out untouched) for a ray
-/// parallel to that plane. See kFarOrigin.
-OCTRACE_HD inline bool start_point_exactly(const OctreeView& v, const Ray& ray, int axis, float plane, float out[3]) {
-  if (axis >= 0 && ray.dir[axis] == 0.0f) return false;
+/// plane `plane` of axis `axis`, or at tmin when `axis` < 0. Returns the ray's t there, or NaN
+/// (out untouched) for a ray parallel to that plane. See kFarOrigin.
+OCTRACE_HD inline double start_point_exactly(const OctreeView& v, const Ray& ray, int axis, float plane, float out[3]) {
+  if (axis >= 0 && ray.dir[axis] == 0.0f) return __builtin_nan("");
   const double inv_size = 1.0 / v.root_size;
   double o[3], d[3];
   for (int a = 0; a < 3; ++a) {
@@ -100,8 +104,18 @@ OCTRACE_HD inline bool start_point_exactly(const OctreeView& v, const Ray& ray, 
   const double t = axis >= 0 ? (static_cast<double>(plane) - o[axis]) / d[axis] : static_cast<double>(ray.tmin);
   for (int a = 0; a < 3; ++a) out[a] = min_f(max_f(static_cast<float>(o[a] + t * d[a]), 0.0f), 1.0f);
   if (axis >= 0) out[axis] = plane;
-  return true;
+  return t;
 }
+
+/// The walk's direction scale, max |dir| / root size, is taken in float where it lies in
+/// [2^-100, 2^100]; outside (|d| = 3e38 on a small mesh, 1e-40 on a large one, where it
+/// overflows or loses its bits) start_walk takes it in double, and the lanes hand such rays to
+/// start_walk.
+OCTRACE_HD inline bool ordinary_scale(float big) { return big >= 7.8886091e-31f && big <= 1.2676506e30f; }
+
+/// A product rounded to float as float arithmetic would: the product of two floats is exact
+/// in double, so only the conversion rounds.
+OCTRACE_HD inline float to_tau(float t, double scale) { return static_cast<float>(static_cast<double>(t) * scale); }
 
 }  // namespace detail
 
@@ -125,8 +139,19 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
     d[a] = ray.dir[a] / v.root_size;
     big = max_f(big, abs_f(d[a]));
   }
-  if (!(big > 0.0f) || !is_finite_f(big)) return w;
-  w.scale = big;
+  double scale = big;
+  if (!detail::ordinary_scale(big)) {
+    double dd[3];
+    scale = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      dd[a] = static_cast<double>(ray.dir[a]) / static_cast<double>(v.root_size);
+      scale = dd[a] > scale ? dd[a] : (-dd[a] > scale ? -dd[a] : scale);
+    }
+    if (!(scale > 0.0)) return w;
+    for (int a = 0; a < 3; ++a) d[a] = static_cast<float>(dd[a] / scale);
+    big = 1.0f;
+  }
+  w.scale = scale;
   const float inv_big = 1.0f / big;
   w.corner = 0;
   float t_in = -kInf, t_out = kInf;
@@ -144,7 +169,7 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
     if (near > t_in) { t_in = near; in_axis = a; }
     t_out = min_f(t_out, far);
   }
-  const float tau_min = ray.tmin * big, tau_max = ray.tmax * big;
+  const float tau_min = detail::to_tau(ray.tmin, scale), tau_max = detail::to_tau(ray.tmax, scale);
   const bool from_inside = tau_min >= t_in;
   const float tau = from_inside ? tau_min : t_in;
   if (!(tau <= t_out) || !(tau <= tau_max)) return w;
@@ -188,12 +213,13 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   for (int a = 0; a < 3; ++a) w.org[a] = min_f(max_f(o[a] + start * w.dir[a], 0.0f), 1.0f);
   const bool rises = w.dir[s_axis] > 0.0f;  // enters through the low face
   if (skip) w.org[s_axis] = rises ? v.scene_lo[s_axis] : v.scene_hi[s_axis];
+  w.t_start = static_cast<double>(start) / scale;
   if (max_f(max_f(abs_f(o[0]), abs_f(o[1])), abs_f(o[2])) > kFarOrigin) {
-    if (skip) detail::start_point_exactly(v, ray, s_axis, w.org[s_axis], w.org);
-    else if (from_inside) detail::start_point_exactly(v, ray, -1, 0.0f, w.org);
-    else detail::start_point_exactly(v, ray, in_axis, 1.0f - w.high[in_axis], w.org);  // the root's face
+    double t = skip ? detail::start_point_exactly(v, ray, s_axis, w.org[s_axis], w.org)
+               : from_inside ? detail::start_point_exactly(v, ray, -1, 0.0f, w.org)
+                             : detail::start_point_exactly(v, ray, in_axis, 1.0f - w.high[in_axis], w.org);  // the root's face
+    if (t == t) w.t_start = t;  // not NaN: the start point is the ray's at t
   }
-  w.t_start = start / big;
   w.tau_end = s_out - start;
   if (skip) w.cell = detail::bounds_map_leaf(v, 2 * s_axis + (rises ? 0 : 1), w.org);
   if (!from_inside && !skip) {
@@ -210,6 +236,14 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   // exactly.
   if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org);
   return w;
+}
+
+/// Where the walk may stop, in tau: at the nearest hit so far (its double t) or at the end.
+/// The float rounding of tau itself is 2^-24 of a few root sizes, far inside the 2^-18 pad.
+/// (The lanes keep the walk ray's fields apart, hence the fields as arguments.)
+OCTRACE_HD inline float stop_tau(double t, double t_start, double scale, float tau_end) {
+  const double tau = (t - t_start) * scale;
+  return tau < static_cast<double>(tau_end) ? static_cast<float>(tau) : tau_end;
 }
 
 /// What the signs say about leaving one leaf (§4.2.1-4.2.2).
@@ -341,10 +375,11 @@ OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e, con
 
 template <Query Q = Query::Closest, class Stats = NoStats>
 OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
-  Hit best;
+  Nearest best;
   const WalkRay w = start_walk(v, ray);
-  if (w.cell == kNoCell) return best;
+  if (w.cell == kNoCell) return best.hit;
   const RayShear shear = make_shear(ray);
+  float tau_stop = w.tau_end;
   uint32_t address = w.cell;
   for (uint32_t step = 0; step < v.leaf_count; ++step) {
     const uint32_t* rec = v.cells + address;
@@ -352,14 +387,16 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
     const uint32_t leaf = rec[cell::kLeafIndex];
     const LeafBox& box = v.boxes[leaf];
     if (rec[cell::kTriCount] && !leaf_misses_slab(w.org, w.dir, w.inv, box, v.slabs[leaf]) &&
-        intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats) && Q == Query::Any)
-      return best;
-    const LeafExit e = leaf_exit(w, box, min_f((best.t - w.t_start) * w.scale, w.tau_end));
+        intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats)) {
+      if (Q == Query::Any) return best.hit;
+      tau_stop = stop_tau(best.t, w.t_start, w.scale, w.tau_end);
+    }
+    const LeafExit e = leaf_exit(w, box, tau_stop);
     if (e.stop) break;
     address = next_leaf(rec, e, w, box);
     if (address == kNoCell) break;  // left the root
   }
-  return best;
+  return best.hit;
 }
 
 template <Query Q = Query::Closest>

@@ -32,7 +32,21 @@ struct RayShear {
   double org[3];
   int kx, ky, kz;
   double sx, sy, sz;
+  double num_sign;  ///< t's numerator is num_sign * plane_numerator(): -1, or +1 where kx and ky were swapped
 };
+
+/// a . ((b - a) x (c - a)) in double, the vertices relative to the ray origin: a . (b x c), the
+/// numerator of t up to its sign. WBW 2013 take it from the sheared edge functions, which round
+/// to about 1e-16 where it is zero; with tmin = 0, 22% of the rays leaving a flat mesh at a
+/// slant got t = -1e-17 and missed the triangle they start on. This form is exactly zero when
+/// the origin shares an axis-aligned plane with the triangle (the edges' cross product is then
+/// normal to that axis, and the origin's offset along it is zero), or is the first vertex. The
+/// edges are exact differences of floats, so it keeps the sheared form's accuracy from far
+/// away, where a . (b x c) itself would cancel terms of distance^3 (1e-4 of t at 10^4 sizes).
+OCTRACE_HD inline double plane_numerator(const double a[3], const double b[3], const double c[3]) {
+  const double e[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, f[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  return a[0] * (e[1] * f[2] - e[2] * f[1]) + a[1] * (e[2] * f[0] - e[0] * f[2]) + a[2] * (e[0] * f[1] - e[1] * f[0]);
+}
 
 OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   const float ax = abs_f(ray.dir.x), ay = abs_f(ray.dir.y), az = abs_f(ray.dir.z);
@@ -42,10 +56,12 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   s.kx = s.kz == 2 ? 0 : s.kz + 1;
   s.ky = s.kx == 2 ? 0 : s.kx + 1;
   // Swapping kx and ky keeps the winding, so both orientations are accepted alike.
+  s.num_sign = -1.0;
   if (ray.dir[s.kz] < 0.0f) {
     const int k = s.kx;
     s.kx = s.ky;
     s.ky = k;
+    s.num_sign = 1.0;  // the axes (kx, ky, kz) are then an odd permutation: the determinant flips
   }
   const double dz = ray.dir[s.kz];
   s.sx = ray.dir[s.kx] / dz;
@@ -54,9 +70,10 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   return s;
 }
 
-/// Tests one triangle against [tmin, min(tmax, best)] and replaces `best` when the hit is
-/// closer under the shared tie rule. Returns true when it replaced it.
-OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float tmin, float tmax, Hit& best) {
+/// Tests one triangle against the window [tmin, tmax] and replaces `best` when the hit is
+/// closer under the shared tie rule, both on the double t (in_window, closer). Returns true
+/// when it replaced it.
+OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float tmin, float tmax, Nearest& best) {
   double a[3], b[3], c[3];
   for (int k = 0; k < 3; ++k) {
     a[k] = static_cast<double>(tri.v0[k]) - s.org[k];
@@ -79,14 +96,14 @@ OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float t
   const double su = det > 0.0 ? u : -u, sv = det > 0.0 ? v : -v, sw = det > 0.0 ? w : -w;
   if (su < slack || sv < slack || sw < slack) return false;
   const double inv_det = 1.0 / det;
-  const float t = static_cast<float>((u * a[s.kz] + v * b[s.kz] + w * c[s.kz]) * s.sz * inv_det);
-  if (!(t >= tmin && t <= tmax)) return false;
+  // The shear maps the direction onto z with determinant 1, so u a_z + v b_z + w c_z, WBW's
+  // numerator, is the determinant of the sheared vertices: num_sign * a . (b x c).
+  const double t = s.num_sign * plane_numerator(a, b, c) * s.sz * inv_det;
+  if (!in_window(t, tmin, tmax)) return false;
   const int32_t prim = static_cast<int32_t>(tri.prim);
   if (!closer(t, prim, best)) return false;
   best.t = t;
-  best.prim = prim;
-  best.u = static_cast<float>(v * inv_det);
-  best.v = static_cast<float>(w * inv_det);
+  best.hit = {static_cast<float>(t), prim, static_cast<float>(v * inv_det), static_cast<float>(w * inv_det)};
   return true;
 }
 

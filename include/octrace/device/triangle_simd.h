@@ -33,6 +33,7 @@ struct TriangleLanes8 {
   static D mul(D a, D b) { return _mm512_mul_pd(a, b); }
   static D div(D a, D b) { return _mm512_div_pd(a, b); }
   static M compare_ge(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ); }
+  static M compare_le(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_LE_OQ); }
   static M compare_ne(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_NEQ_OQ); }
   static M both(M a, M b) { return a & b; }
   /// x with its sign flipped where `sign` has the sign bit set (exact: a negation).
@@ -45,10 +46,8 @@ struct TriangleLanes8 {
     return _mm512_maskz_cvtps_pd(0xFF, _mm256_maskz_loadu_ps(static_cast<__mmask8>((1u << k) - 1u), p));  // maskz: GCC 12 warns on the plain form
   }
   static F to_float(D x) { return _mm512_maskz_cvtpd_ps(0xFF, x); }
-  static int in_range(F t, float lo, float hi) {
-    return _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(t, _mm256_set1_ps(lo), _CMP_GE_OQ), _mm256_cmp_ps(t, _mm256_set1_ps(hi), _CMP_LE_OQ)));
-  }
   static void store(float* out, F x) { _mm256_storeu_ps(out, x); }
+  static void store(double* out, D x) { _mm512_storeu_pd(out, x); }
 };
 #else
 #define OCTRACE_TRIANGLE_LANES8 0
@@ -66,6 +65,7 @@ struct TriangleLanes4 {
   static D mul(D a, D b) { return _mm256_mul_pd(a, b); }
   static D div(D a, D b) { return _mm256_div_pd(a, b); }
   static M compare_ge(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
+  static M compare_le(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_LE_OQ); }
   static M compare_ne(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NEQ_OQ); }
   static M both(M a, M b) { return _mm256_and_pd(a, b); }
   static D flip(D x, D sign) { return _mm256_xor_pd(x, _mm256_and_pd(sign, set(-0.0))); }
@@ -76,10 +76,8 @@ struct TriangleLanes4 {
     return _mm256_cvtps_pd(_mm_maskload_ps(p, used));
   }
   static F to_float(D x) { return _mm256_cvtpd_ps(x); }
-  static int in_range(F t, float lo, float hi) {
-    return _mm_movemask_ps(_mm_and_ps(_mm_cmp_ps(t, _mm_set1_ps(lo), _CMP_GE_OQ), _mm_cmp_ps(t, _mm_set1_ps(hi), _CMP_LE_OQ)));
-  }
   static void store(float* out, F x) { _mm_storeu_ps(out, x); }
+  static void store(double* out, D x) { _mm256_storeu_pd(out, x); }
 };
 
 #if OCTRACE_TRIANGLE_LANES8
@@ -93,7 +91,7 @@ using WidestTriangleLanes = TriangleLanes4;
 /// Tests references [first, first + n) of `run` (n <= L::kWidth) as intersect() would, one
 /// after the other; returns true when `best` was replaced.
 template <class L>
-inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t first, uint32_t n, float tmin, float tmax, Hit& best) {
+inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t first, uint32_t n, float tmin, float tmax, Nearest& best) {
   using D = typename L::D;
   // The ids are read only for triangles that pass, after the coordinates' loads have come back;
   // asked for now, their cache miss overlaps the coordinates' instead of following it (-2% on
@@ -104,11 +102,12 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
     return L::sub(L::load(run.coords + (3 * k + axis) * run.n + first, n), L::set(s.org[axis]));
   };
   const D sx = L::set(s.sx), sy = L::set(s.sy);
-  D px[3], py[3], pz[3];  // k = 0, 1, 2 are a, b, c of the scalar test
+  D q[3][3], px[3], py[3], pz[3];  // k = 0, 1, 2 are a, b, c of the scalar test; q unsheared
   for (int k = 0; k < 3; ++k) {
-    pz[k] = coordinate(k, s.kz);
-    px[k] = L::sub(coordinate(k, s.kx), L::mul(sx, pz[k]));
-    py[k] = L::sub(coordinate(k, s.ky), L::mul(sy, pz[k]));
+    for (int axis = 0; axis < 3; ++axis) q[k][axis] = coordinate(k, axis);
+    pz[k] = q[k][s.kz];
+    px[k] = L::sub(q[k][s.kx], L::mul(sx, pz[k]));
+    py[k] = L::sub(q[k][s.ky], L::mul(sy, pz[k]));
   }
   const D u = L::sub(L::mul(px[2], py[1]), L::mul(py[2], px[1]));
   const D v = L::sub(L::mul(px[0], py[2]), L::mul(py[0], px[2]));
@@ -124,21 +123,30 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
   int mask = L::bits(ok) & ((1 << n) - 1);
   if (!mask) return false;
   const D inv_det = L::div(L::set(1.0), det);
-  const D num = L::add(L::add(L::mul(u, pz[0]), L::mul(v, pz[1])), L::mul(w, pz[2]));
-  // static_cast<float> and the packed conversion both round to nearest: the scalar test's t.
-  const typename L::F t = L::to_float(L::mul(L::mul(num, L::set(s.sz)), inv_det));
-  mask &= L::in_range(t, tmin, tmax);
+  // plane_numerator(a, b, c) of triangle.h, term by term.
+  D e[3], f[3];
+  for (int axis = 0; axis < 3; ++axis) e[axis] = L::sub(q[1][axis], q[0][axis]), f[axis] = L::sub(q[2][axis], q[0][axis]);
+  auto cross = [&](int i, int j) { return L::sub(L::mul(e[i], f[j]), L::mul(e[j], f[i])); };
+  const D num = L::add(L::add(L::mul(q[0][0], cross(1, 2)), L::mul(q[0][1], cross(2, 0))), L::mul(q[0][2], cross(0, 1)));
+  const D t = L::mul(L::mul(L::mul(L::set(s.num_sign), num), L::set(s.sz)), inv_det);
+  // in_window(): tmin <= t <= tmax and t <= FLT_MAX, on the double t.
+  const double upper = tmax < 3.4028234663852886e38f ? static_cast<double>(tmax) : 3.4028234663852886e38;
+  mask &= L::bits(L::both(L::compare_ge(t, L::set(tmin)), L::compare_le(t, L::set(upper))));
   if (!mask) return false;
+  double td[L::kWidth];
   float tl[L::kWidth], bu[L::kWidth], bv[L::kWidth];
-  L::store(tl, t);
+  L::store(td, t);
+  // static_cast<float> and the packed conversion both round to nearest: the scalar test's t.
+  L::store(tl, L::to_float(t));
   L::store(bu, L::to_float(L::mul(v, inv_det)));
   L::store(bv, L::to_float(L::mul(w, inv_det)));
   bool replaced = false;
   for (; mask; mask &= mask - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(mask));
     const int32_t prim = static_cast<int32_t>(run.prims[first + l]);
-    if (!closer(tl[l], prim, best)) continue;
-    best = {tl[l], prim, bu[l], bv[l]};
+    if (!closer(td[l], prim, best)) continue;
+    best.t = td[l];
+    best.hit = {tl[l], prim, bu[l], bv[l]};
     replaced = true;
   }
   return replaced;
