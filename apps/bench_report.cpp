@@ -265,7 +265,7 @@ void write_bar_chart(const std::string& path, const std::vector<BenchRecord>& re
     draw_text(img, lx + 22, height - 59, backends[k], 2, 0.1f, 0.1f, 0.1f);
     lx += 40 + text_width(backends[k], 2);
   }
-  io::write_png(path, img);
+  io::write_image(path, img);
 }
 
 }  // namespace octrace::cli

@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include "bench_report.h"
+#include "io/file_bytes.h"
+#include "io/image.h"
 #include "commands.h"
 #include "common.h"
 #include "octrace/device/brute_force.h"
@@ -88,6 +90,8 @@ struct Args {
 };
 
 void run_bench(const Args& args) {
+  if (!args.json.empty()) io::check_writable(args.json);
+  if (!args.plot.empty()) io::check_image_path(args.plot);
   std::vector<Backend> backends;
   for (const auto& name : split_list(args.backends)) {
     const Backend b = parse_backend(name);
@@ -97,11 +101,11 @@ void run_bench(const Args& args) {
   const std::vector<std::string> workload_names = split_list(args.workloads);
   for (const auto& w : workload_names)
     if (!is_workload_name(w)) throw Error("unknown workload '" + w + "' (choose primary, shadow, ao or diffuse)");
-  std::vector<std::pair<std::string, uint64_t>> inputs;  // path, or "" with a triangle count
+  std::vector<std::pair<std::string, uint64_t>> inputs;  // path, or kBuiltin with a triangle count
   for (const auto& m : args.meshes.empty() ? default_meshes() : args.meshes) inputs.push_back({m, 0});
   if (args.meshes.empty()) {
-    if (inputs.empty()) inputs = {{"", 100000}, {"", 1000000}};
-    inputs.push_back({"", 350000});  // the Armadillo's size, which we lack
+    if (inputs.empty()) inputs = {{kBuiltin, 100000}, {kBuiltin, 1000000}};
+    inputs.push_back({kBuiltin, 350000});  // the Armadillo's size, which we lack
   }
   const Machine machine = this_machine(args.threads);
   const TraceOptions base{Query::Closest, args.threads};
@@ -115,7 +119,7 @@ void run_bench(const Args& args) {
     scene.build = args.build;
     scene.build.threads = args.threads;
     const Mesh mesh = load_mesh_or_scene(scene);
-    const std::string label = path.empty() ? fmt::format("built-in {}k", (mesh.triangle_count() + 500) / 1000)
+    const std::string label = path == kBuiltin ? fmt::format("built-in {}k", (mesh.triangle_count() + 500) / 1000)
                                            : std::filesystem::path(path).filename().string();
     std::vector<std::unique_ptr<Accelerator>> accels;
     std::vector<double> build_ms;
@@ -205,7 +209,7 @@ void add_bench_command(CLI::App& app) {
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("bench", "Measure every backend on the same rays and print the paper's tables\n"
                                               "  (meshes: the Stanford meshes from ../shared/meshes when present, else the built-in scene)");
-  cmd->add_option("meshes", args->meshes, "Meshes to measure (default: Bunny and Dragon, and the built-in scene at 350k)");
+  cmd->add_option("meshes", args->meshes, "Meshes to measure, 'builtin' for the built-in scene (default: Bunny and Dragon, and the built-in scene at 350k)");
   cmd->add_option("--backends", args->backends, "Comma-separated: octree,bvh,embree,embree8")->capture_default_str();
   cmd->add_option("--workloads", args->workloads, "Comma-separated: primary,shadow,ao,diffuse")->capture_default_str();
   cmd->add_option("--json", args->json, "Write the records as a JSON list");
@@ -214,7 +218,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--width", args->width, "Primary image width")->capture_default_str()->check(CLI::Range(1u, 16384u));
   cmd->add_option("--height", args->height, "Primary image height")->capture_default_str()->check(CLI::Range(1u, 16384u));
   cmd->add_option("--threads", args->threads, "Worker threads (0 = every core)")->capture_default_str();
-  cmd->add_option("--max-depth", args->build.max_depth, "Octree max depth (0 = automatic)");
+  cmd->add_option("--max-depth", args->build.max_depth, "Octree max depth (0 = automatic)")->check(CLI::Range(0u, kMaxDepthLimit));
   cmd->add_option("--leaf-size", args->build.leaf_size, "Octree leaf size (0 = automatic)");
   cmd->callback([args] { run_bench(*args); });
 }

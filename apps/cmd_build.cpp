@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
+#include "io/file_bytes.h"
 #include "common.h"
 #include "octrace/error.h"
 
@@ -19,7 +20,10 @@ void add_build_command(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "Output .oct file");
   cmd->add_flag("--no-balance", args->no_balance,
                 "Only count the leaves without a balance, with the paper's 2:1 (its Table 1) and with octrace's 4:1; writes nothing");
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    check_scene_args(cmd, args->scene);
+    if (args->scene.backend != "octree")
+      throw CLI::ValidationError("--backend", "build writes an octree (.oct); the other backends are built where they are used (render, trace, info)");
     if (is_octree_file(args->scene.input)) throw Error(args->scene.input + ": already an octree; build takes a mesh");
     if (args->no_balance) {
       const Mesh mesh = load_mesh_or_scene(args->scene);
@@ -32,6 +36,7 @@ void add_build_command(CLI::App& app) {
     }
     if (args->output.empty()) throw CLI::RequiredError("--output");
     if (!is_octree_file(args->output)) throw Error(args->output + ": the output file must end in .oct");
+    io::check_writable(args->output);
     refuse_overwrite(args->output, {args->scene.input});
     const Octree o = load_octree_scene(args->scene);
     save_octree(o, args->output);

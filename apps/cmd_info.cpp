@@ -11,7 +11,8 @@ void add_info_command(CLI::App& app) {
   auto args = std::make_shared<SceneArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Print the octree's statistics: leaves, depths, triangles and neighbors per leaf, memory");
   add_scene_options(cmd, *args);
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    check_scene_args(cmd, *args);
     if (args->backend != "octree") {  // a baseline: what it costs
       const LoadedScene scene = load_scene(*args);
       fmt::print("backend:              {}\ntriangles:            {}\nmemory (MB):         ", args->backend, scene.mesh.triangle_count());

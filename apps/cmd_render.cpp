@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "common.h"
 #include "octrace/error.h"
+#include "io/image.h"
 #include "octrace/trace.h"
 #include "render/camera.h"
 #include "render/shade.h"
@@ -24,9 +25,9 @@ void add_render_command(CLI::App& app) {
     float fov = 40.0f;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("render", "Render a mesh, an .oct file or the built-in scene to a PNG and print rays/s");
+  CLI::App* cmd = app.add_subcommand("render", "Render a mesh, an .oct file or the built-in scene to an image and print rays/s");
   add_scene_options(cmd, args->scene);
-  cmd->add_option("-o,--output", args->output, "Output PNG")->capture_default_str();
+  cmd->add_option("-o,--output", args->output, "Output image: .png, .jpg, .bmp, .tga or .hdr, as its extension says")->capture_default_str();
   cmd->add_option("--width", args->width, "Image width")->capture_default_str()->check(CLI::Range(1u, 16384u));
   cmd->add_option("--height", args->height, "Image height")->capture_default_str()->check(CLI::Range(1u, 16384u));
   cmd->add_option("--eye", args->eye, "Camera position x y z (default: framing the object)")->expected(3);
@@ -36,17 +37,27 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--shade", args->shade, "flat: shaded surface (Figure 5); cells: leaves visited per ray (Figure 6)")
       ->check(CLI::IsMember({"flat", "cells"}))->capture_default_str();
   cmd->add_option("--repeat", args->repeat, "Times the frame is traced; the median time is reported")->capture_default_str()->check(CLI::Range(1u, 1000u));
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    check_scene_args(cmd, args->scene);
+    io::check_image_path(args->output);
     refuse_overwrite(args->output, {args->scene.input});
-    const LoadedScene scene = load_scene(args->scene);
-    Vec3 lo, hi;
-    scene.mesh.bounds(lo, hi);
-    Camera cam = frame_box(lo, hi, args->fov, args->width, args->height);
     auto vec = [](const std::vector<float>& v) { return Vec3{v[0], v[1], v[2]}; };
-    if (!args->target.empty()) cam.target = vec(args->target);
-    if (!args->eye.empty()) cam.eye = vec(args->eye);
-    if (!args->up.empty()) cam.up = vec(args->up);
-    const std::vector<Ray> rays = primary_rays(cam);
+    if (!args->eye.empty() && !args->target.empty() && vec(args->eye) == vec(args->target))
+      throw CLI::ValidationError("--eye/--target", "the same point: there is no view direction");
+    // The camera is set before the structure is built, so that its errors come first.
+    std::vector<Ray> rays;
+    const LoadedScene scene = load_scene(args->scene, [&](const Mesh& mesh) {
+      Vec3 lo, hi;
+      mesh.bounds(lo, hi);
+      Camera cam = frame_box(lo, hi, args->fov, args->width, args->height);
+      if (!args->target.empty()) cam.target = vec(args->target);
+      if (!args->eye.empty()) cam.eye = vec(args->eye);
+      if (!args->up.empty()) cam.up = vec(args->up);
+      const Vec3 up = usable_up(cam);
+      if (!(up == cam.up)) note(fmt::format("the up vector is parallel to the view direction; using ({}, {}, {})", up.x, up.y, up.z));
+      cam.up = up;
+      rays = primary_rays(cam);
+    });
     std::vector<Hit> hits(rays.size());
     const bool heat = args->shade == "cells";
     std::vector<RayStats> stats(heat ? rays.size() : 0);
@@ -70,12 +81,12 @@ void add_render_command(CLI::App& app) {
       double mean = 0, tris = 0;
       for (uint32_t c : cells) mean += c;
       for (const RayStats& st : stats) tris += st.tris;
-      io::write_png(args->output, shade_cells(stats, scale, args->width, args->height));
+      io::write_image(args->output, shade_cells(stats, scale, args->width, args->height));
       fmt::print("{} visited per ray: mean {:.1f}, median {}, 99th percentile {} (full color), max {}; triangles tested per ray: {:.1f}\n",
                  args->scene.backend == "octree" ? "leaves" : "nodes", mean / cells.size(), cells[cells.size() / 2],
                  cells[cells.size() * 99 / 100], cells.back(), tris / cells.size());
     } else {
-      io::write_png(args->output, shade_flat(rays, hits, face_normals(scene.mesh), args->width, args->height));
+      io::write_image(args->output, shade_flat(rays, hits, face_normals(scene.mesh), args->width, args->height));
     }
     const unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     fmt::print("{}x{}: {} rays, {} hits, {:.1f} ms per frame (median of {}), {:.2f} Mrays/s on {} threads, backend {}{}\n", args->width,

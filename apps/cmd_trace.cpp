@@ -4,12 +4,41 @@
 
 #include <algorithm>
 
+#include "io/file_bytes.h"
 #include "io/npy.h"
 #include "commands.h"
 #include "common.h"
 #include "octrace/trace.h"
 
 namespace octrace::cli {
+
+namespace {
+
+/// Says on stderr how many rays are answered as misses by the contract's rule on invalid rays,
+/// or can hardly be what was meant, so that a wrong layout does not pass for a scene missed.
+void note_odd_rays(const std::vector<Ray>& rays) {
+  size_t nan = 0, infinite = 0, zero_dir = 0, reversed = 0, zero_tmax = 0;
+  for (const Ray& r : rays) {
+    const float* f = &r.org.x;
+    bool has_nan = false, has_inf = false;
+    for (int k = 0; k < 8; ++k) has_nan |= f[k] != f[k], has_inf |= k != 7 && f[k] - f[k] != 0.0f && f[k] == f[k];
+    nan += has_nan;
+    infinite += has_inf;
+    zero_dir += r.dir.x == 0.0f && r.dir.y == 0.0f && r.dir.z == 0.0f;
+    reversed += r.tmin > r.tmax;
+    zero_tmax += r.tmax == 0.0f;
+  }
+  auto say = [&](size_t n, const char* what) {
+    if (n) note(fmt::format("  {} of {} rays {}", n, rays.size(), what));
+  };
+  say(nan, "have NaN components: they miss");
+  say(infinite, "have an infinite origin, direction or tmin: they miss");
+  say(zero_dir, "have a zero direction: they miss");
+  say(reversed, "have tmin > tmax: they miss");
+  say(zero_tmax, "have tmax = 0: they can hit only at t = 0 (column 8 is tmax; write inf for rays without an end)");
+}
+
+}  // namespace
 
 void add_trace_command(CLI::App& app) {
   struct Args {
@@ -25,12 +54,18 @@ void add_trace_command(CLI::App& app) {
                                               "  Rays with a NaN/inf origin or direction, a zero direction or tmin > tmax miss.\n"
                                               "  With --any, embree/embree8 report occlusion only: prim = 2147483647, t = tmin.");
   add_scene_options(cmd, args->scene);
-  cmd->add_option("--rays", args->rays, "Input rays (.npy)")->required();
+  cmd->add_option("--rays", args->rays, "Input rays (.npy): float32 or float64, (N, 8) or (N, 6) (tmin 0, tmax inf), C or Fortran order")
+      ->required();
   cmd->add_option("--out", args->out, "Output hits (.npy)")->required();
   cmd->add_flag("--any", args->any, "Any-hit (occlusion) query instead of the nearest hit");
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    check_scene_args(cmd, args->scene);
+    io::check_writable(args->out);
     refuse_overwrite(args->out, {args->rays, args->scene.input});
-    const std::vector<Ray> rays = io::read_rays_npy(args->rays);
+    std::string converted;
+    const std::vector<Ray> rays = io::read_rays_npy(args->rays, &converted);
+    if (!converted.empty()) note(fmt::format("{}: {} rays, {}", args->rays, rays.size(), converted));
+    note_odd_rays(rays);
     const LoadedScene scene = load_scene(args->scene);
     std::vector<Hit> hits(rays.size());
     Stopwatch clock;

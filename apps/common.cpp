@@ -11,9 +11,11 @@ namespace octrace::cli {
 void note(const std::string& line) { fmt::print(stderr, "{}\n", line); }
 
 void add_build_options(CLI::App* cmd, OctreeOptions& o) {
-  cmd->add_option("--max-depth", o.max_depth, "Deepest octree level (0 = automatic: 1 + log4(triangles))")->capture_default_str();
+  cmd->add_option("--max-depth", o.max_depth, "Deepest octree level (0 = automatic: 1 + log4(triangles))")
+      ->capture_default_str()->check(CLI::Range(0u, kMaxDepthLimit));
   cmd->add_option("--leaf-size", o.leaf_size, "Split nodes holding more triangles than this (0 = automatic: 16, or 32 from 262144 triangles)")->capture_default_str();
-  cmd->add_option("--map-level", o.map_level, "Cube map resolution 2^L per root face (0 = automatic, at most 9)")->capture_default_str();
+  cmd->add_option("--map-level", o.map_level, "Cube map resolution 2^L per root face (0 = automatic, at most 9)")
+      ->capture_default_str()->check(CLI::Range(0u, kMaxMapLevel));
   cmd->add_option("--threads", o.threads, "Worker threads (0 = every core)")->capture_default_str();
   cmd->add_option_function<double>("--max-memory", [&o](double gib) { o.max_memory = static_cast<uint64_t>(gib * (1ull << 30)); },
                                    "Stop the build with an error past this many GiB (default: 3/4 of the physical memory)")
@@ -21,12 +23,20 @@ void add_build_options(CLI::App* cmd, OctreeOptions& o) {
 }
 
 void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options) {
-  cmd->add_option("scene", args.input, "Mesh (.ply, .ply.gz, .obj) or octree (.oct); none: the built-in scene");
-  cmd->add_option("--triangles", args.triangles, "Size of the built-in scene (10k to 10M triangles)")->capture_default_str();
+  cmd->add_option("scene", args.input, "Mesh (.ply, .ply.gz, .obj), octree (.oct), or 'builtin': the built-in procedural scene");
+  cmd->add_option("--triangles", args.triangles, "Size of the built-in scene (10000 to 10000000 triangles; the result is within 1%)")
+      ->capture_default_str()->check(CLI::Range(uint64_t(10000), uint64_t(10000000)));
   cmd->add_option("--seed", args.seed, "Seed of the built-in scene")->capture_default_str();
   if (build_options) add_build_options(cmd, args.build);
   cmd->add_option("--backend", args.backend, "Accelerator: octree, bvh (our Aila-Laine BVH), embree or embree8 (Embree 3, 8-wide packets)")
       ->capture_default_str();
+}
+
+void check_scene_args(const CLI::App* cmd, const SceneArgs& args) {
+  if (args.input.empty())
+    throw CLI::ValidationError("SCENE", cmd->get_name() + " needs a scene: a mesh (.ply, .ply.gz, .obj), an octree (.oct), or 'builtin' for the built-in scene");
+  if (args.input != kBuiltin && (cmd->count("--triangles") || cmd->count("--seed")))
+    throw CLI::ValidationError("--triangles/--seed", "they size the built-in scene; the scene given is " + args.input);
 }
 
 bool is_octree_file(const std::string& path) {
@@ -36,7 +46,7 @@ bool is_octree_file(const std::string& path) {
 Mesh load_mesh_or_scene(const SceneArgs& args) {
   Stopwatch clock;
   Mesh mesh;
-  if (args.input.empty()) {
+  if (args.input == kBuiltin) {
     note(fmt::format("making the built-in scene ({} triangles, seed {})...", args.triangles, args.seed));
     mesh = make_procedural_scene({args.triangles, args.seed});
   } else {
@@ -67,19 +77,21 @@ Octree load_octree_scene(const SceneArgs& args) {
   return build_octree_noted(load_mesh_or_scene(args), args.build);
 }
 
-LoadedScene load_scene(const SceneArgs& args) {
+LoadedScene load_scene(const SceneArgs& args, const std::function<void(const Mesh&)>& before_build) {
   const Backend backend = parse_backend(args.backend);
   LoadedScene scene;
   if (is_octree_file(args.input)) {
     Octree o = load_octree_scene(args);
     scene.mesh = mesh_from_octree(o);
     scene.mesh.name = args.input;
+    if (before_build) before_build(scene.mesh);
     if (backend == Backend::Octree) {
       scene.accel = make_accelerator(std::move(o));
       return scene;
     }
   } else {
     scene.mesh = load_mesh_or_scene(args);
+    if (before_build) before_build(scene.mesh);
   }
   if (backend == Backend::Octree) {
     scene.accel = make_accelerator(build_octree_noted(scene.mesh, args.build));

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <functional>
 #include <string>
 
 #include "octrace/backend.h"
@@ -10,8 +11,12 @@
 
 namespace octrace::cli {
 
+/// The SCENE word that names the built-in procedural scene: it must be asked for, so that a
+/// forgotten scene argument is an error and not a trace of a scene nobody meant.
+constexpr const char* kBuiltin = "builtin";
+
 struct SceneArgs {
-  std::string input;  ///< a mesh, an .oct file, or empty for the built-in scene
+  std::string input;  ///< a mesh, an .oct file, or kBuiltin; empty: not given (an error)
   uint64_t triangles = 350000;
   uint32_t seed = 1;
   OctreeOptions build;
@@ -27,12 +32,17 @@ struct LoadedScene {
 /// Adds the positional SCENE argument and the options that choose how a mesh is built.
 void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options = true);
 void add_build_options(CLI::App* cmd, OctreeOptions& options);
+/// The first thing a command's callback does: a forgotten scene is a command-line error
+/// (exit 2), not a trace of the built-in scene; --triangles and --seed go with 'builtin' only.
+void check_scene_args(const CLI::App* cmd, const SceneArgs& args);
 
 /// Loads an .oct file, or loads a mesh and builds its octree, or makes the built-in scene;
 /// reports each stage on stderr.
 Octree load_octree_scene(const SceneArgs& args);
 /// The same for any backend (an .oct file gives its triangles to the BVH and Embree).
-LoadedScene load_scene(const SceneArgs& args);
+/// `before_build`, when given, sees the mesh before the (long) build: for checks that need the
+/// mesh, such as a camera's, to fail first.
+LoadedScene load_scene(const SceneArgs& args, const std::function<void(const Mesh&)>& before_build = {});
 Mesh load_mesh_or_scene(const SceneArgs& args);
 
 bool is_octree_file(const std::string& path);

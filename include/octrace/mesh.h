@@ -13,10 +13,18 @@ namespace octrace {
 struct Mesh {
   std::vector<float> positions;   ///< x y z per vertex
   std::vector<uint32_t> indices;  ///< three vertex indices per triangle
+  /// The file's face of each triangle, where a polygon was split into several (its index in
+  /// the file's face list); empty while triangle i is face i.
+  std::vector<uint32_t> faces;
   std::string name;               ///< file name or scene description, for messages
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return indices.size() / 3; }
+  /// The file's face that triangle `prim` comes from.
+  uint32_t face_of(uint32_t prim) const { return faces.empty() ? prim : faces[prim]; }
+  /// Says that the triangles from `first` on were made from face `face` of the file; the map
+  /// is started (with the identity before it) by the first face that is not one triangle.
+  void note_face(uint32_t face, size_t first);
   Vec3 vertex(uint32_t i) const { return {positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]}; }
   /// Bounding box of the finite vertices that triangles use; false (and the unit cube) when
   /// there are none.
@@ -34,7 +42,8 @@ struct Mesh {
 };
 
 /// Reads a PLY (ASCII, binary little or big endian, optionally gzip-compressed) or OBJ file.
-/// Throws octrace::Error naming the file and the place on malformed input.
+/// Throws octrace::Error naming the file and the place on malformed input, and for a file
+/// with no triangle (a mesh file that reads as nothing is a wrong file, not an empty scene).
 Mesh load_mesh(const std::string& path);
 Mesh load_ply(const std::string& path);
 Mesh load_obj(const std::string& path);
@@ -44,6 +53,12 @@ Mesh parse_obj(const std::string& name, const std::string& text);
 
 /// Writes a binary little-endian PLY (float x y z, `list uchar int` faces).
 void save_ply(const Mesh& mesh, const std::string& path);
+/// Writes a Wavefront OBJ (`v x y z` with every float's digits, `f a b c` 1-based).
+void save_obj(const Mesh& mesh, const std::string& path);
+/// Writes the format the extension names, .ply or .obj; throws octrace::Error for any other.
+void save_mesh(const Mesh& mesh, const std::string& path);
+/// Throws octrace::Error when save_mesh would refuse `path` or it cannot be written there.
+void check_mesh_output(const std::string& path);
 
 struct ProceduralOptions {
   uint64_t triangles = 350000;  ///< approximate; the result is within a few percent

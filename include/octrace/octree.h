@@ -20,6 +20,10 @@ namespace octrace {
 /// primary rays unchanged (docs/results.md).
 inline uint32_t automatic_leaf_size(double triangles) { return triangles < 262144.0 ? 16 : 32; }
 
+/// The deepest level a build may be asked for, and the finest cube map (600 MiB at 12).
+constexpr uint32_t kMaxDepthLimit = 20;
+constexpr uint32_t kMaxMapLevel = 12;
+
 struct OctreeOptions {
   /// Deepest level a leaf may reach (root = 0). 0: chosen from the triangle count, about
   /// 1 + log4(triangles), which gives the paper's depths on the Stanford meshes.

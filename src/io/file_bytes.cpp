@@ -4,7 +4,9 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cctype>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <unistd.h>
 
@@ -55,6 +57,21 @@ std::string read_file_bytes(const std::string& path) {
   in.read(bytes.data(), static_cast<std::streamsize>(size));
   if (static_cast<size_t>(in.gcount()) != size) throw Error(path + ": read failed");
   return bytes;
+}
+
+void check_writable(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(path + ": is a folder, not a file name");
+  const fs::path folder = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  if (!fs::is_directory(folder, ec)) throw Error(path + ": cannot write: folder " + folder.string() + " does not exist");
+  if (access(folder.c_str(), W_OK) != 0) throw Error(path + ": cannot write: folder " + folder.string() + " is not writable");
+}
+
+std::string extension_of(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
 }
 
 void write_file_atomic(const std::string& path, const std::string& bytes) {

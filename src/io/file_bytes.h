@@ -11,4 +11,11 @@ std::string read_file_bytes(const std::string& path);
 /// interrupted write never leaves a half file.
 void write_file_atomic(const std::string& path, const std::string& bytes);
 
+/// Throws octrace::Error naming `path` when it cannot be written: its folder is missing or not
+/// writable, or it is a folder. Commands call it before long work, not after.
+void check_writable(const std::string& path);
+
+/// The file name's extension, lower case, with its dot (".png"); "" when it has none.
+std::string extension_of(const std::string& path);
+
 }  // namespace octrace::io

@@ -13,6 +13,11 @@ struct Image {
   void set(uint32_t x, uint32_t y, float r, float g, float b);
 };
 
-void write_png(const std::string& path, const Image& image);
+/// Writes the image in the format its extension names: .png, .jpg or .jpeg (quality 95), .bmp,
+/// .tga, or .hdr (Radiance, linear floats); any other extension is refused with the list.
+void write_image(const std::string& path, const Image& image);
+/// Throws octrace::Error naming `path` when write_image would refuse its extension, or when
+/// it cannot be written there (io::check_writable): for commands to call before long work.
+void check_image_path(const std::string& path);
 
 }  // namespace octrace::io

@@ -1,5 +1,6 @@
 // Format dispatch by extension, and the PLY writer.
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 #include "file_bytes.h"
@@ -16,9 +17,50 @@ bool ends_with(std::string s, const std::string& suffix) {
 }  // namespace
 
 Mesh load_mesh(const std::string& path) {
-  if (ends_with(path, ".ply") || ends_with(path, ".ply.gz")) return load_ply(path);
-  if (ends_with(path, ".obj")) return load_obj(path);
-  throw Error(path + ": unknown mesh format (expected .ply, .ply.gz or .obj)");
+  Mesh mesh;
+  if (ends_with(path, ".ply") || ends_with(path, ".ply.gz")) mesh = load_ply(path);
+  else if (ends_with(path, ".obj")) mesh = load_obj(path);
+  else throw Error(path + ": unknown mesh format (expected .ply, .ply.gz or .obj)");
+  if (mesh.triangle_count() == 0)
+    throw Error(path + ": no triangles (" + std::to_string(mesh.vertex_count()) + " vertices, no face): not a mesh this reader understands");
+  return mesh;
+}
+
+void check_mesh_output(const std::string& path) {
+  if (!ends_with(path, ".ply") && !ends_with(path, ".obj"))
+    throw Error(path + ": cannot write meshes as '" + io::extension_of(path) + "'; name the file .ply or .obj");
+  io::check_writable(path);
+}
+
+void save_mesh(const Mesh& mesh, const std::string& path) {
+  check_mesh_output(path);
+  if (ends_with(path, ".obj")) save_obj(mesh, path);
+  else save_ply(mesh, path);
+}
+
+void save_obj(const Mesh& mesh, const std::string& path) {
+  std::string out = "# written by octrace\n";
+  char line[96];
+  for (size_t i = 0; i < mesh.vertex_count(); ++i) {
+    // %.9g: every float reads back as itself.
+    std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", mesh.positions[3 * i], mesh.positions[3 * i + 1], mesh.positions[3 * i + 2]);
+    out += line;
+  }
+  for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+    std::snprintf(line, sizeof line, "f %u %u %u\n", mesh.indices[3 * t] + 1, mesh.indices[3 * t + 1] + 1, mesh.indices[3 * t + 2] + 1);
+    out += line;
+  }
+  io::write_file_atomic(path, out);
+}
+
+void Mesh::note_face(uint32_t face, size_t first) {
+  const size_t n = triangle_count();
+  if (faces.empty()) {
+    if (first == face && n == first + 1) return;  // still the identity
+    faces.resize(first);
+    for (size_t i = 0; i < first; ++i) faces[i] = static_cast<uint32_t>(i);
+  }
+  faces.resize(n, face);
 }
 
 bool Mesh::bounds(Vec3& lo, Vec3& hi) const {

@@ -48,9 +48,12 @@ std::string write_npy(const std::string& descr, const std::string& shape, const 
 
 }  // namespace
 
-std::vector<Ray> read_rays_npy(const std::string& path) { return parse_rays_npy(path, read_file_bytes(path)); }
+std::vector<Ray> read_rays_npy(const std::string& path, std::string* converted) {
+  return parse_rays_npy(path, read_file_bytes(path), converted);
+}
 
-std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& bytes) {
+std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& bytes, std::string* converted) {
+  if (converted) converted->clear();
   auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
   if (bytes.size() < 10 || std::memcmp(bytes.data(), "\x93NUMPY", 6) != 0) fail("not a .npy file (bad magic)");
   const int major = static_cast<unsigned char>(bytes[6]);
@@ -70,10 +73,14 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
   if (header_len > bytes.size() - offset) fail("truncated .npy header");
   const std::string header = bytes.substr(offset, header_len);
   const std::string descr = header_field(header, "descr");
-  if (descr != "'<f4'") fail("rays must be float32 little-endian ('<f4'), found dtype " + (descr.empty() ? "?" : descr));
-  if (header_field(header, "fortran_order").find("False") == std::string::npos) fail("rays must be C-ordered (fortran_order False)");
+  const bool doubles = descr == "'<f8'";
+  if (descr != "'<f4'" && !doubles)
+    fail("rays must be float32 or float64, little-endian ('<f4', '<f8'), found dtype " + (descr.empty() ? "?" : descr));
+  const std::string order = header_field(header, "fortran_order");
+  const bool fortran = order.find("True") != std::string::npos;
+  if (!fortran && order.find("False") == std::string::npos) fail("no fortran_order in the header");
   const std::string shape = header_field(header, "shape");
-  // The shape must read "(N, 8)", spaces allowed around the numbers.
+  // The shape must read "(N, 8)" or "(N, 6)", spaces allowed around the numbers.
   std::string digits[2];
   int field = -1;
   bool ok = !shape.empty() && shape.front() == '(' && shape.back() == ')';
@@ -84,15 +91,47 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
     else if (c >= '0' && c <= '9') digits[field + 1] += c;
     else ok = false;
   }
-  ok = ok && field == 0 && !digits[0].empty() && digits[1] == "8";
-  if (!ok) fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax; found shape " + shape);
+  ok = ok && field == 0 && !digits[0].empty() && (digits[1] == "8" || digits[1] == "6");
+  if (!ok) fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax, or (N, 6): ox oy oz dx dy dz; found shape " + shape);
   if (digits[0].size() > 15) fail("absurd ray count in shape " + shape);
-  const size_t n = std::stoull(digits[0]);
+  const size_t n = std::stoull(digits[0]), columns = digits[1] == "8" ? 8 : 6, width = doubles ? 8 : 4;
   const size_t data = offset + header_len;
-  if (bytes.size() - data != n * sizeof(Ray))
-    fail("shape " + shape + " needs " + std::to_string(n * sizeof(Ray)) + " data bytes, file has " + std::to_string(bytes.size() - data));
+  if ((bytes.size() - data) / (columns * width) != n || (bytes.size() - data) % (columns * width) != 0)
+    fail("shape " + shape + " needs " + std::to_string(n * columns * width) + " data bytes, file has " + std::to_string(bytes.size() - data));
   std::vector<Ray> rays(n);
-  if (n) std::memcpy(rays.data(), bytes.data() + data, n * sizeof(Ray));
+  if (n == 0) return rays;
+  const char* p = bytes.data() + data;
+  if (!doubles && !fortran && columns == 8) {
+    std::memcpy(rays.data(), p, n * sizeof(Ray));
+    return rays;
+  }
+  // Element (i, j) of a C array is at i * columns + j, of a Fortran array at j * n + i.
+  auto element = [&](size_t i, size_t j) {
+    const size_t k = fortran ? j * n + i : i * columns + j;
+    if (doubles) {
+      double x;
+      std::memcpy(&x, p + 8 * k, 8);
+      return static_cast<float>(x);
+    }
+    float x;
+    std::memcpy(&x, p + 4 * k, 4);
+    return x;
+  };
+  // (N, 6) rays have the whole line: tmin = 0, tmax = inf.
+  static constexpr int kFrom6[8] = {0, 1, 2, -1, 3, 4, 5, -2};
+  for (size_t i = 0; i < n; ++i) {
+    float* r = &rays[i].org.x;
+    for (size_t j = 0; j < 8; ++j) {
+      const int from = columns == 8 ? static_cast<int>(j) : kFrom6[j];
+      r[j] = from >= 0 ? element(i, static_cast<size_t>(from)) : from == -1 ? 0.0f : kInf;
+    }
+  }
+  if (converted) {
+    std::string what = doubles ? "float64 rounded to float32" : "";
+    if (fortran) what += std::string(what.empty() ? "" : ", ") + "Fortran order read as rows";
+    if (columns == 6) what += std::string(what.empty() ? "" : ", ") + "(N, 6) read with tmin = 0, tmax = inf";
+    *converted = what;
+  }
   return rays;
 }
 

@@ -7,10 +7,13 @@
 
 namespace octrace::io {
 
-/// Reads a float32 little-endian C-order array of shape (N, 8): ox oy oz tmin dx dy dz tmax.
-std::vector<Ray> read_rays_npy(const std::string& path);
+/// Reads rays: an array of shape (N, 8), ox oy oz tmin dx dy dz tmax, or (N, 6), ox oy oz dx
+/// dy dz (tmin = 0, tmax = inf); float32 as it is, float64 rounded to float32 once; C or
+/// Fortran order. `converted`, when given, says what was converted (empty: nothing, the file
+/// was float32 (N, 8) in C order and was copied as it is).
+std::vector<Ray> read_rays_npy(const std::string& path, std::string* converted = nullptr);
 /// The same over bytes already in memory; `name` is used in messages.
-std::vector<Ray> parse_rays_npy(const std::string& name, const std::string& bytes);
+std::vector<Ray> parse_rays_npy(const std::string& name, const std::string& bytes, std::string* converted = nullptr);
 /// Writes hits as the structured array [('t','<f4'),('prim','<i4'),('u','<f4'),('v','<f4')].
 void write_hits_npy(const std::string& path, const std::vector<Hit>& hits);
 /// Writes rays as a (N, 8) float32 array.

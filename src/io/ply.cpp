@@ -303,6 +303,7 @@ Mesh parse_ply(const std::string& path, const std::string& bytes) {
                         std::to_string(declared_vertices));
             poly[j] = static_cast<uint32_t>(idx);
           }
+          const size_t first = mesh.triangle_count();
           for (uint64_t j = 1; j + 1 < n; ++j) {  // fan triangulation
             mesh.indices.push_back(poly[0]);
             mesh.indices.push_back(poly[j]);
@@ -310,6 +311,7 @@ Mesh parse_ply(const std::string& path, const std::string& bytes) {
           }
           if (mesh.indices.size() / 3 > static_cast<size_t>(std::numeric_limits<int32_t>::max()))
             body.fail("more than 2^31 triangles");
+          mesh.note_face(static_cast<uint32_t>(f), first);
         }
         body.end_record();
       }

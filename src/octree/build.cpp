@@ -16,7 +16,6 @@ namespace octrace {
 
 namespace {
 
-constexpr uint32_t kMaxDepthLimit = 20;
 constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
 
 struct Prepared {
@@ -95,7 +94,8 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   if (estimated_build_bytes(n, n, 1) > p.options.max_memory)
     throw Error(mesh.name + ": " + std::to_string(n) + " triangles need more than " + std::to_string(p.options.max_memory >> 20) +
                 " MiB (--max-memory) to build");
-  if (p.options.map_level > 12) throw Error("--map-level " + std::to_string(p.options.map_level) + " is above the limit of 12 (600 MiB)");
+  if (p.options.map_level > kMaxMapLevel)
+    throw Error("--map-level " + std::to_string(p.options.map_level) + " is above the limit of " + std::to_string(kMaxMapLevel) + " (600 MiB)");
   return p;
 }
 

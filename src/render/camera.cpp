@@ -25,11 +25,30 @@ Camera frame_box(Vec3 lo, Vec3 hi, float fov_degrees, uint32_t width, uint32_t h
   return c;
 }
 
+namespace {
+bool parallel(Vec3 forward, Vec3 up) {
+  const Vec3 side = cross(forward, up);
+  return !(dot(side, side) > 1e-12f * dot(up, up));
+}
+}  // namespace
+
+Vec3 usable_up(const Camera& c) {
+  if (!is_finite(c.eye) || !is_finite(c.target) || !is_finite(c.up)) throw Error("camera: --eye, --target and --up must be finite");
+  const Vec3 view = c.target - c.eye;
+  if (!(dot(view, view) > 0.0f)) throw Error("camera: --eye and --target are the same point, so there is no view direction");
+  const Vec3 forward = normalized(view);
+  if (!parallel(forward, c.up)) return c.up;
+  Vec3 up{0, 0, 0};
+  int least = 0;
+  for (int a = 1; a < 3; ++a)
+    if (std::fabs(forward[a]) < std::fabs(forward[least])) least = a;
+  up[least] = 1.0f;
+  return up;
+}
+
 std::vector<Ray> primary_rays(const Camera& c) {
   const Vec3 forward = normalized(c.target - c.eye);
-  const Vec3 side = cross(forward, c.up);
-  if (!(dot(side, side) > 1e-12f)) throw Error("camera: the up vector is parallel to the view direction");
-  const Vec3 right = normalized(side), up = cross(right, forward);
+  const Vec3 right = normalized(cross(forward, usable_up(c))), up = cross(right, forward);
   const float t = std::tan(0.5f * c.fov_degrees * 3.14159265f / 180.0f);
   const float aspect = static_cast<float>(c.width) / static_cast<float>(c.height);
   std::vector<Ray> rays(static_cast<size_t>(c.width) * c.height);

@@ -17,6 +17,12 @@ struct Camera {
 /// enough that the whole bounding sphere fits in the field of view.
 Camera frame_box(Vec3 lo, Vec3 hi, float fov_degrees, uint32_t width, uint32_t height);
 
+/// The up vector primary_rays() uses: the camera's own or, where it is zero or parallel to the
+/// view direction (a view from straight above), the world axis least aligned with the view.
+/// Throws octrace::Error when the eye is the target (no view direction) or a vector is not
+/// finite.
+Vec3 usable_up(const Camera& camera);
+
 /// One primary ray per pixel, row by row from the top, through pixel centers.
 std::vector<Ray> primary_rays(const Camera& camera);
 

@@ -7,31 +7,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cli_run.h"
 #include "helpers.h"
 #include "io/file_bytes.h"
 #include "io/npy.h"
 
 namespace octrace::test {
 namespace {
-
-struct CliResult {
-  int code;
-  std::string out;
-};
-
-CliResult run(const std::string& args) {
-  const std::string cmd = std::string(OCTRACE_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  CliResult r{-1, ""};
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string tmp(const std::string& name) { return ::testing::TempDir() + "cli_" + name; }
 
 TEST(Cli, HelpEverywhere) {
   for (const char* sub : {"", "build", "render", "trace", "info", "scene"}) {
@@ -91,18 +73,18 @@ TEST(Cli, RefusesToOverwriteInputsAndLeavesNoPartialOutput) {
 }
 
 TEST(Cli, RenderAndInfoReport) {
-  const CliResult r = run("render --triangles 10000 --width 64 --height 48 --repeat 1 -o " + tmp("img.png"));
+  const CliResult r = run("render builtin --triangles 10000 --width 64 --height 48 --repeat 1 -o " + tmp("img.png"));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("Mrays/s"), std::string::npos);
   EXPECT_GT(std::filesystem::file_size(tmp("img.png")), 100u);
-  const CliResult heat = run("render --triangles 10000 --width 64 --height 48 --shade cells -o " + tmp("heat.png"));
+  const CliResult heat = run("render builtin --triangles 10000 --width 64 --height 48 --shade cells -o " + tmp("heat.png"));
   ASSERT_EQ(heat.code, 0) << heat.out;
   EXPECT_NE(heat.out.find("leaves visited per ray"), std::string::npos) << heat.out;
-  const CliResult info = run("info --triangles 10000");
+  const CliResult info = run("info builtin --triangles 10000");
   ASSERT_EQ(info.code, 0) << info.out;
   for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time"})
     EXPECT_NE(info.out.find(field), std::string::npos) << field;
-  const CliResult table1 = run("build --triangles 10000 --no-balance");
+  const CliResult table1 = run("build builtin --triangles 10000 --no-balance");
   ASSERT_EQ(table1.code, 0) << table1.out;
   for (const char* field : {"leaves without balance", "leaves with 2:1 (paper)", "leaves with 4:1"})
     EXPECT_NE(table1.out.find(field), std::string::npos) << table1.out;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "io/file_bytes.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 
@@ -140,9 +141,33 @@ TEST(Obj, ReadsPolygonsAndChecksIndices) {
   const Mesh m = load_mesh(temp_file("sq.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\nf 1 2 3 4\nf 1 2 5\n"));
   EXPECT_EQ(m.vertex_count(), 5u);
   EXPECT_EQ(m.triangle_count(), 3u);
-  const std::string path = temp_file("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n");
-  EXPECT_THROW(load_mesh(path), Error);
+  // The quad's two triangles are face 0, the triangle face 1.
+  EXPECT_EQ(m.faces, (std::vector<uint32_t>{0, 0, 1}));
+  expect_error("bad.obj", "v 0 0 0\nv 1 0 0\n# a comment\nf 1 2 2\n\nf 1 2 9\n", "line 6: the face uses vertex 9, but the file has 2");
+  expect_error("garbage.obj", "this is not\nan OBJ file at all\n", "no triangles");
   EXPECT_THROW(load_mesh(::testing::TempDir() + "does_not_exist.obj"), Error);
+}
+
+TEST(Obj, TrianglesAloneKeepNoFaceMap) {
+  const Mesh m = load_mesh(temp_file("tri.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n"));
+  EXPECT_EQ(m.triangle_count(), 2u);
+  EXPECT_TRUE(m.faces.empty());
+  EXPECT_EQ(m.face_of(1), 1u);
+}
+
+TEST(MeshFiles, WrittenInTheFormatTheirNameSays) {
+  Mesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0.3f};
+  m.indices = {0, 1, 2};
+  for (const char* name : {"w.obj", "w.ply"}) {
+    const std::string path = ::testing::TempDir() + name;
+    save_mesh(m, path);
+    const Mesh back = load_mesh(path);
+    EXPECT_EQ(back.positions, m.positions) << name;
+    EXPECT_EQ(back.indices, m.indices) << name;
+  }
+  EXPECT_EQ(io::read_file_bytes(::testing::TempDir() + "w.obj").substr(0, 1), "#");
+  EXPECT_THROW(save_mesh(m, ::testing::TempDir() + "w.stl"), Error);
 }
 
 }  // namespace
