@@ -34,12 +34,16 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--target", args->target, "Point looked at x y z (default: the object's center)")->expected(3);
   cmd->add_option("--up", args->up, "Up vector x y z")->expected(3);
   cmd->add_option("--fov", args->fov, "Vertical field of view, degrees")->capture_default_str()->check(CLI::Range(1.0f, 170.0f));
-  cmd->add_option("--shade", args->shade, "flat: shaded surface (Figure 5); cells: leaves visited per ray (Figure 6)")
-      ->check(CLI::IsMember({"flat", "cells"}))->capture_default_str();
+  cmd->add_option("--shade", args->shade,
+                  "flat: shaded surface (Figure 5); cells: leaves visited per ray, with a legend (Figure 6); depth: distance to the hit; "
+                  "normal: the hit triangle's normal as a color")
+      ->check(CLI::IsMember({"flat", "cells", "depth", "normal"}))->capture_default_str();
   cmd->add_option("--repeat", args->repeat, "Times the frame is traced; the median time is reported")->capture_default_str()->check(CLI::Range(1u, 1000u));
   cmd->callback([args, cmd] {
     check_scene_args(cmd, args->scene);
     io::check_image_path(args->output);
+    if (args->shade == "cells" && args->scene.backend != "octree" && args->scene.backend != "bvh")
+      throw CLI::ValidationError("--shade cells", "needs a backend that counts visits: octree or bvh");
     refuse_overwrite(args->output, {args->scene.input});
     auto vec = [](const std::vector<float>& v) { return Vec3{v[0], v[1], v[2]}; };
     if (!args->eye.empty() && !args->target.empty() && vec(args->eye) == vec(args->target))
@@ -81,10 +85,17 @@ void add_render_command(CLI::App& app) {
       double mean = 0, tris = 0;
       for (uint32_t c : cells) mean += c;
       for (const RayStats& st : stats) tris += st.tris;
-      io::write_image(args->output, shade_cells(stats, scale, args->width, args->height));
+      const bool leaves = args->scene.backend == "octree";
+      io::write_image(args->output, shade_cells(stats, scale, args->width, args->height, leaves ? "leaves per ray" : "bvh nodes per ray"));
       fmt::print("{} visited per ray: mean {:.1f}, median {}, 99th percentile {} (full color), max {}; triangles tested per ray: {:.1f}\n",
-                 args->scene.backend == "octree" ? "leaves" : "nodes", mean / cells.size(), cells[cells.size() / 2],
+                 leaves ? "leaves" : "nodes", mean / cells.size(), cells[cells.size() / 2],
                  cells[cells.size() * 99 / 100], cells.back(), tris / cells.size());
+    } else if (args->shade == "depth") {
+      float range[2];
+      io::write_image(args->output, shade_depth(rays, hits, args->width, args->height, range));
+      fmt::print("depth: {:.4g} (bright) to {:.4g} (dark), the 1st and 99th percentiles of the distances hit\n", range[0], range[1]);
+    } else if (args->shade == "normal") {
+      io::write_image(args->output, shade_normal(hits, face_normals(scene.mesh), args->width, args->height));
     } else {
       io::write_image(args->output, shade_flat(rays, hits, face_normals(scene.mesh), args->width, args->height));
     }

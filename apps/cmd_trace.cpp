@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "common.h"
 #include "octrace/trace.h"
+#include "render/shade.h"
 
 namespace octrace::cli {
 
@@ -44,7 +45,7 @@ void add_trace_command(CLI::App& app) {
   struct Args {
     SceneArgs scene;
     std::string rays, out;
-    bool any = false;
+    bool any = false, normals = false, faces = false;
     unsigned threads = 0;
   };
   auto args = std::make_shared<Args>();
@@ -58,8 +59,12 @@ void add_trace_command(CLI::App& app) {
       ->required();
   cmd->add_option("--out", args->out, "Output hits (.npy)")->required();
   cmd->add_flag("--any", args->any, "Any-hit (occlusion) query instead of the nearest hit");
+  cmd->add_flag("--normals", args->normals, "Add the hit triangle's unit geometric normal: fields nx ny nz (0 on a miss)");
+  cmd->add_flag("--faces", args->faces, "Add the file's face of the hit, where polygons were split into triangles: field face (-1 on a miss)");
   cmd->callback([args, cmd] {
     check_scene_args(cmd, args->scene);
+    if (args->faces && is_octree_file(args->scene.input))
+      throw CLI::ValidationError("--faces", "an .oct file keeps the triangles, not the file's faces; trace the mesh file");
     io::check_writable(args->out);
     refuse_overwrite(args->out, {args->rays, args->scene.input});
     std::string converted;
@@ -79,7 +84,24 @@ void add_trace_command(CLI::App& app) {
     }
     if (isatty(2) && rays.size() > slice) fmt::print(stderr, "\n");
     const double ms = clock.ms();
-    io::write_hits_npy(args->out, hits);
+    std::vector<Vec3> normals;
+    std::vector<int32_t> faces;
+    io::HitFields fields;
+    if (args->normals) {
+      const std::vector<Vec3> unit = face_normals(scene.mesh);
+      normals.resize(hits.size(), Vec3{0, 0, 0});
+      for (size_t i = 0; i < hits.size(); ++i)
+        if (hits[i].hit() && static_cast<size_t>(hits[i].prim) < unit.size()) normals[i] = unit[hits[i].prim];
+      fields.normals = &normals;
+    }
+    if (args->faces) {
+      faces.resize(hits.size(), -1);
+      for (size_t i = 0; i < hits.size(); ++i)
+        if (hits[i].hit() && static_cast<size_t>(hits[i].prim) < scene.mesh.triangle_count())
+          faces[i] = static_cast<int32_t>(scene.mesh.face_of(static_cast<uint32_t>(hits[i].prim)));
+      fields.faces = &faces;
+    }
+    io::write_hits_npy(args->out, hits, fields);
     size_t hit = 0;
     for (const Hit& h : hits) hit += h.hit();
     note(fmt::format("traced {} rays ({} hits) in {:.1f} ms: {:.2f} Mrays/s", rays.size(), hit, ms, rays.size() / (ms * 1e3)));

@@ -135,9 +135,24 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
   return rays;
 }
 
-void write_hits_npy(const std::string& path, const std::vector<Hit>& hits) {
-  write_file_atomic(path, write_npy("[('t', '<f4'), ('prim', '<i4'), ('u', '<f4'), ('v', '<f4')]",
-                                    tuple_text(hits.size(), ",)"), hits.data(), hits.size() * sizeof(Hit)));
+void write_hits_npy(const std::string& path, const std::vector<Hit>& hits, const HitFields& fields) {
+  std::string descr = "[('t', '<f4'), ('prim', '<i4'), ('u', '<f4'), ('v', '<f4')";
+  if (!fields.normals && !fields.faces) {
+    write_file_atomic(path, write_npy(descr + "]", tuple_text(hits.size(), ",)"), hits.data(), hits.size() * sizeof(Hit)));
+    return;
+  }
+  if (fields.normals) descr += ", ('nx', '<f4'), ('ny', '<f4'), ('nz', '<f4')";
+  if (fields.faces) descr += ", ('face', '<i4')";
+  const size_t record = sizeof(Hit) + (fields.normals ? sizeof(Vec3) : 0) + (fields.faces ? sizeof(int32_t) : 0);
+  std::string data(hits.size() * record, '\0');
+  for (size_t i = 0; i < hits.size(); ++i) {
+    char* p = data.data() + i * record;
+    std::memcpy(p, &hits[i], sizeof(Hit));
+    p += sizeof(Hit);
+    if (fields.normals) std::memcpy(p, &(*fields.normals)[i], sizeof(Vec3)), p += sizeof(Vec3);
+    if (fields.faces) std::memcpy(p, &(*fields.faces)[i], sizeof(int32_t));
+  }
+  write_file_atomic(path, write_npy(descr + "]", tuple_text(hits.size(), ",)"), data.data(), data.size()));
 }
 
 void write_rays_npy(const std::string& path, const std::vector<Ray>& rays) {

@@ -14,8 +14,15 @@ namespace octrace::io {
 std::vector<Ray> read_rays_npy(const std::string& path, std::string* converted = nullptr);
 /// The same over bytes already in memory; `name` is used in messages.
 std::vector<Ray> parse_rays_npy(const std::string& name, const std::string& bytes, std::string* converted = nullptr);
-/// Writes hits as the structured array [('t','<f4'),('prim','<i4'),('u','<f4'),('v','<f4')].
-void write_hits_npy(const std::string& path, const std::vector<Hit>& hits);
+/// Optional fields of each hit, after t, prim, u, v: the geometric normal ('nx', 'ny', 'nz',
+/// unit length, zero on a miss) and the file's face ('face', -1 on a miss).
+struct HitFields {
+  const std::vector<Vec3>* normals = nullptr;
+  const std::vector<int32_t>* faces = nullptr;
+};
+/// Writes hits as the structured array [('t','<f4'),('prim','<i4'),('u','<f4'),('v','<f4')],
+/// and the fields asked for after them.
+void write_hits_npy(const std::string& path, const std::vector<Hit>& hits, const HitFields& fields = {});
 /// Writes rays as a (N, 8) float32 array.
 void write_rays_npy(const std::string& path, const std::vector<Ray>& rays);
 

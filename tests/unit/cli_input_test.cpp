@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -120,6 +121,51 @@ TEST(CliInput, TraceCountsTheRaysItAnswersAsMisses) {
   EXPECT_TRUE(has(r, "1 of 100 rays have tmin > tmax")) << r.out;
   EXPECT_TRUE(has(r, "1 of 100 rays have a zero direction")) << r.out;
   EXPECT_TRUE(has(r, "99 of 100 rays have tmax = 0")) << r.out;
+}
+
+TEST(CliInput, RenderShadesDepthAndNormals) {
+  for (const char* shade : {"depth", "normal", "cells"}) {
+    const std::string out = tmp(std::string("shade_") + shade + ".png");
+    const CliResult r = run("render " + blob() + " --width 200 --height 160 --repeat 1 --shade " + shade + " -o " + out);
+    ASSERT_EQ(r.code, 0) << shade << ": " << r.out;
+    EXPECT_GT(std::filesystem::file_size(out), 500u) << shade;
+  }
+  const CliResult embree = run("render " + blob() + " --backend embree --shade cells -o " + tmp("e.png"));
+  if (backend_available(Backend::Embree)) {
+    EXPECT_EQ(embree.code, 2) << embree.out;
+    EXPECT_FALSE(has(embree, "reading")) << embree.out;
+  }
+}
+
+TEST(CliInput, TraceAddsNormalsAndTheFilesFaces) {
+  // A quad (face 0: triangles 0 and 1) and a triangle (face 1: triangle 2), seen from above.
+  std::ofstream(tmp("faces.obj")) << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0.5\nv 3 0 0.5\nv 2 1 0.5\nf 1 2 3 4\nf 5 6 7\n";
+  const std::vector<Ray> rays = {{{0.75f, 0.25f, 1}, 0, {0, 0, -1}, kInf}, {{0.25f, 0.75f, 1}, 0, {0, 0, -1}, kInf},
+                                 {{2.2f, 0.2f, 1}, 0, {0, 0, -1}, kInf}, {{5, 5, 1}, 0, {0, 0, -1}, kInf}};
+  io::write_rays_npy(tmp("face_rays.npy"), rays);
+  const CliResult r = run("trace " + tmp("faces.obj") + " --normals --faces --rays " + tmp("face_rays.npy") + " --out " + tmp("face_hits.npy"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string bytes = io::read_file_bytes(tmp("face_hits.npy"));
+  EXPECT_NE(bytes.find("('v', '<f4'), ('nx', '<f4'), ('ny', '<f4'), ('nz', '<f4'), ('face', '<i4')]"), std::string::npos);
+  struct Record {
+    Hit hit;
+    float n[3];
+    int32_t face;
+  };
+  static_assert(sizeof(Record) == 32);
+  ASSERT_GE(bytes.size(), rays.size() * sizeof(Record));
+  std::vector<Record> out(rays.size());
+  std::memcpy(out.data(), bytes.data() + bytes.size() - out.size() * sizeof(Record), out.size() * sizeof(Record));
+  const int32_t prims[] = {0, 1, 2, -1}, faces[] = {0, 0, 1, -1};
+  for (size_t i = 0; i < rays.size(); ++i) {
+    EXPECT_EQ(out[i].hit.prim, prims[i]) << i;
+    EXPECT_EQ(out[i].face, faces[i]) << i;
+    EXPECT_EQ(out[i].n[2], i < 3 ? 1.0f : 0.0f) << i;
+  }
+  io::write_rays_npy(tmp("face_rays.npy"), rays);
+  ASSERT_EQ(run("build " + tmp("faces.obj") + " -o " + tmp("faces.oct")).code, 0);
+  const CliResult oct = run("trace " + tmp("faces.oct") + " --faces --rays " + tmp("face_rays.npy") + " --out " + tmp("face_hits2.npy"));
+  EXPECT_EQ(oct.code, 2) << oct.out;
 }
 
 }  // namespace
