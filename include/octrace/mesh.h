@@ -41,15 +41,20 @@ struct Mesh {
   }
 };
 
-/// Reads a PLY (ASCII, binary little or big endian, optionally gzip-compressed) or OBJ file.
+/// Reads a mesh file by its extension: PLY (ASCII, binary little or big endian), OBJ, STL
+/// (binary or ASCII) or OFF, each optionally gzip-compressed (name.ply.gz, ...).
 /// Throws octrace::Error naming the file and the place on malformed input, and for a file
 /// with no triangle (a mesh file that reads as nothing is a wrong file, not an empty scene).
 Mesh load_mesh(const std::string& path);
 Mesh load_ply(const std::string& path);
 Mesh load_obj(const std::string& path);
+Mesh load_stl(const std::string& path);
+Mesh load_off(const std::string& path);
 /// The same readers over bytes already in memory; `name` is used in messages.
 Mesh parse_ply(const std::string& name, const std::string& bytes);
 Mesh parse_obj(const std::string& name, const std::string& text);
+Mesh parse_stl(const std::string& name, const std::string& bytes);
+Mesh parse_off(const std::string& name, const std::string& text);
 
 /// Writes a binary little-endian PLY (float x y z, `list uchar int` faces).
 void save_ply(const Mesh& mesh, const std::string& path);

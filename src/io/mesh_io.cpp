@@ -18,9 +18,13 @@ bool ends_with(std::string s, const std::string& suffix) {
 
 Mesh load_mesh(const std::string& path) {
   Mesh mesh;
-  if (ends_with(path, ".ply") || ends_with(path, ".ply.gz")) mesh = load_ply(path);
-  else if (ends_with(path, ".obj")) mesh = load_obj(path);
-  else throw Error(path + ": unknown mesh format (expected .ply, .ply.gz or .obj)");
+  // read_file_bytes() unpacks gzip whatever the name, so x.obj.gz reads as x.obj.
+  const std::string name = ends_with(path, ".gz") ? path.substr(0, path.size() - 3) : path;
+  if (ends_with(name, ".ply")) mesh = load_ply(path);
+  else if (ends_with(name, ".obj")) mesh = load_obj(path);
+  else if (ends_with(name, ".stl")) mesh = load_stl(path);
+  else if (ends_with(name, ".off")) mesh = load_off(path);
+  else throw Error(path + ": unknown mesh format (expected .ply, .obj, .stl or .off, each optionally .gz)");
   if (mesh.triangle_count() == 0)
     throw Error(path + ": no triangles (" + std::to_string(mesh.vertex_count()) + " vertices, no face): not a mesh this reader understands");
   return mesh;

@@ -31,6 +31,10 @@ TEST(FuzzRegressions, EveryInputFailsCleanly) {
         build_octree(parse_ply(path, bytes));
       } else if (ext == ".obj") {
         build_octree(parse_obj(path, bytes));
+      } else if (ext == ".stl") {
+        build_octree(parse_stl(path, bytes));
+      } else if (ext == ".off") {
+        build_octree(parse_off(path, bytes));
       } else if (ext == ".npy") {
         io::parse_rays_npy(path, bytes);
       } else {

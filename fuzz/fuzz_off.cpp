@@ -1,0 +1,11 @@
+// libFuzzer target: the OFF reader, then the octree build and a few rays.
+#include "fuzz_common.h"
+#include "octrace/mesh.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  try {
+    octrace::fuzz::build_and_trace(octrace::parse_off("fuzz.off", octrace::fuzz::bytes_of(data, size)));
+  } catch (const octrace::Error&) {
+  }
+  return 0;
+}
