@@ -161,8 +161,9 @@ namespace {
 /// (leaf_misses_slab). Computed in double, rounded outwards.
 LeafSlab slab_of(const TriangleRun& run, Vec3 root_lo, float root_size) {
   const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
+  const double inv_size = 1.0 / root_size;
   auto local = [&](uint32_t i, int vertex, double p[3]) {
-    for (int a = 0; a < 3; ++a) p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, root_size);
+    for (int a = 0; a < 3; ++a) p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, inv_size);
   };
   double sum[3] = {0, 0, 0};
   for (uint32_t i = 0; i < run.n; ++i) {
@@ -245,6 +246,7 @@ void Octree::derive_arrays() {
   for (uint64_t c = cells_coarse; c-- > 0;) locate_table[c] = std::min(locate_table[c], locate_table[c + 1]);
   // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
   // empty (lo > hi) when there are none.
+  const double inv_size = 1.0 / root_size;
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   double dlo[kDopDirections], dhi[kDopDirections];
   std::fill(dlo, dlo + kDopDirections, 1e300);
@@ -255,7 +257,7 @@ void Octree::derive_arrays() {
       for (int vertex = 0; vertex < 3; ++vertex) {
         double p[3];
         for (int a = 0; a < 3; ++a) {
-          p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, root_size);
+          p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, inv_size);
           lo[a] = std::min(lo[a], p[a]);
           hi[a] = std::max(hi[a], p[a]);
         }

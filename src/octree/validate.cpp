@@ -68,25 +68,41 @@ void validate_octree(Octree& o, const std::string& name) {
   // Triangles: finite, and inside the root, which the build makes enclose them all (the
   // derived bounds, k-DOP and bounds map below are computed from them).
   if (o.tri_coords.size() != 9 * o.tri_prims.size()) fail("triangle arrays disagree in length");
-  for (size_t i = 0; i < o.tri_prims.size(); ++i)
-    if (o.tri_prims[i] >= o.source_triangles) fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
-  for (size_t i = 0; i < o.tri_coords.size(); ++i)
-    if (!is_finite_f(o.tri_coords[i])) fail("triangle coordinate " + std::to_string(i) + " is not finite");
+  // Each test is accumulated over the whole array and only a failure looks for its place: the
+  // loops vectorize (they were a fifth of an .oct's load time with an early exit each).
+  bool bad = false;
+  for (size_t i = 0; i < o.tri_prims.size(); ++i) bad |= o.tri_prims[i] >= o.source_triangles;
+  if (bad)
+    for (size_t i = 0; i < o.tri_prims.size(); ++i)
+      if (o.tri_prims[i] >= o.source_triangles)
+        fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
+  // A vertex is inside the root when local_coordinate() is in [0, 1], that is when its offset
+  // from the root's corner, exact in double, is in [0, size] (NaN and inf are not).
   for (size_t k = 0; k < leaves; ++k) {
     const uint32_t* rec = o.cells.data() + start[k];
     const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
+    for (int c = 0; c < 9; ++c) {
+      const double lo = o.root_lo[c % 3], size = o.root_size;
+      const float* x = run.coords + c * run.n;
+      for (uint32_t i = 0; i < run.n; ++i) bad |= !(static_cast<double>(x[i]) - lo >= 0.0 && static_cast<double>(x[i]) - lo <= size);
+    }
+    if (!bad) continue;
     for (uint32_t i = 0; i < run.n; ++i)
       for (int c = 0; c < 9; ++c) {
-        const double local = local_coordinate(run, c, i, o.root_lo, o.root_size);
-        if (!(local >= 0.0 && local <= 1.0))
-          fail("leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i) + " has a vertex outside the root");
+        const std::string where = "leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i);
+        if (!is_finite_f(run.coordinate(c, i))) fail(where + " has a coordinate that is not finite");
+        const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
+        if (!(offset >= 0.0 && offset <= o.root_size)) fail(where + " has a vertex outside the root");
       }
   }
   o.derive_arrays();
 
+  // Every record begins with its leaf's index (checked above), so an address is a record's
+  // when the index it holds names a leaf that starts there.
   auto leaf_at = [&](uint32_t addr) -> int64_t {
-    const auto it = std::lower_bound(start.begin(), start.end(), addr);
-    return (it != start.end() && *it == addr) ? it - start.begin() : -1;
+    if (static_cast<uint64_t>(addr) + cell::kLeafIndex >= o.cells.size()) return -1;
+    const uint32_t m = o.cells[addr + cell::kLeafIndex];
+    return m < leaves && start[m] == addr ? static_cast<int64_t>(m) : -1;
   };
 
   // Links: adjacency, the 4:1 balance, quadrant order and symmetry.
@@ -98,34 +114,34 @@ void validate_octree(Octree& o, const std::string& name) {
       const int a = f >> 1, b = (a + 1) % 3, cc = (a + 2) % 3, up = f & 1;
       const uint32_t n = cell::neighbor_count(counts, f);
       const bool on_boundary = up ? c.q[a] + 1 == (1u << c.level) : c.q[a] == 0;
-      const std::string where = "leaf " + std::to_string(k) + " face " + std::to_string(f);
-      if (on_boundary != (n == 0)) fail(where + ": neighbor count " + std::to_string(n) + " disagrees with the root boundary");
+      auto where = [&] { return "leaf " + std::to_string(k) + " face " + std::to_string(f); };  // for messages only
+      if (on_boundary != (n == 0)) fail(where() + ": neighbor count " + std::to_string(n) + " disagrees with the root boundary");
       for (uint32_t j = 0; j < n; ++j) {
         const int64_t m = leaf_at(rec[cell::kHeaderWords + cell::neighbor_offset(counts, f) + j]);
-        if (m < 0) fail(where + ": neighbor address is not a leaf record");
+        if (m < 0) fail(where() + ": neighbor address is not a leaf record");
         const Cell& d = cells[m];
         const bool ok_level = n == 1    ? d.level <= c.level && d.level + cell::kMaxLevelStep >= c.level
                               : n == 4 ? d.level == c.level + 1
                                        : d.level == c.level + 1 || d.level == c.level + 2;
-        if (!ok_level) fail(where + ": neighbor level breaks the 4:1 constraint");
+        if (!ok_level) fail(where() + ": neighbor level breaks the 4:1 constraint");
         // Compare at the finer of the two levels.
         const uint32_t L = std::max(c.level, d.level), sc = L - c.level, sd = L - d.level;
         const int64_t c_lo_a = int64_t(c.q[a]) << sc, c_hi_a = (int64_t(c.q[a]) + 1) << sc;
         const int64_t d_lo_a = int64_t(d.q[a]) << sd, d_hi_a = (int64_t(d.q[a]) + 1) << sd;
-        if (up ? d_lo_a != c_hi_a : d_hi_a != c_lo_a) fail(where + ": neighbor is not across that face");
+        if (up ? d_lo_a != c_hi_a : d_hi_a != c_lo_a) fail(where() + ": neighbor is not across that face");
         for (int e : {b, cc}) {
           const int64_t clo = int64_t(c.q[e]) << sc, chi = (int64_t(c.q[e]) + 1) << sc;
           const int64_t dlo = int64_t(d.q[e]) << sd, dhi = (int64_t(d.q[e]) + 1) << sd;
-          if (n == 1 ? !(dlo <= clo && chi <= dhi) : !(clo <= dlo && dhi <= chi)) fail(where + ": neighbor does not cover that face");
+          if (n == 1 ? !(dlo <= clo && chi <= dhi) : !(clo <= dlo && dhi <= chi)) fail(where() + ": neighbor does not cover that face");
         }
         if (n == 4) {
           const uint32_t quadrant = (d.q[b] & 1) | (d.q[cc] & 1) << 1;
-          if (quadrant != j) fail(where + ": neighbors out of quadrant order");
+          if (quadrant != j) fail(where() + ": neighbors out of quadrant order");
         }
         if (n == 16) {  // entry 4q + s covers sub-quadrant s of quadrant q, two levels down
           const uint32_t q = j >> 2, sub = j & 3, down = c.level + 2 - d.level;
           const uint32_t eb = (c.q[b] << 2) + 2 * (q & 1) + (sub & 1), ec = (c.q[cc] << 2) + 2 * (q >> 1) + (sub >> 1);
-          if (eb >> down != d.q[b] || ec >> down != d.q[cc]) fail(where + ": neighbors out of quadrant order");
+          if (eb >> down != d.q[b] || ec >> down != d.q[cc]) fail(where() + ": neighbors out of quadrant order");
         }
         // Symmetry: the neighbor links back across the opposite face.
         const uint32_t* back = o.cells.data() + start[m];
@@ -134,7 +150,7 @@ void validate_octree(Octree& o, const std::string& name) {
         bool found = false;
         for (uint32_t i = 0; i < bn; ++i)
           found |= back[cell::kHeaderWords + cell::neighbor_offset(back[cell::kNeighborCounts], g) + i] == start[k];
-        if (!found) fail(where + ": link is not symmetric");
+        if (!found) fail(where() + ": link is not symmetric");
       }
     }
   }

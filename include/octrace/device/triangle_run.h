@@ -30,9 +30,12 @@ struct TriangleRun {
 };
 
 /// Coordinate c of reference i of `run` in the octree's local frame (root = [0,1]^3), in
-/// double: what the builder's derived bounds and slabs, and the loader's checks, use.
-OCTRACE_HD inline double local_coordinate(const TriangleRun& run, int c, uint32_t i, Vec3 root_lo, float root_size) {
-  return (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) / root_size;
+/// double: what the derived bounds and slabs use. Times `inv_size` = 1 / root size rather than
+/// divided by the size: a division per coordinate (63 million for the Dragon) was most of an
+/// .oct's load time; the product is within one double rounding of the quotient, far below the
+/// 2^-16 pad of everything derived from it.
+OCTRACE_HD inline double local_coordinate(const TriangleRun& run, int c, uint32_t i, Vec3 root_lo, double inv_size) {
+  return (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) * inv_size;
 }
 
 /// The run of n references starting at reference `first`.
