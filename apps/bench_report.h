@@ -1,5 +1,5 @@
 // What `octrace bench` measured, and the three ways it reports it: Markdown tables (the
-// paper's Tables 1, 3 and 4), a JSON list (the interface of DEVELOPERS.md), a bar chart.
+// paper's Tables 1, 3 and 4), a JSON list (the interface the README documents), a bar chart.
 #pragma once
 #include <string>
 #include <utility>

@@ -54,6 +54,12 @@ void add_info_command(CLI::App& app) {
                o.source_triangles ? static_cast<double>(s.total_bytes()) / o.source_triangles : 0.0);
     fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats.subdivide_ms,
                o.stats.balance_ms, o.stats.link_ms, o.stats.pack_ms);
+    const auto mib = [](uint64_t b) { return b / double(1 << 20); };
+    if (o.stats.peak_pack)
+      fmt::print("peak memory (MiB):    {:.0f} before the build (the mesh read), after subdivide {:.0f}, balance {:.0f}, link and pack {:.0f}\n",
+                 mib(o.stats.peak_start), mib(o.stats.peak_subdivide), mib(o.stats.peak_balance), mib(o.stats.peak_pack));
+    else
+      fmt::print("peak memory (MiB):    not recorded (an .oct file keeps no build memory)\n");
   });
 }
 

@@ -1,4 +1,4 @@
-// octrace trace SCENE --rays R.npy --out H.npy (the interface of DEVELOPERS.md)
+// octrace trace SCENE --rays R.npy --out H.npy (the interface the README documents)
 #include <fmt/core.h>
 #include <unistd.h>
 

@@ -1,4 +1,4 @@
-// Two tiers of errors (STYLE.md): octrace::Error for bad input or I/O, with the file and the
+// Two tiers of errors: octrace::Error for bad input or I/O (a user can fix it), with the file and the
 // place in it; OCTRACE_CHECK for internal invariants, always on, on the host.
 #pragma once
 #include <stdexcept>

@@ -46,7 +46,14 @@ struct BuildStats {
   uint64_t leaves_unbalanced = 0;   ///< leaves before the balance (Table 1)
   uint64_t skipped_triangles = 0;   ///< triangles with a NaN or infinite vertex: never hit
   uint32_t max_depth = 0, leaf_size = 0;  ///< the values used
+  /// The process's peak resident memory (Linux VmHWM) when the build began and after each
+  /// stage, in bytes: the step from one to the next is what that stage raised the peak by.
+  /// 0 where unknown (an .oct file does not keep them; other systems).
+  uint64_t peak_start = 0, peak_subdivide = 0, peak_balance = 0, peak_pack = 0;
 };
+
+/// The process's peak resident memory so far (VmHWM), in bytes; 0 where unknown.
+uint64_t peak_resident_bytes();
 
 /// The four arrays of §3 and the frame they live in, plus arrays derived from them. Owns its
 /// memory; `view()` is what the traversal (CPU or GPU) reads.

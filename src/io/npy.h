@@ -1,4 +1,4 @@
-// NumPy .npy files for the `trace` interface: rays in, hits out (DEVELOPERS.md).
+// NumPy .npy files for the `trace` interface: rays in, hits out (README, "The command line").
 #pragma once
 #include <string>
 #include <vector>

@@ -111,19 +111,32 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   out.stats.max_depth = p.options.max_depth;
   out.stats.leaf_size = p.options.leaf_size;
 
+  // One line a stage on stderr with `progress`, whether or not it is a terminal: a 10M-triangle
+  // build takes half a minute.
+  auto report = [&](const char* line, auto... values) {
+    if (p.options.progress) std::fprintf(stderr, line, values...);
+  };
+  const double mb = 1.0 / (1 << 20);
+  out.stats.peak_start = peak_resident_bytes();
   auto t0 = Clock::now();
   BuildTree tree(std::move(p.local), p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   out.stats.subdivide_ms = ms_since(t0);
   out.stats.leaves_unbalanced = count_leaves(tree);
+  out.stats.peak_subdivide = peak_resident_bytes();
+  report("  subdivide: %llu leaves in %.1f s (peak memory %.0f MiB)\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
+         out.stats.subdivide_ms / 1e3, out.stats.peak_subdivide * mb);
 
   t0 = Clock::now();
   balance(tree, cell::kMaxLevelStep);
   out.stats.balance_ms = ms_since(t0);
-  if (p.options.progress) std::fprintf(stderr, "  balance: %llu -> %llu leaves\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
-                                       static_cast<unsigned long long>(count_leaves(tree)));
+  out.stats.peak_balance = peak_resident_bytes();
+  report("  balance: %llu -> %llu leaves in %.1f s (peak memory %.0f MiB)\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
+         static_cast<unsigned long long>(count_leaves(tree)), out.stats.balance_ms / 1e3, out.stats.peak_balance * mb);
 
   link_and_pack(tree, p.world, p.options.map_level, p.options.threads, out, &out.stats.link_ms, &out.stats.pack_ms);
+  out.stats.peak_pack = peak_resident_bytes();
+  report("  link %.1f s, pack %.1f s (peak memory %.0f MiB)\n", out.stats.link_ms / 1e3, out.stats.pack_ms / 1e3, out.stats.peak_pack * mb);
   return out;
 }
 
@@ -141,6 +154,17 @@ uint64_t count_subdivided_leaves(const Mesh& mesh, const OctreeOptions& options,
 uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options) { return count_subdivided_leaves(mesh, options, 0); }
 
 uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options) { return count_subdivided_leaves(mesh, options, 1); }
+
+uint64_t peak_resident_bytes() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  unsigned long long kib = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "VmHWM: %llu kB", &kib) == 1) break;
+  std::fclose(f);
+  return static_cast<uint64_t>(kib) << 10;
+}
 
 uint64_t default_memory_budget() {
   // OCTRACE_MAX_MEMORY_MIB overrides it for every command (and lets tests shrink it).

@@ -82,7 +82,7 @@ TEST(Cli, RenderAndInfoReport) {
   EXPECT_NE(heat.out.find("leaves visited per ray"), std::string::npos) << heat.out;
   const CliResult info = run("info builtin --triangles 10000");
   ASSERT_EQ(info.code, 0) << info.out;
-  for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time"})
+  for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time", "peak memory (MiB)"})
     EXPECT_NE(info.out.find(field), std::string::npos) << field;
   const CliResult table1 = run("build builtin --triangles 10000 --no-balance");
   ASSERT_EQ(table1.code, 0) << table1.out;

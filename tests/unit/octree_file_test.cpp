@@ -60,11 +60,11 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   expect_rejected("magic.oct", flipped(0), "bad magic");
   std::string version = good;
   version[8] = 9;
-  expect_rejected("version.oct", version, "version 9");
+  expect_rejected("version.oct", version, "file format version 9, this octrace reads versions 2 to 3");
   version[8] = 1;  // the first format, triangles as 40-byte records: named, with the fix
   expect_rejected("version1.oct", version, "rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
-  expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "truncated");
+  expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "bytes, its header describes " + std::to_string(good.size()) + " (truncated or corrupt)");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
   expect_rejected("cells.oct", flipped(170), "corrupt cells");
   uint64_t cell_words = 0;

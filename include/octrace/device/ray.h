@@ -1,4 +1,4 @@
-// Rays and hits in the layout of the `.npy` interface (DEVELOPERS.md): a ray is
+// Rays and hits in the layout of the `.npy` interface (README, "The command line"): a ray is
 // `ox oy oz tmin dx dy dz tmax` (32 bytes), a hit is `t prim u v` (16 bytes).
 #pragma once
 #include <cstdint>
