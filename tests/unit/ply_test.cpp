@@ -6,17 +6,15 @@
 #include <fstream>
 
 #include "io/file_bytes.h"
+#include "mesh_files.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 
 namespace octrace {
 namespace {
 
-std::string temp_file(const std::string& name, const std::string& bytes) {
-  const std::string path = ::testing::TempDir() + name;
-  std::ofstream(path, std::ios::binary) << bytes;
-  return path;
-}
+using test::expect_error;
+using test::temp_file;
 
 template <class T>
 void put(std::string& s, T v, bool big_endian) {
@@ -97,17 +95,6 @@ TEST(Ply, RoundTripsThroughTheWriter) {
   EXPECT_EQ(back.indices, m.indices);
 }
 
-void expect_error(const std::string& name, const std::string& bytes, const std::string& fragment) {
-  const std::string path = temp_file(name, bytes);
-  try {
-    load_mesh(path);
-    ADD_FAILURE() << name << ": no error";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find(fragment), std::string::npos) << what;
-  }
-}
 
 TEST(Ply, RejectsMalformedFilesWithTheirPlace) {
   const std::string good = square_ply("binary_little_endian", false, "int");

@@ -5,8 +5,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "octrace/error.h"
-#include "octrace/mesh.h"
+#include "mesh_files.h"
 
 namespace octrace {
 namespace {
@@ -14,11 +13,8 @@ namespace {
 const float kTetra[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
 const uint32_t kFaces[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
 
-std::string write(const std::string& name, const std::string& bytes) {
-  const std::string path = ::testing::TempDir() + name;
-  std::ofstream(path, std::ios::binary) << bytes;
-  return path;
-}
+using test::expect_error;
+std::string write(const std::string& name, const std::string& bytes) { return test::temp_file(name, bytes); }
 
 std::string binary_stl(const std::string& header80) {
   std::string b = header80;
@@ -54,17 +50,6 @@ void expect_tetra(const Mesh& m, const std::string& what) {
   }
 }
 
-void expect_error(const std::string& name, const std::string& bytes, const std::string& fragment) {
-  const std::string path = write(name, bytes);
-  try {
-    load_mesh(path);
-    ADD_FAILURE() << name << " loaded";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find(fragment), std::string::npos) << name << ": " << what;
-  }
-}
 
 TEST(Stl, BinaryAndAsciiReadAlike) {
   expect_tetra(load_mesh(write("t.stl", binary_stl("binary tetra"))), "binary");

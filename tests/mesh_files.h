@@ -1,0 +1,34 @@
+// Mesh files written for a test, and the check that a broken one is refused with a message that
+// names the file and says what is wrong.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include "octrace/error.h"
+#include "octrace/mesh.h"
+
+namespace octrace::test {
+
+/// Writes `bytes` to `name` in the test's temporary folder; returns the path.
+inline std::string temp_file(const std::string& name, const std::string& bytes) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+/// load_mesh() of those bytes must throw octrace::Error naming the file and holding `fragment`.
+inline void expect_error(const std::string& name, const std::string& bytes, const std::string& fragment) {
+  const std::string path = temp_file(name, bytes);
+  try {
+    load_mesh(path);
+    ADD_FAILURE() << name << ": no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << name << ": " << what;
+  }
+}
+
+}  // namespace octrace::test
