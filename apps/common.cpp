@@ -23,7 +23,7 @@ void add_build_options(CLI::App* cmd, OctreeOptions& o) {
 }
 
 void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options) {
-  cmd->add_option("scene", args.input, "Mesh (.ply, .obj, .stl, .off, each optionally .gz), octree (.oct), or 'builtin': the built-in procedural scene");
+  cmd->add_option("scene", args.input, "Mesh (.ply, .obj, .stl, .off, each optionally .gz; .gltf, .glb), octree (.oct), or 'builtin': the built-in procedural scene");
   cmd->add_option("--triangles", args.triangles, "Size of the built-in scene (10000 to 10000000 triangles; the result is within 1%)")
       ->capture_default_str()->check(CLI::Range(uint64_t(10000), uint64_t(10000000)));
   cmd->add_option("--seed", args.seed, "Seed of the built-in scene")->capture_default_str();
@@ -34,7 +34,7 @@ void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options) {
 
 void check_scene_args(const CLI::App* cmd, const SceneArgs& args) {
   if (args.input.empty())
-    throw CLI::ValidationError("SCENE", cmd->get_name() + " needs a scene: a mesh (.ply, .obj, .stl, .off), an octree (.oct), or 'builtin' for the built-in scene");
+    throw CLI::ValidationError("SCENE", cmd->get_name() + " needs a scene: a mesh (.ply, .obj, .stl, .off, .gltf, .glb), an octree (.oct), or 'builtin' for the built-in scene");
   if (args.input != kBuiltin && (cmd->count("--triangles") || cmd->count("--seed")))
     throw CLI::ValidationError("--triangles/--seed", "they size the built-in scene; the scene given is " + args.input);
 }

@@ -10,10 +10,10 @@ if ! command -v clang++ >/dev/null; then
   exit 1
 fi
 cmake --preset fuzz >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_ply fuzz_obj fuzz_stl fuzz_off fuzz_oct fuzz_npy
+cmake --build build-fuzz -j"$(nproc)" --target fuzz_ply fuzz_obj fuzz_stl fuzz_off fuzz_gltf fuzz_oct fuzz_npy
 seconds=${FUZZ_SECONDS:-12}
 mkdir -p build-fuzz/artifacts
-for target in ply obj stl off oct npy; do
+for target in ply obj stl off gltf oct npy; do
   scratch=$(mktemp -d)
   echo "fuzz_${target}: ${seconds} s"
   status=0

@@ -42,7 +42,8 @@ struct Mesh {
 };
 
 /// Reads a mesh file by its extension: PLY (ASCII, binary little or big endian), OBJ, STL
-/// (binary or ASCII) or OFF, each optionally gzip-compressed (name.ply.gz, ...).
+/// (binary or ASCII), OFF, each optionally gzip-compressed (name.ply.gz, ...), or glTF (.gltf,
+/// .glb).
 /// Throws octrace::Error naming the file and the place on malformed input, and for a file
 /// with no triangle (a mesh file that reads as nothing is a wrong file, not an empty scene).
 Mesh load_mesh(const std::string& path);
@@ -50,11 +51,16 @@ Mesh load_ply(const std::string& path);
 Mesh load_obj(const std::string& path);
 Mesh load_stl(const std::string& path);
 Mesh load_off(const std::string& path);
+/// glTF 2.0, .gltf (its buffers read from beside it) or .glb: the default scene's triangles in
+/// world space.
+Mesh load_gltf(const std::string& path);
 /// The same readers over bytes already in memory; `name` is used in messages.
 Mesh parse_ply(const std::string& name, const std::string& bytes);
 Mesh parse_obj(const std::string& name, const std::string& text);
 Mesh parse_stl(const std::string& name, const std::string& bytes);
 Mesh parse_off(const std::string& name, const std::string& text);
+/// glTF from memory: embedded (data URI or .glb) buffers only; none is read from disk.
+Mesh parse_gltf(const std::string& name, const std::string& bytes);
 
 /// Writes a binary little-endian PLY (float x y z, `list uchar int` faces).
 void save_ply(const Mesh& mesh, const std::string& path);

@@ -24,7 +24,8 @@ Mesh load_mesh(const std::string& path) {
   else if (ends_with(name, ".obj")) mesh = load_obj(path);
   else if (ends_with(name, ".stl")) mesh = load_stl(path);
   else if (ends_with(name, ".off")) mesh = load_off(path);
-  else throw Error(path + ": unknown mesh format (expected .ply, .obj, .stl or .off, each optionally .gz)");
+  else if (ends_with(name, ".gltf") || ends_with(name, ".glb")) mesh = load_gltf(path);
+  else throw Error(path + ": unknown mesh format (expected .ply, .obj, .stl or .off, each optionally .gz, or .gltf or .glb)");
   if (mesh.triangle_count() == 0)
     throw Error(path + ": no triangles (" + std::to_string(mesh.vertex_count()) + " vertices, no face): not a mesh this reader understands");
   return mesh;

@@ -36,6 +36,10 @@ class BuildTree {
   void split(uint32_t node);
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
   uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const;
+  /// Frees the local-frame triangles once no node is split any more: the packing reads the
+  /// nodes' lists and the world triangles only (72 bytes a triangle, 60 MiB of the Dragon's
+  /// peak, gone before the packed arrays are allocated).
+  void release_triangles() { std::vector<TriangleD>().swap(tris_); }
 
  private:
   std::vector<TriangleD> tris_;

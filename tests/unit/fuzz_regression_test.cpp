@@ -35,6 +35,8 @@ TEST(FuzzRegressions, EveryInputFailsCleanly) {
         build_octree(parse_stl(path, bytes));
       } else if (ext == ".off") {
         build_octree(parse_off(path, bytes));
+      } else if (ext == ".gltf" || ext == ".glb") {
+        build_octree(parse_gltf(path, bytes));
       } else if (ext == ".npy") {
         io::parse_rays_npy(path, bytes);
       } else {
