@@ -1,5 +1,7 @@
 // Whole-file reading, transparently gunzipping .gz files, with errors that name the file.
 #pragma once
+#include <functional>
+#include <ostream>
 #include <string>
 
 namespace octrace::io {
@@ -10,6 +12,9 @@ std::string read_file_bytes(const std::string& path);
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
 /// interrupted write never leaves a half file.
 void write_file_atomic(const std::string& path, const std::string& bytes);
+/// The same with the bytes written by `write` to the temporary file as they are made, for
+/// outputs too large to hold twice (an .oct of 10M triangles is 1.15 GB).
+void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 /// Throws octrace::Error naming `path` when it cannot be written: its folder is missing or not
 /// writable, or it is a folder. Commands call it before long work, not after.

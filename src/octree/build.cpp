@@ -19,7 +19,6 @@ namespace {
 constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
 
 struct Prepared {
-  std::vector<Triangle> world;
   std::vector<TriangleD> local;
   std::vector<uint8_t> valid;
   Vec3 root_lo{0, 0, 0};
@@ -33,7 +32,6 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   if (mesh.triangle_count() > 0x7FFFFFFFull) throw Error(mesh.name + ": more than 2^31 triangles");
   Prepared p;
   const auto n = static_cast<uint32_t>(mesh.triangle_count());
-  p.world.resize(n);
   p.valid.assign(n, 0);
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (uint32_t i = 0; i < n; ++i) {
@@ -41,8 +39,7 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
       if (mesh.indices[3 * i + k] >= mesh.vertex_count())
         throw Error(mesh.name + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(mesh.indices[3 * i + k]) +
                     " of " + std::to_string(mesh.vertex_count()));
-    p.world[i] = mesh.triangle(i);
-    const Triangle& t = p.world[i];
+    const Triangle t = mesh.triangle(i);
     // A triangle with a NaN or infinite vertex cannot be hit; it is left out of the structure
     // (and the brute force never hits it either, since every edge test fails on NaN).
     if (!is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2)) {
@@ -76,7 +73,8 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   p.local.resize(n);
   for (uint32_t i = 0; i < n; ++i) {
     if (!p.valid[i]) continue;
-    const Vec3 v[3] = {p.world[i].v0, p.world[i].v1, p.world[i].v2};
+    const Triangle t = mesh.triangle(i);
+    const Vec3 v[3] = {t.v0, t.v1, t.v2};
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
         p.local[i].v[k][a] = (static_cast<double>(v[k][a]) - p.root_lo[a]) / static_cast<double>(p.root_size);
@@ -135,7 +133,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   report("  balance: %llu -> %llu leaves in %.1f s (peak memory %.0f MiB)\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
          static_cast<unsigned long long>(count_leaves(tree)), out.stats.balance_ms / 1e3, out.stats.peak_balance * mb);
 
-  link_and_pack(tree, p.world, p.options.map_level, p.options.threads, out, &out.stats.link_ms, &out.stats.pack_ms);
+  link_and_pack(tree, mesh, p.options.map_level, p.options.threads, out, &out.stats.link_ms, &out.stats.pack_ms);
   out.stats.peak_pack = peak_resident_bytes();
   report("  link %.1f s, pack %.1f s (peak memory %.0f MiB)\n", out.stats.link_ms / 1e3, out.stats.pack_ms / 1e3, out.stats.peak_pack * mb);
   return out;

@@ -55,8 +55,8 @@ uint32_t crc_of(const void* data, size_t bytes) {
 }
 
 template <class T>
-void append(std::string& out, const LargeArray<T>& v) {
-  out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+void append(std::ostream& out, const LargeArray<T>& v) {
+  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
 }
 
 /// Where a file's bytes come from: memory (parse_octree) or the file itself (load_octree,
@@ -106,13 +106,15 @@ void save_octree(const Octree& o, const std::string& path) {
   h.crc_boxes = crc_of(o.boxes.data(), o.boxes.size() * sizeof(LeafBox));
   h.crc_map = crc_of(o.cube_map.data(), o.cube_map.size() * 4);
   h.crc_header = crc_of(&h, offsetof(FileHeader, crc_header));
-  std::string out(reinterpret_cast<const char*>(&h), sizeof h);
-  append(out, o.cells);
-  append(out, o.tri_coords);
-  append(out, o.tri_prims);
-  append(out, o.boxes);
-  append(out, o.cube_map);
-  io::write_file_atomic(path, out);
+  // Streamed: the arrays are not copied into one buffer first (1.15 GB more at 10M triangles).
+  io::write_file_atomic(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(&h), sizeof h);
+    append(out, o.cells);
+    append(out, o.tri_coords);
+    append(out, o.tri_prims);
+    append(out, o.boxes);
+    append(out, o.cube_map);
+  });
 }
 
 Octree load_octree(const std::string& path) {

@@ -65,7 +65,7 @@ int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[16]
 
 }  // namespace
 
-void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, uint32_t map_level_cap, unsigned threads,
+void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
                    Octree& out, double* link_ms, double* pack_ms) {
   auto t0 = Clock::now();
   const std::vector<uint32_t> order = leaves_in_morton_order(tree);
@@ -119,7 +119,7 @@ void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, ui
       }
       const auto n = static_cast<uint32_t>(node.tris.size());
       float* coords = out.tri_coords.data() + 9 * tri_offset[i];
-      for (uint32_t j = 0; j < n; ++j) store_in_run(coords, out.tri_prims.data() + tri_offset[i], n, j, world[node.tris[j]]);
+      for (uint32_t j = 0; j < n; ++j) store_in_run(coords, out.tri_prims.data() + tri_offset[i], n, j, mesh.triangle(node.tris[j]));
       const float size = 1.0f / static_cast<float>(1u << node.level);
       out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
     }

@@ -6,9 +6,10 @@
 namespace octrace {
 
 /// Links every leaf face to its 0, 1 or 4 neighbors and writes cells, tris, boxes and the
-/// cube map into `out` (whose frame, root_lo and root_size, is already set). `world` holds the
-/// mesh's triangles as traversal records, indexed like the tree's triangles.
-void link_and_pack(const BuildTree& tree, const std::vector<Triangle>& world, uint32_t map_level_cap, unsigned threads,
+/// cube map into `out` (whose frame, root_lo and root_size, is already set). The triangles'
+/// coordinates come from `mesh`, indexed like the tree's triangles (no copy of them is kept:
+/// 40 bytes a triangle, 380 MiB at 10M triangles).
+void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
                    Octree& out, double* link_ms, double* pack_ms);
 
 }  // namespace octrace
