@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <cstdlib>
 #include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #if defined(__linux__)
@@ -39,6 +41,18 @@ struct LargePageAllocator {
   void deallocate(T* p, size_t n) {
     if (n * sizeof(T) < kPage) ::operator delete(p);
     else std::free(p);
+  }
+  /// resize() leaves new elements of trivial types as they are, without zeroing them first:
+  /// every builder writes what it sizes, and the .oct loader reads into the arrays from several
+  /// threads at once, so the kernel's zeroing of the fresh pages is shared by the cores instead
+  /// of done by one memset (at 10M triangles, half of a load's time was that zeroing).
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
   friend bool operator==(const LargePageAllocator&, const LargePageAllocator&) { return true; }
 };

@@ -3,9 +3,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
 #include <unistd.h>
 
 #include "../cpu/clock.h"
+#include "../cpu/parallel.h"
 #include "bounds_map.h"
 #include "build_tree.h"
 #include "octrace/error.h"
@@ -268,45 +270,54 @@ void Octree::derive_arrays() {
   for (size_t i = n; i-- > 0;) locate_table[leaf_keys[i] >> shift] = static_cast<uint32_t>(i);
   for (uint64_t c = cells_coarse; c-- > 0;) locate_table[c] = std::min(locate_table[c], locate_table[c + 1]);
   // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
-  // empty (lo > hi) when there are none.
+  // empty (lo > hi) when there are none; the box and the k-DOP's slabs, gathered over the
+  // leaves on every core (min and max in any order give the same bounds).
+  struct Bounds {
+    double lo[3 + kDopDirections], hi[3 + kDopDirections];  ///< the box's axes, then the k-DOP's directions
+    Bounds() { std::fill(lo, lo + 3 + kDopDirections, 1e300), std::fill(hi, hi + 3 + kDopDirections, -1e300); }
+    void add(const double* x) {
+      for (int k = 0; k < 3 + kDopDirections; ++k) lo[k] = std::min(lo[k], x[k]), hi[k] = std::max(hi[k], x[k]);
+    }
+    void merge(const Bounds& b) {
+      for (int k = 0; k < 3 + kDopDirections; ++k) lo[k] = std::min(lo[k], b.lo[k]), hi[k] = std::max(hi[k], b.hi[k]);
+    }
+  };
   const double inv_size = 1.0 / root_size;
-  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  double dlo[kDopDirections], dhi[kDopDirections];
-  std::fill(dlo, dlo + kDopDirections, 1e300);
-  std::fill(dhi, dhi + kDopDirections, -1e300);
-  for (uint32_t address : leaf_cells) {
-    const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[address + cell::kTriOffset], cells[address + cell::kTriCount]);
-    for (uint32_t i = 0; i < run.n; ++i)
-      for (int vertex = 0; vertex < 3; ++vertex) {
-        double p[3];
-        for (int a = 0; a < 3; ++a) {
-          p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, inv_size);
-          lo[a] = std::min(lo[a], p[a]);
-          hi[a] = std::max(hi[a], p[a]);
+  Bounds all;
+  std::mutex merging;
+  parallel_for(n, 4096, [&](size_t begin, size_t end) {
+    Bounds part;
+    for (size_t leaf = begin; leaf < end; ++leaf) {
+      const uint32_t address = leaf_cells[leaf];
+      const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[address + cell::kTriOffset], cells[address + cell::kTriCount]);
+      for (uint32_t i = 0; i < run.n; ++i)
+        for (int vertex = 0; vertex < 3; ++vertex) {
+          double x[3 + kDopDirections];
+          for (int a = 0; a < 3; ++a) x[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, inv_size);
+          dop_dots(x, x + 3);
+          part.add(x);
         }
-        double n[kDopDirections];
-        dop_dots(p, n);
-        for (int k = 0; k < kDopDirections; ++k) {
-          dlo[k] = std::min(dlo[k], n[k]);
-          dhi[k] = std::max(dhi[k], n[k]);
-        }
-      }
-  }
+    }
+    const std::lock_guard<std::mutex> lock(merging);
+    all.merge(part);
+  });
   constexpr double kPad = 1.0 / (1 << 16);
   for (int a = 0; a < 3; ++a) {
-    scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(lo[a] - kPad);
-    scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(hi[a] + kPad);
+    scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(all.lo[a] - kPad);
+    scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(all.hi[a] + kPad);
   }
   for (int k = 0; k < kDopDirections; ++k) {
-    dop_lo[k] = tri_prims.empty() ? 1e30f : static_cast<float>(dlo[k] - kPad);
-    dop_hi[k] = tri_prims.empty() ? 1e30f : static_cast<float>(dhi[k] + kPad);
+    dop_lo[k] = tri_prims.empty() ? 1e30f : static_cast<float>(all.lo[3 + k] - kPad);
+    dop_hi[k] = tri_prims.empty() ? 1e30f : static_cast<float>(all.hi[3 + k] + kPad);
   }
   leaf_slabs.resize(n);
-  for (size_t i = 0; i < n; ++i) {
-    const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[leaf_cells[i] + cell::kTriOffset],
-                                         cells[leaf_cells[i] + cell::kTriCount]);
-    leaf_slabs[i] = slab_of(run, root_lo, root_size);
-  }
+  parallel_for(n, 4096, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[leaf_cells[i] + cell::kTriOffset],
+                                           cells[leaf_cells[i] + cell::kTriCount]);
+      leaf_slabs[i] = slab_of(run, root_lo, root_size);
+    }
+  });
   derive_bounds_map(*this);
 }
 

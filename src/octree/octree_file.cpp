@@ -7,12 +7,18 @@
 // with a message instead of walking into a loop or out of bounds.
 #include <zlib.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <functional>
 #include <string>
 
+#include "../cpu/parallel.h"
 #include "../io/file_bytes.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
@@ -61,17 +67,36 @@ void append(std::ostream& out, const LargeArray<T>& v) {
 
 /// Where a file's bytes come from: memory (parse_octree) or the file itself (load_octree,
 /// which reads each array straight into place instead of copying the whole file first: half
-/// the memory touched, a third of the Dragon's load time).
+/// the memory touched, a third of the Dragon's load time). `read` may be called from several
+/// threads at once.
 struct ByteSource {
   uint64_t size;
   std::function<void(uint64_t offset, void* out, size_t n)> read;  ///< [offset, offset + n) is inside
 };
 
+/// Reads `count` items at `pos` into `v`, 16 MiB a piece on every core, and returns the CRC-32
+/// of the bytes read: each piece's as it arrives, while it is still in the cache, joined in
+/// order (zlib's crc32_combine), so the checksum costs no second pass over the array.
 template <class T>
-void take(const ByteSource& src, uint64_t& pos, uint64_t count, LargeArray<T>& v) {
+uint32_t take(const ByteSource& src, uint64_t& pos, uint64_t count, LargeArray<T>& v) {
   v.resize(count);
-  if (count) src.read(pos, v.data(), count * sizeof(T));  // data() of an empty vector may be null
-  pos += count * sizeof(T);
+  const uint64_t bytes = count * sizeof(T);
+  constexpr uint64_t kPiece = uint64_t(16) << 20;
+  const size_t pieces = static_cast<size_t>((bytes + kPiece - 1) / kPiece);
+  std::vector<uint32_t> crcs(pieces);
+  auto* out = reinterpret_cast<unsigned char*>(v.data());
+  parallel_for(pieces, 1, [&](size_t begin, size_t end) {
+    for (size_t k = begin; k < end; ++k) {
+      const uint64_t at = k * kPiece, n = std::min(kPiece, bytes - at);
+      src.read(pos + at, out + at, static_cast<size_t>(n));
+      crcs[k] = crc_of(out + at, static_cast<size_t>(n));
+    }
+  });
+  uint32_t crc = crc_of(nullptr, 0);
+  for (size_t k = 0; k < pieces; ++k)
+    crc = static_cast<uint32_t>(crc32_combine(crc, crcs[k], static_cast<z_off_t>(std::min(kPiece, bytes - k * kPiece))));
+  pos += bytes;
+  return crc;
 }
 
 Octree parse_source(const std::string& path, const ByteSource& src);
@@ -118,16 +143,24 @@ void save_octree(const Octree& o, const std::string& path) {
 }
 
 Octree load_octree(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
-  in.seekg(0, std::ios::end);
-  const auto size = static_cast<uint64_t>(in.tellg());
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(path + ": cannot open: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) throw Error(path + ": not a regular file");
+  const auto size = static_cast<uint64_t>(st.st_size);
   if (size > default_memory_budget())
     throw Error(path + ": " + std::to_string(size >> 20) + " MiB, more than the memory budget of " + std::to_string(default_memory_budget() >> 20) + " MiB");
   const ByteSource src{size, [&](uint64_t offset, void* out, size_t n) {
-                         in.seekg(static_cast<std::streamoff>(offset));
-                         in.read(static_cast<char*>(out), static_cast<std::streamsize>(n));
-                         if (static_cast<size_t>(in.gcount()) != n) throw Error(path + ": read failed at byte " + std::to_string(offset));
+                         auto* p = static_cast<char*>(out);
+                         while (n > 0) {  // pread: no shared file position, so threads may read at once
+                           const ssize_t got = ::pread(fd, p, n, static_cast<off_t>(offset));
+                           if (got <= 0) throw Error(path + ": read failed at byte " + std::to_string(offset) + (got < 0 ? std::string(": ") + std::strerror(errno) : ""));
+                           p += got, offset += static_cast<uint64_t>(got), n -= static_cast<size_t>(got);
+                         }
                        }};
   return parse_source(path, src);
 }
@@ -169,21 +202,16 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   const char* names[kArrays] = {"cells", "triangle coordinates", "triangle indices", "boxes", "cube map"};
   const uint32_t crcs[kArrays] = {h.crc_cells, h.crc_coords, h.crc_prims, h.crc_boxes, h.crc_map};
   // Each array is checked as soon as it is read, before the next is allocated.
-  auto check = [&](int k, const void* data) {
-    if (crc_of(data, sizes[k] * item[k]) != crcs[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
-  };
   Octree o;
   uint64_t pos = sizeof h;
-  take(src, pos, h.cell_words, o.cells);
-  check(0, o.cells.data());
-  take(src, pos, 9 * h.tri_count, o.tri_coords);
-  check(1, o.tri_coords.data());
-  take(src, pos, h.tri_count, o.tri_prims);
-  check(2, o.tri_prims.data());
-  take(src, pos, h.leaf_count, o.boxes);
-  check(3, o.boxes.data());
-  take(src, pos, h.map_entries, o.cube_map);
-  check(4, o.cube_map.data());
+  auto check = [&](int k, uint32_t crc) {
+    if (crc != crcs[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
+  };
+  check(0, take(src, pos, h.cell_words, o.cells));
+  check(1, take(src, pos, 9 * h.tri_count, o.tri_coords));
+  check(2, take(src, pos, h.tri_count, o.tri_prims));
+  check(3, take(src, pos, h.leaf_count, o.boxes));
+  check(4, take(src, pos, h.map_entries, o.cube_map));
   for (int a = 0; a < 3; ++a) o.root_lo[a] = h.root_lo[a];
   o.root_size = h.root_size;
   o.map_level = h.map_level;

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+
+#include "../cpu/parallel.h"
 
 #include "octrace/error.h"
 
@@ -13,6 +16,20 @@ struct Cell {
   uint32_t level;
   uint32_t q[3];  ///< integer coordinates at `level`
 };
+
+/// check(k) for every k < n, on every core. A failure is looked for again in order, so the
+/// message names the first bad item whichever thread met one: the same file gives the same
+/// message every time.
+void check_all(size_t n, const std::function<void(size_t)>& check) {
+  try {
+    parallel_for(n, 4096, [&](size_t begin, size_t end) {
+      for (size_t k = begin; k < end; ++k) check(k);
+    });
+  } catch (const Error&) {
+    for (size_t k = 0; k < n; ++k) check(k);
+    throw;
+  }
+}
 
 }  // namespace
 
@@ -68,8 +85,8 @@ void validate_octree(Octree& o, const std::string& name) {
   // Triangles: finite, and inside the root, which the build makes enclose them all (the
   // derived bounds, k-DOP and bounds map below are computed from them).
   if (o.tri_coords.size() != 9 * o.tri_prims.size()) fail("triangle arrays disagree in length");
-  // Each test is accumulated over the whole array and only a failure looks for its place: the
-  // loops vectorize (they were a fifth of an .oct's load time with an early exit each).
+  // Accumulated over the whole array, and only a failure looks for its place: the loop
+  // vectorizes (with an early exit it was a tenth of an .oct's load time).
   bool bad = false;
   for (size_t i = 0; i < o.tri_prims.size(); ++i) bad |= o.tri_prims[i] >= o.source_triangles;
   if (bad)
@@ -77,16 +94,18 @@ void validate_octree(Octree& o, const std::string& name) {
       if (o.tri_prims[i] >= o.source_triangles)
         fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
   // A vertex is inside the root when local_coordinate() is in [0, 1], that is when its offset
-  // from the root's corner, exact in double, is in [0, size] (NaN and inf are not).
-  for (size_t k = 0; k < leaves; ++k) {
+  // from the root's corner, exact in double, is in [0, size] (NaN and inf are not). The test is
+  // accumulated over a run and only a failure looks for its place: the loop vectorizes.
+  check_all(leaves, [&](size_t k) {
     const uint32_t* rec = o.cells.data() + start[k];
     const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
+    bool outside = false;
     for (int c = 0; c < 9; ++c) {
       const double lo = o.root_lo[c % 3], size = o.root_size;
       const float* x = run.coords + c * run.n;
-      for (uint32_t i = 0; i < run.n; ++i) bad |= !(static_cast<double>(x[i]) - lo >= 0.0 && static_cast<double>(x[i]) - lo <= size);
+      for (uint32_t i = 0; i < run.n; ++i) outside |= !(static_cast<double>(x[i]) - lo >= 0.0 && static_cast<double>(x[i]) - lo <= size);
     }
-    if (!bad) continue;
+    if (!outside) return;
     for (uint32_t i = 0; i < run.n; ++i)
       for (int c = 0; c < 9; ++c) {
         const std::string where = "leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i);
@@ -94,7 +113,7 @@ void validate_octree(Octree& o, const std::string& name) {
         const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
         if (!(offset >= 0.0 && offset <= o.root_size)) fail(where + " has a vertex outside the root");
       }
-  }
+  });
   o.derive_arrays();
 
   // Every record begins with its leaf's index (checked above), so an address is a record's
@@ -106,7 +125,7 @@ void validate_octree(Octree& o, const std::string& name) {
   };
 
   // Links: adjacency, the 4:1 balance, quadrant order and symmetry.
-  for (size_t k = 0; k < leaves; ++k) {
+  check_all(leaves, [&](size_t k) {
     const uint32_t* rec = o.cells.data() + start[k];
     const uint32_t counts = rec[cell::kNeighborCounts];
     const Cell& c = cells[k];
@@ -153,12 +172,12 @@ void validate_octree(Octree& o, const std::string& name) {
         if (!found) fail(where() + ": link is not symmetric");
       }
     }
-  }
+  });
 
   // Cube map: each entry is a boundary leaf on that face covering the texel, or kNoCell.
   const uint32_t res = 1u << o.map_level;
-  for (size_t e = 0; e < o.cube_map.size(); ++e) {
-    if (o.cube_map[e] == kNoCell) continue;
+  check_all(o.cube_map.size(), [&](size_t e) {
+    if (o.cube_map[e] == kNoCell) return;
     const int64_t m = leaf_at(o.cube_map[e]);
     if (m < 0) fail("cube map entry " + std::to_string(e) + " is not a leaf record");
     const int f = static_cast<int>(e / (static_cast<size_t>(res) * res)), a = f >> 1, b = (a + 1) % 3, cc = (a + 2) % 3;
@@ -167,7 +186,7 @@ void validate_octree(Octree& o, const std::string& name) {
     const bool on_face = (f & 1) ? d.q[a] + 1 == (1u << d.level) : d.q[a] == 0;
     const bool covers = d.level <= o.map_level && (ub >> (o.map_level - d.level)) == d.q[b] && (uc >> (o.map_level - d.level)) == d.q[cc];
     if (!on_face || !covers) fail("cube map entry " + std::to_string(e) + " points to a leaf away from its texel");
-  }
+  });
 }
 
 }  // namespace octrace
