@@ -21,7 +21,6 @@ namespace {
 constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
 
 struct Prepared {
-  std::vector<TriangleD> local;
   std::vector<uint8_t> valid;
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
@@ -29,7 +28,7 @@ struct Prepared {
   OctreeOptions options;
 };
 
-/// The root cube (§2.2: the scene's bounding box, made a cube) and the triangles in its frame.
+/// The root cube (§2.2: the scene's bounding box, made a cube) and which triangles are valid.
 Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   if (mesh.triangle_count() > 0x7FFFFFFFull) throw Error(mesh.name + ": more than 2^31 triangles");
   Prepared p;
@@ -72,15 +71,6 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   // where a ray could be rounded out of the structure).
   p.root_size = static_cast<float>(extent * (1.0 + 1.0 / 64));
   for (int a = 0; a < 3; ++a) p.root_lo[a] = static_cast<float>(center[a] - 0.5 * p.root_size);
-  p.local.resize(n);
-  for (uint32_t i = 0; i < n; ++i) {
-    if (!p.valid[i]) continue;
-    const Triangle t = mesh.triangle(i);
-    const Vec3 v[3] = {t.v0, t.v1, t.v2};
-    for (int k = 0; k < 3; ++k)
-      for (int a = 0; a < 3; ++a)
-        p.local[i].v[k][a] = (static_cast<double>(v[k][a]) - p.root_lo[a]) / static_cast<double>(p.root_size);
-  }
 
   p.options = options;
   const double tris = std::max<double>(1.0, static_cast<double>(n - p.skipped));
@@ -119,7 +109,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   const double mb = 1.0 / (1 << 20);
   out.stats.peak_start = peak_resident_bytes();
   auto t0 = Clock::now();
-  BuildTree tree(std::move(p.local), p.valid);
+  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   out.stats.subdivide_ms = ms_since(t0);
   out.stats.leaves_unbalanced = count_leaves(tree);
@@ -129,7 +119,6 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
 
   t0 = Clock::now();
   balance(tree, cell::kMaxLevelStep);
-  tree.release_triangles();
   out.stats.balance_ms = ms_since(t0);
   out.stats.peak_balance = peak_resident_bytes();
   report("  balance: %llu -> %llu leaves in %.1f s (peak memory %.0f MiB)\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
@@ -145,7 +134,7 @@ namespace {
 /// Leaves after build_octree's subdivision, balanced with `max_step` levels (0: not at all).
 uint64_t count_subdivided_leaves(const Mesh& mesh, const OctreeOptions& options, uint32_t max_step) {
   Prepared p = prepare(mesh, options);
-  BuildTree tree(std::move(p.local), p.valid);
+  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   if (max_step) balance(tree, max_step);
   return count_leaves(tree);

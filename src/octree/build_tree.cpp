@@ -11,20 +11,35 @@
 
 namespace octrace {
 
-BuildTree::BuildTree(std::vector<TriangleD> tris, const std::vector<uint8_t>& valid) : tris_(std::move(tris)) {
+BuildTree::BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid)
+    : mesh_(mesh), root_lo_(root_lo), root_size_(root_size) {
   nodes.emplace_back();
-  for (uint32_t i = 0; i < tris_.size(); ++i)
+  for (uint32_t i = 0; i < valid.size(); ++i)
     if (valid[i]) nodes[0].tris.push_back(i);
 }
 
-std::vector<uint32_t> BuildTree::child_triangles(const BuildNode& parent, int child) const {
+TriangleD BuildTree::local(uint32_t i) const {
+  const Triangle t = mesh_.triangle(i);
+  const Vec3 v[3] = {t.v0, t.v1, t.v2};
+  TriangleD d;
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a) d.v[k][a] = (static_cast<double>(v[k][a]) - root_lo_[a]) / root_size_;
+  return d;
+}
+
+void BuildTree::child_lists(const BuildNode& parent, std::array<std::vector<uint32_t>, 8>& lists) const {
   const double size = 1.0 / static_cast<double>(1ull << (parent.level + 1));
-  const double center[3] = {(2.0 * parent.x + (child & 1) + 0.5) * size, (2.0 * parent.y + ((child >> 1) & 1) + 0.5) * size,
-                            (2.0 * parent.z + ((child >> 2) & 1) + 0.5) * size};
-  std::vector<uint32_t> out;
-  for (uint32_t t : parent.tris)
-    if (overlaps_box(tris_[t], center, 0.5 * size + kOverlapPad)) out.push_back(t);
-  return out;
+  double center[8][3];
+  for (int c = 0; c < 8; ++c) {
+    center[c][0] = (2.0 * parent.x + (c & 1) + 0.5) * size;
+    center[c][1] = (2.0 * parent.y + ((c >> 1) & 1) + 0.5) * size;
+    center[c][2] = (2.0 * parent.z + ((c >> 2) & 1) + 0.5) * size;
+  }
+  for (uint32_t t : parent.tris) {
+    const TriangleD tri = local(t);
+    for (int c = 0; c < 8; ++c)
+      if (overlaps_box(tri, center[c], 0.5 * size + kOverlapPad)) lists[c].push_back(t);
+  }
 }
 
 namespace {
@@ -48,7 +63,7 @@ void add_children(BuildTree& tree, uint32_t node, std::array<std::vector<uint32_
 void BuildTree::split(uint32_t node) {
   OCTRACE_CHECK(nodes[node].leaf());
   std::array<std::vector<uint32_t>, 8> lists;
-  for (int c = 0; c < 8; ++c) lists[c] = child_triangles(nodes[node], c);
+  child_lists(nodes[node], lists);
   add_children(*this, node, lists);
 }
 
@@ -78,11 +93,9 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
     const uint64_t nodes_after = tree.nodes.size() + 8 * to_split.size();
     parallel_for(to_split.size(), 64, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) {
+        tree.child_lists(tree.nodes[to_split[i]], lists[i]);
         uint64_t added = 0;
-        for (int c = 0; c < 8; ++c) {
-          lists[i][c] = tree.child_triangles(tree.nodes[to_split[i]], c);
-          added += lists[i][c].size();
-        }
+        for (int c = 0; c < 8; ++c) added += lists[i][c].size();
         const uint64_t now = grown.fetch_add(added) + added;
         if (estimated_build_bytes(triangles, now, nodes_after) > budget)
           throw Error("the octree would need more than " + std::to_string(budget >> 20) + " MiB (--max-memory) at level " +

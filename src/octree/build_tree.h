@@ -1,7 +1,10 @@
 // The pointer octree the build works on before it is packed into the paper's arrays.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <vector>
+
+#include "octrace/mesh.h"
 
 #include "triangle_box.h"
 
@@ -24,25 +27,27 @@ constexpr double kOverlapPad = 1.0 / (1 << 18);
 
 class BuildTree {
  public:
-  /// `tris` are in the local frame; entries with `valid[i] == 0` are left out.
-  BuildTree(std::vector<TriangleD> tris, const std::vector<uint8_t>& valid);
+  /// The triangles of `mesh` (which must outlive the tree) in the frame of the root cube
+  /// (root_lo, root_size); those with `valid[i] == 0` are left out.
+  BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid);
 
   std::vector<BuildNode> nodes;  ///< nodes[0] is the root
 
-  const TriangleD& triangle(uint32_t i) const { return tris_[i]; }
-  /// Triangles of `parent` that overlap child `child` (Morton index 0..7) of it.
-  std::vector<uint32_t> child_triangles(const BuildNode& parent, int child) const;
+  /// Triangle i in the local frame (root = [0,1]^3), computed from the mesh when asked rather
+  /// than kept: 72 bytes a triangle were 720 MB of a 10M-triangle build's peak.
+  TriangleD local(uint32_t i) const;
+  /// The triangles of `parent` that overlap each of its 8 children (Morton order), each
+  /// triangle taken to the local frame once for all eight.
+  void child_lists(const BuildNode& parent, std::array<std::vector<uint32_t>, 8>& lists) const;
   /// Turns leaf `node` into an inner node with 8 leaf children.
   void split(uint32_t node);
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
   uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const;
-  /// Frees the local-frame triangles once no node is split any more: the packing reads the
-  /// nodes' lists and the world triangles only (72 bytes a triangle, 60 MiB of the Dragon's
-  /// peak, gone before the packed arrays are allocated).
-  void release_triangles() { std::vector<TriangleD>().swap(tris_); }
 
  private:
-  std::vector<TriangleD> tris_;
+  const Mesh& mesh_;
+  Vec3 root_lo_;
+  double root_size_;
 };
 
 /// Paper §2.2: splits nodes level by level while shallower than max_depth and holding more
@@ -53,7 +58,7 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
 /// Bytes a build holds at its peak for this many triangles, references and nodes (the build
 /// tree's lists and nodes, and the packed arrays), generously rounded up.
 inline uint64_t estimated_build_bytes(uint64_t triangles, uint64_t references, uint64_t nodes) {
-  return 112 * triangles + 48 * references + 120 * nodes;
+  return 40 * triangles + 48 * references + 120 * nodes;
 }
 
 /// The regularity constraint (§2.2), with a step: splits leaves until face neighbors differ by
