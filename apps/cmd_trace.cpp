@@ -22,7 +22,10 @@ void note_odd_rays(const std::vector<Ray>& rays) {
   for (const Ray& r : rays) {
     const float* f = &r.org.x;
     bool has_nan = false, has_inf = false;
-    for (int k = 0; k < 8; ++k) has_nan |= f[k] != f[k], has_inf |= k != 7 && f[k] - f[k] != 0.0f && f[k] == f[k];
+    for (int k = 0; k < 8; ++k) {
+      has_nan |= f[k] != f[k];
+      has_inf |= k != 7 && f[k] == f[k] && f[k] - f[k] != 0.0f;  // tmax, column 8, may be inf
+    }
     nan += has_nan;
     infinite += has_inf;
     zero_dir += r.dir.x == 0.0f && r.dir.y == 0.0f && r.dir.z == 0.0f;
