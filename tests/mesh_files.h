@@ -18,17 +18,21 @@ inline std::string temp_file(const std::string& name, const std::string& bytes) 
   return path;
 }
 
-/// load_mesh() of those bytes must throw octrace::Error naming the file and holding `fragment`.
-inline void expect_error(const std::string& name, const std::string& bytes, const std::string& fragment) {
-  const std::string path = temp_file(name, bytes);
+/// load_mesh(path) must throw octrace::Error naming the file and holding `fragment`.
+inline void expect_load_error(const std::string& path, const std::string& fragment) {
   try {
     load_mesh(path);
-    ADD_FAILURE() << name << ": no error";
+    ADD_FAILURE() << path << ": no error";
   } catch (const Error& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find(fragment), std::string::npos) << name << ": " << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << path << ": " << what;
   }
+}
+
+/// The same for those bytes written to `name`.
+inline void expect_error(const std::string& name, const std::string& bytes, const std::string& fragment) {
+  expect_load_error(temp_file(name, bytes), fragment);
 }
 
 }  // namespace octrace::test

@@ -37,6 +37,7 @@ struct EmbreeRay {
   double scale = 1.0;   ///< t = offset + scale * Embree's t
   double offset = 0.0;
 
+  EmbreeRay() = default;
   explicit EmbreeRay(const Ray& r) {
     const float big = std::max({std::fabs(r.dir.x), std::fabs(r.dir.y), std::fabs(r.dir.z)});
     const bool scaled = !(big >= 0x1p-32f && big <= 0x1p32f), shifted = r.tmin < 0.0f;
@@ -132,13 +133,11 @@ class EmbreeAccelerator final : public Accelerator {
   void trace8(RTCIntersectContext& ctx, const Ray* r, Hit* out, size_t n, bool any) const {
     alignas(32) int valid[8];
     alignas(32) RTCRayHit8 rh;
-    const EmbreeRay none(r[0]);
-    EmbreeRay lanes[8] = {none, none, none, none, none, none, none, none};
+    EmbreeRay lanes[8];
     for (size_t k = 0; k < 8; ++k) {
       const bool ok = k < n && is_valid(r[k]);
       valid[k] = ok ? -1 : 0;
-      if (ok && k > 0) lanes[k] = EmbreeRay(r[k]);
-      const EmbreeRay& q = lanes[k];
+      const EmbreeRay& q = lanes[k] = EmbreeRay(ok ? r[k] : r[0]);  // an invalid lane carries ray 0, unread
       rh.ray.org_x[k] = q.org[0]; rh.ray.org_y[k] = q.org[1]; rh.ray.org_z[k] = q.org[2];
       rh.ray.dir_x[k] = q.dir[0]; rh.ray.dir_y[k] = q.dir[1]; rh.ray.dir_z[k] = q.dir[2];
       rh.ray.tnear[k] = q.tnear;

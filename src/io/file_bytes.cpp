@@ -41,17 +41,21 @@ std::string read_gzip(const std::string& path, uint64_t limit) {
 }
 }  // namespace
 
+void check_budget(const std::string& path, uint64_t size) {
+  const uint64_t limit = default_memory_budget();
+  if (size > limit) throw Error(path + ": " + std::to_string(size >> 20) + " MiB, more than the memory budget of " + std::to_string(limit >> 20) + " MiB");
+}
+
 std::string read_file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
   unsigned char magic[2] = {0, 0};
   in.read(reinterpret_cast<char*>(magic), 2);
-  const uint64_t limit = default_memory_budget();
-  if (in.gcount() == 2 && magic[0] == 0x1f && magic[1] == 0x8b) return read_gzip(path, limit);
+  if (in.gcount() == 2 && magic[0] == 0x1f && magic[1] == 0x8b) return read_gzip(path, default_memory_budget());
   in.clear();
   in.seekg(0, std::ios::end);
   const auto size = static_cast<size_t>(in.tellg());
-  if (size > limit) throw Error(path + ": " + std::to_string(size >> 20) + " MiB, more than the memory budget of " + std::to_string(limit >> 20) + " MiB");
+  check_budget(path, size);
   in.seekg(0);
   std::string bytes(size, '\0');
   in.read(bytes.data(), static_cast<std::streamsize>(size));

@@ -1,5 +1,6 @@
 // Whole-file reading, transparently gunzipping .gz files, with errors that name the file.
 #pragma once
+#include <cstdint>
 #include <functional>
 #include <ostream>
 #include <string>
@@ -8,6 +9,10 @@ namespace octrace::io {
 
 /// Reads the file into memory; a gzip stream (magic 1f 8b) is decompressed.
 std::string read_file_bytes(const std::string& path);
+
+/// Throws octrace::Error naming `path` when a file of `size` bytes is over the memory budget
+/// (octrace::default_memory_budget()): checked before anything is read.
+void check_budget(const std::string& path, uint64_t size);
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
 /// interrupted write never leaves a half file.

@@ -5,8 +5,6 @@
 // allocated, checksums before anything is parsed, and then every record, address, box,
 // neighbor and cube-map entry is validated (validate.cpp), so a corrupt file is rejected
 // with a message instead of walking into a loop or out of bounds.
-#include <zlib.h>
-
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -152,8 +150,7 @@ Octree load_octree(const std::string& path) {
   struct stat st;
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) throw Error(path + ": not a regular file");
   const auto size = static_cast<uint64_t>(st.st_size);
-  if (size > default_memory_budget())
-    throw Error(path + ": " + std::to_string(size >> 20) + " MiB, more than the memory budget of " + std::to_string(default_memory_budget() >> 20) + " MiB");
+  io::check_budget(path, size);
   const ByteSource src{size, [&](uint64_t offset, void* out, size_t n) {
                          auto* p = static_cast<char*>(out);
                          while (n > 0) {  // pread: no shared file position, so threads may read at once
@@ -195,8 +192,8 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   if (need != avail)
     fail("file is " + std::to_string(src.size) + " bytes, its header describes " + std::to_string(need + sizeof h) +
          " (truncated or corrupt)");
-  if (h.map_level > 12 || h.map_entries != 6ull << (2 * h.map_level)) fail("corrupt header (cube map size)");
-  if (h.key_level > 20) fail("corrupt header (depth " + std::to_string(h.key_level) + ")");
+  if (h.map_level > kMaxMapLevel || h.map_entries != 6ull << (2 * h.map_level)) fail("corrupt header (cube map size)");
+  if (h.key_level > kMaxDepthLimit) fail("corrupt header (depth " + std::to_string(h.key_level) + ")");
   if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.tri_count >= 0xFFFFFFFFull)
     fail("corrupt header (counts)");
   const char* names[kArrays] = {"cells", "triangle coordinates", "triangle indices", "boxes", "cube map"};

@@ -163,6 +163,12 @@ TEST(MeshFiles, WrittenInTheFormatTheirNameSays) {
 namespace octrace {
 namespace {
 
+/// A memory budget of 1 MiB (OCTRACE_MAX_MEMORY_MIB) while it lives.
+struct OneMiBBudget {
+  OneMiBBudget() { setenv("OCTRACE_MAX_MEMORY_MIB", "1", 1); }
+  ~OneMiBBudget() { unsetenv("OCTRACE_MAX_MEMORY_MIB"); }
+};
+
 TEST(MemoryBudget, GzipIsCheckedAsItInflates) {
   // A gzip header and then garbage; then 3 MiB of zeros under a 1 MiB budget.
   expect_error("corrupt.ply.gz", std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03", 10) + std::string(64, '\x7f'), "corrupt gzip data after 0 bytes");
@@ -172,27 +178,15 @@ TEST(MemoryBudget, GzipIsCheckedAsItInflates) {
   const std::string zeros(3u << 20, '\0');
   gzwrite(gz, zeros.data(), static_cast<unsigned>(zeros.size()));
   gzclose(gz);
-  setenv("OCTRACE_MAX_MEMORY_MIB", "1", 1);
-  try {
-    load_mesh(path);
-    ADD_FAILURE() << "inflated past the budget";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("decompresses to more than 1 MiB"), std::string::npos) << e.what();
-  }
-  unsetenv("OCTRACE_MAX_MEMORY_MIB");
+  const OneMiBBudget budget;
+  test::expect_load_error(path, "decompresses to more than 1 MiB");
 }
 
 TEST(MemoryBudget, FilesLargerThanTheBudgetAreRefusedBeforeReading) {
   const std::string path = ::testing::TempDir() + "big.ply";
   std::ofstream(path, std::ios::binary) << std::string(3u << 20, ' ');  // 3 MiB
-  setenv("OCTRACE_MAX_MEMORY_MIB", "1", 1);
-  try {
-    load_mesh(path);
-    ADD_FAILURE() << "read a file over the budget";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("more than the memory budget"), std::string::npos) << e.what();
-  }
-  unsetenv("OCTRACE_MAX_MEMORY_MIB");
+  const OneMiBBudget budget;
+  test::expect_load_error(path, "more than the memory budget");
 }
 
 }  // namespace

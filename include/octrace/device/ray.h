@@ -43,11 +43,15 @@ OCTRACE_HD inline bool closer(double t, int32_t prim, const Nearest& n) {
   return t < n.t || (t == n.t && static_cast<uint32_t>(prim) < static_cast<uint32_t>(n.hit.prim));
 }
 
-/// The window of the contract, on the double t: tmin <= t <= tmax, and t a finite float (a hit
-/// beyond 3.4e38 would read as a miss, so it is one). NaN is outside.
-OCTRACE_HD inline bool in_window(double t, float tmin, float tmax) {
-  return t >= static_cast<double>(tmin) && t <= static_cast<double>(tmax) && t <= 3.4028234663852886e38;
+/// The window's end: tmax, or the largest float where tmax is beyond it (a hit past 3.4e38
+/// would read as a miss, so it is one).
+OCTRACE_HD inline double window_end(float tmax) {
+  constexpr double kFloatMax = 3.4028234663852886e38;
+  return static_cast<double>(tmax) > kFloatMax ? kFloatMax : static_cast<double>(tmax);  // NaN stays NaN
 }
+
+/// The window of the contract, on the double t: tmin <= t <= window_end(tmax). NaN is outside.
+OCTRACE_HD inline bool in_window(double t, float tmin, float tmax) { return t >= static_cast<double>(tmin) && t <= window_end(tmax); }
 
 /// A ray is traced only when its origin and direction are finite, the direction is not zero
 /// and tmin <= tmax (tmin finite, tmax may be +inf). Any other ray is a documented miss.

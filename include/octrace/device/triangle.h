@@ -31,8 +31,10 @@ constexpr double kEdgeTolerance = 1e-7;
 struct RayShear {
   double org[3];
   int kx, ky, kz;
-  double sx, sy, sz;
-  double num_sign;  ///< t's numerator is num_sign * plane_numerator(): -1, or +1 where kx and ky were swapped
+  double sx, sy;
+  /// t = t_scale * plane_numerator() / det: 1 / dz with the sign of the determinant of the
+  /// axes (kx, ky, kz), -1 for their even order and +1 where kx and ky were swapped.
+  double t_scale;
 };
 
 /// a . ((b - a) x (c - a)) in double, the vertices relative to the ray origin: a . (b x c), the
@@ -56,17 +58,16 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   s.kx = s.kz == 2 ? 0 : s.kz + 1;
   s.ky = s.kx == 2 ? 0 : s.kx + 1;
   // Swapping kx and ky keeps the winding, so both orientations are accepted alike.
-  s.num_sign = -1.0;
-  if (ray.dir[s.kz] < 0.0f) {
+  const bool swapped = ray.dir[s.kz] < 0.0f;
+  if (swapped) {
     const int k = s.kx;
     s.kx = s.ky;
     s.ky = k;
-    s.num_sign = 1.0;  // the axes (kx, ky, kz) are then an odd permutation: the determinant flips
   }
   const double dz = ray.dir[s.kz];
   s.sx = ray.dir[s.kx] / dz;
   s.sy = ray.dir[s.ky] / dz;
-  s.sz = 1.0 / dz;
+  s.t_scale = (swapped ? 1.0 : -1.0) / dz;  // exact: a sign times the quotient
   return s;
 }
 
@@ -97,8 +98,8 @@ OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float t
   if (su < slack || sv < slack || sw < slack) return false;
   const double inv_det = 1.0 / det;
   // The shear maps the direction onto z with determinant 1, so u a_z + v b_z + w c_z, WBW's
-  // numerator, is the determinant of the sheared vertices: num_sign * a . (b x c).
-  const double t = s.num_sign * plane_numerator(a, b, c) * s.sz * inv_det;
+  // numerator, is the determinant of the sheared vertices: -+ a . (b x c), the sign in t_scale.
+  const double t = plane_numerator(a, b, c) * s.t_scale * inv_det;
   if (!in_window(t, tmin, tmax)) return false;
   const int32_t prim = static_cast<int32_t>(tri.prim);
   if (!closer(t, prim, best)) return false;

@@ -128,10 +128,9 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
   for (int axis = 0; axis < 3; ++axis) e[axis] = L::sub(q[1][axis], q[0][axis]), f[axis] = L::sub(q[2][axis], q[0][axis]);
   auto cross = [&](int i, int j) { return L::sub(L::mul(e[i], f[j]), L::mul(e[j], f[i])); };
   const D num = L::add(L::add(L::mul(q[0][0], cross(1, 2)), L::mul(q[0][1], cross(2, 0))), L::mul(q[0][2], cross(0, 1)));
-  const D t = L::mul(L::mul(L::mul(L::set(s.num_sign), num), L::set(s.sz)), inv_det);
-  // in_window(): tmin <= t <= tmax and t <= FLT_MAX, on the double t.
-  const double upper = tmax < 3.4028234663852886e38f ? static_cast<double>(tmax) : 3.4028234663852886e38;
-  mask &= L::bits(L::both(L::compare_ge(t, L::set(tmin)), L::compare_le(t, L::set(upper))));
+  const D t = L::mul(L::mul(num, L::set(s.t_scale)), inv_det);
+  // in_window(), on the double t.
+  mask &= L::bits(L::both(L::compare_ge(t, L::set(tmin)), L::compare_le(t, L::set(window_end(tmax)))));
   if (!mask) return false;
   double td[L::kWidth];
   float tl[L::kWidth], bu[L::kWidth], bv[L::kWidth];
