@@ -28,6 +28,8 @@ find_package(tinyobjloader REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
+# xxHash is used header-only (XXH_INLINE_ALL, the .oct checksums: src/octree/file_checksum.h).
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 # Embree is a baseline, not a requirement: without it the embree backends say so.
 find_package(embree 3 QUIET)
 if(embree_FOUND)
@@ -41,12 +43,12 @@ add_library(octrace STATIC
   src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp src/io/image.cpp
   src/io/stl.cpp src/io/off.cpp src/io/text_lines.cpp src/io/gltf.cpp
   src/scene/procedural.cpp
-  src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
+  src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/trace.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp
   src/render/camera.cpp src/render/shade.cpp src/render/workloads.cpp src/render/text.cpp)
-target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR})
+target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
 target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF ${STB_LIBRARY})
 if(embree_FOUND)
   target_link_libraries(octrace PRIVATE embree)

@@ -100,8 +100,8 @@ void add_render_command(CLI::App& app) {
       io::write_image(args->output, shade_flat(rays, hits, face_normals(scene.mesh), args->width, args->height));
     }
     const unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-    fmt::print("{}x{}: {} rays, {} hits, {:.1f} ms per frame (median of {}), {:.2f} Mrays/s on {} threads, backend {}{}\n", args->width,
-               args->height, rays.size(), hit, ms, times.size(), rays.size() / (ms * 1e3), threads, args->scene.backend, heat ? " (with counters)" : "");
+    fmt::print("{}x{}: {} rays, {} hits, {:.1f} ms per frame (median of {}), {:.2f} Mrays/s on {} thread{}, backend {}{}\n", args->width,
+               args->height, rays.size(), hit, ms, times.size(), rays.size() / (ms * 1e3), threads, threads == 1 ? "" : "s", args->scene.backend, heat ? " (with counters)" : "");
     fmt::print("wrote {}\n", args->output);
   });
 }

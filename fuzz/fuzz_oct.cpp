@@ -1,5 +1,5 @@
 // libFuzzer target: the .oct loader (checksums are recomputed over the input so that mutations
-// reach the structural validation, not only the CRC check), then a few rays.
+// reach the structural validation, not only the checksum test), then a few rays.
 #include "fuzz_common.h"
 #include "oct_checksums.h"
 

@@ -1,31 +1,32 @@
-// Recomputes an .oct file's CRCs over whatever bytes it holds, so that fuzzed files reach the
-// structural validation instead of stopping at the checksum. Layout (versions 2 and 3):
-// src/octree/octree_file.cpp (array sizes at bytes 56..87, the five array CRCs at 136..155, the
-// header CRC at 156 over 0..155).
+// Recomputes an .oct file's checksums over whatever bytes it holds, so that fuzzed files reach
+// the structural validation instead of stopping at the checksum. Layout (version 4):
+// src/octree/octree_file.cpp (array sizes at bytes 56..87, the five array checksums at 136..175,
+// the header's at 176 over 0..175).
 #pragma once
-#include <zlib.h>
-
 #include <cstdint>
 #include <cstring>
 #include <string>
 
+#include "../src/octree/file_checksum.h"
+
 namespace octrace::fuzz {
 
 inline void fix_checksums(std::string& b) {
-  if (b.size() < 160) return;
+  constexpr size_t kHeader = 184, kSums = 136, kHeaderSum = 176;
+  if (b.size() < kHeader) return;
   uint64_t counts[4];  // cell words, triangle references, leaves, cube-map entries
   std::memcpy(counts, b.data() + 56, 32);
   const uint64_t sizes[5] = {counts[0], counts[1], counts[1], counts[2], counts[3]};
   const uint64_t item[5] = {4, 36, 4, 16, 4};
-  size_t pos = 160;
+  size_t pos = kHeader;
   for (int k = 0; k < 5; ++k) {
     if (sizes[k] > (b.size() - pos) / item[k]) return;
-    const auto crc = static_cast<uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(b.data() + pos), static_cast<uInt>(sizes[k] * item[k])));
-    std::memcpy(b.data() + 136 + 4 * k, &crc, 4);
+    const uint64_t sum = file_checksum::of_array(b.data() + pos, sizes[k] * item[k]);
+    std::memcpy(b.data() + kSums + 8 * k, &sum, 8);
     pos += sizes[k] * item[k];
   }
-  const auto crc = static_cast<uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(b.data()), 156));
-  std::memcpy(b.data() + 156, &crc, 4);
+  const uint64_t sum = file_checksum::of_piece(b.data(), kHeaderSum);
+  std::memcpy(b.data() + kHeaderSum, &sum, 8);
 }
 
 }  // namespace octrace::fuzz

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs (as root) or names (otherwise) the Debian packages octrace builds with.
 set -euo pipefail
-packages=(cmake g++ make pkg-config zlib1g-dev libfmt-dev libcli11-dev libstb-dev libtinyobjloader-dev libtinygltf-dev libgtest-dev libbenchmark-dev libembree-dev clang libclang-rt-14-dev)
+packages=(cmake g++ make pkg-config zlib1g-dev libfmt-dev libcli11-dev libstb-dev libtinyobjloader-dev libtinygltf-dev libxxhash-dev libgtest-dev libbenchmark-dev libembree-dev clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

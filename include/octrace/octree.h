@@ -86,6 +86,11 @@ struct Octree {
   /// Recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the leaves'
   /// slabs, the bounds map) and the scene bounds and k-DOP from cells, boxes and tris.
   void derive_arrays();
+  /// The same from leaf_keys and leaf_cells already set (the loader's validation finds them
+  /// as it checks the records and the boxes). Returns false, and derives no bounds map, when a
+  /// triangle vertex lies outside the root or is not finite (a corrupt file: the loader then
+  /// looks for it to name it).
+  bool derive_from_index();
 };
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});
@@ -100,7 +105,7 @@ uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options 
 /// Leaves of the same octree under the paper's 2:1 constraint instead of octrace's 4:1 (Table 1).
 uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options = {});
 
-/// `.oct` file: magic, version, sizes, CRC-32 of each array; written atomically.
+/// `.oct` file: magic, version, sizes, a checksum of each array; written atomically.
 void save_octree(const Octree& octree, const std::string& path);
 /// Validates every count, address, neighbor and checksum; throws octrace::Error naming the
 /// file and what is wrong.

@@ -3,12 +3,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <mutex>
 #include <unistd.h>
 
 #include "../cpu/clock.h"
 #include "../cpu/parallel.h"
-#include "bounds_map.h"
 #include "build_tree.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
@@ -168,47 +166,6 @@ uint64_t default_memory_budget() {
   return physical / 4 * 3;
 }
 
-namespace {
-
-/// The slab of a leaf's triangles (LeafSlab): n is their area-weighted mean normal, and the
-/// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
-/// (leaf_misses_slab). Computed in double, rounded outwards.
-LeafSlab slab_of(const TriangleRun& run, Vec3 root_lo, float root_size) {
-  const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
-  const double inv_size = 1.0 / root_size;
-  auto local = [&](uint32_t i, int vertex, double p[3]) {
-    for (int a = 0; a < 3; ++a) p[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, inv_size);
-  };
-  double sum[3] = {0, 0, 0};
-  for (uint32_t i = 0; i < run.n; ++i) {
-    double v[3][3];
-    for (int k = 0; k < 3; ++k) local(i, k, v[k]);
-    const double e[2][3] = {{v[1][0] - v[0][0], v[1][1] - v[0][1], v[1][2] - v[0][2]}, {v[2][0] - v[0][0], v[2][1] - v[0][1], v[2][2] - v[0][2]}};
-    sum[0] += e[0][1] * e[1][2] - e[0][2] * e[1][1];
-    sum[1] += e[0][2] * e[1][0] - e[0][0] * e[1][2];
-    sum[2] += e[0][0] * e[1][1] - e[0][1] * e[1][0];
-  }
-  const double length = std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
-  if (!(length > 0.0) || !std::isfinite(length)) return none;  // no triangles, or their normals cancel
-  LeafSlab slab;
-  for (int a = 0; a < 3; ++a) slab.n[a] = static_cast<float>(sum[a] / length);
-  double lo = kInf, hi = -kInf;
-  for (uint32_t i = 0; i < run.n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      double p[3];
-      local(i, k, p);
-      const double d = slab.n[0] * p[0] + slab.n[1] * p[1] + slab.n[2] * p[2];
-      lo = std::min(lo, d);
-      hi = std::max(hi, d);
-    }
-  constexpr double kPad = 1.0 / (1 << 16);
-  slab.lo = std::nextafter(static_cast<float>(lo - kPad), -kInf);  // one float step below: rounded outwards
-  slab.hi = std::nextafter(static_cast<float>(hi + kPad), kInf);
-  return slab;
-}
-
-}  // namespace
-
 OctreeView Octree::view() const {
   OctreeView v;
   v.cells = cells.data();
@@ -238,76 +195,6 @@ OctreeView Octree::view() const {
   v.root_lo = root_lo;
   v.root_size = root_size;
   return v;
-}
-
-void Octree::derive_arrays() {
-  const size_t n = boxes.size();
-  leaf_keys.resize(n);
-  leaf_cells.resize(n);
-  const float res = static_cast<float>(1u << key_level);
-  size_t address = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const LeafBox& b = boxes[i];
-    leaf_keys[i] = morton3(static_cast<uint32_t>(b.lo[0] * res), static_cast<uint32_t>(b.lo[1] * res), static_cast<uint32_t>(b.lo[2] * res));
-    leaf_cells[i] = static_cast<uint32_t>(address);
-    address += cell::kHeaderWords + cell::total_neighbors(cells[address + cell::kNeighborCounts]);
-  }
-  // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.
-  locate_level = std::min<uint32_t>(key_level, 6);
-  const uint64_t cells_coarse = 1ull << (3 * locate_level), shift = 3 * (key_level - locate_level);
-  locate_table.assign(cells_coarse + 1, static_cast<uint32_t>(n));
-  for (size_t i = n; i-- > 0;) locate_table[leaf_keys[i] >> shift] = static_cast<uint32_t>(i);
-  for (uint64_t c = cells_coarse; c-- > 0;) locate_table[c] = std::min(locate_table[c], locate_table[c + 1]);
-  // Bounds of the triangles in the local frame, padded like the cells (build_tree.h), and
-  // empty (lo > hi) when there are none; the box and the k-DOP's slabs, gathered over the
-  // leaves on every core (min and max in any order give the same bounds).
-  struct Bounds {
-    double lo[3 + kDopDirections], hi[3 + kDopDirections];  ///< the box's axes, then the k-DOP's directions
-    Bounds() { std::fill(lo, lo + 3 + kDopDirections, 1e300), std::fill(hi, hi + 3 + kDopDirections, -1e300); }
-    void add(const double* x) {
-      for (int k = 0; k < 3 + kDopDirections; ++k) lo[k] = std::min(lo[k], x[k]), hi[k] = std::max(hi[k], x[k]);
-    }
-    void merge(const Bounds& b) {
-      for (int k = 0; k < 3 + kDopDirections; ++k) lo[k] = std::min(lo[k], b.lo[k]), hi[k] = std::max(hi[k], b.hi[k]);
-    }
-  };
-  const double inv_size = 1.0 / root_size;
-  Bounds all;
-  std::mutex merging;
-  parallel_for(n, 4096, [&](size_t begin, size_t end) {
-    Bounds part;
-    for (size_t leaf = begin; leaf < end; ++leaf) {
-      const uint32_t address = leaf_cells[leaf];
-      const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[address + cell::kTriOffset], cells[address + cell::kTriCount]);
-      for (uint32_t i = 0; i < run.n; ++i)
-        for (int vertex = 0; vertex < 3; ++vertex) {
-          double x[3 + kDopDirections];
-          for (int a = 0; a < 3; ++a) x[a] = local_coordinate(run, 3 * vertex + a, i, root_lo, inv_size);
-          dop_dots(x, x + 3);
-          part.add(x);
-        }
-    }
-    const std::lock_guard<std::mutex> lock(merging);
-    all.merge(part);
-  });
-  constexpr double kPad = 1.0 / (1 << 16);
-  for (int a = 0; a < 3; ++a) {
-    scene_lo[a] = tri_prims.empty() ? 2.0f : static_cast<float>(all.lo[a] - kPad);
-    scene_hi[a] = tri_prims.empty() ? -2.0f : static_cast<float>(all.hi[a] + kPad);
-  }
-  for (int k = 0; k < kDopDirections; ++k) {
-    dop_lo[k] = tri_prims.empty() ? 1e30f : static_cast<float>(all.lo[3 + k] - kPad);
-    dop_hi[k] = tri_prims.empty() ? 1e30f : static_cast<float>(all.hi[3 + k] + kPad);
-  }
-  leaf_slabs.resize(n);
-  parallel_for(n, 4096, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[leaf_cells[i] + cell::kTriOffset],
-                                           cells[leaf_cells[i] + cell::kTriCount]);
-      leaf_slabs[i] = slab_of(run, root_lo, root_size);
-    }
-  });
-  derive_bounds_map(*this);
 }
 
 }  // namespace octrace

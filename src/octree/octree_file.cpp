@@ -1,6 +1,7 @@
-// The `.oct` file: a fixed header (magic, version, sizes, frame, build statistics, CRC-32 of
-// the header and of each array) followed by the paper's four arrays, little-endian; the
-// triangle array as two (coordinates transposed per leaf, then mesh indices: triangle_run.h).
+// The `.oct` file: a fixed header (magic, version, sizes, frame, build statistics, checksums of
+// the header and of each array: file_checksum.h) followed by the paper's four arrays,
+// little-endian; the triangle array as two (coordinates transposed per leaf, then mesh
+// indices: triangle_run.h).
 // Loading trusts nothing: sizes are checked against the file's length before anything is
 // allocated, checksums before anything is parsed, and then every record, address, box,
 // neighbor and cube-map entry is validated (validate.cpp), so a corrupt file is rejected
@@ -8,7 +9,6 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -20,6 +20,7 @@
 #include "../io/file_bytes.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
+#include "file_checksum.h"
 #include "validate.h"
 
 namespace octrace {
@@ -28,8 +29,9 @@ namespace {
 
 constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
 // 1: triangles as 40-byte records (AoS). 2: the 2:1 balance. 3: the 4:1 balance (faces of 16
-// neighbors); a version-2 file is a valid version-3 tree and is read as one.
-constexpr uint32_t kVersion = 3, kOldestReadable = 2;
+// neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load); an older file
+// is refused with the command that rebuilds it.
+constexpr uint32_t kVersion = 4;
 
 struct FileHeader {
   char magic[8];
@@ -41,21 +43,16 @@ struct FileHeader {
   uint64_t cell_words, tri_count, leaf_count, map_entries;
   uint64_t leaves_unbalanced, skipped_triangles;
   double subdivide_ms, balance_ms, link_ms, pack_ms;
-  uint32_t crc_cells, crc_coords, crc_prims, crc_boxes, crc_map;
-  uint32_t crc_header;  ///< over every byte above
+  uint64_t sum_cells, sum_coords, sum_prims, sum_boxes, sum_map;
+  uint64_t sum_header;  ///< over every byte above
 };
-static_assert(sizeof(FileHeader) == 160, "the .oct header layout is part of the file format");
+static_assert(sizeof(FileHeader) == 184, "the .oct header layout is part of the file format");
 
-uint32_t crc_of(const void* data, size_t bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  const auto* p = static_cast<const Bytef*>(data);
-  while (bytes > 0) {  // zlib takes 32-bit lengths
-    const auto n = static_cast<uInt>(std::min<size_t>(bytes, 1u << 30));
-    crc = crc32(crc, p, n);
-    p += n;
-    bytes -= n;
-  }
-  return static_cast<uint32_t>(crc);
+uint64_t header_sum(const FileHeader& h) { return file_checksum::of_piece(&h, offsetof(FileHeader, sum_header)); }
+
+template <class T>
+uint64_t sum_of(const LargeArray<T>& v) {
+  return file_checksum::of_array(v.data(), v.size() * sizeof(T));
 }
 
 template <class T>
@@ -72,29 +69,25 @@ struct ByteSource {
   std::function<void(uint64_t offset, void* out, size_t n)> read;  ///< [offset, offset + n) is inside
 };
 
-/// Reads `count` items at `pos` into `v`, 16 MiB a piece on every core, and returns the CRC-32
-/// of the bytes read: each piece's as it arrives, while it is still in the cache, joined in
-/// order (zlib's crc32_combine), so the checksum costs no second pass over the array.
+/// Reads `count` items at `pos` into `v`, a checksum piece at a time on every core, and
+/// returns the checksum of the bytes read: each piece's taken as it arrives, while it is still
+/// in the cache, so the checksum costs no second pass over the array.
 template <class T>
-uint32_t take(const ByteSource& src, uint64_t& pos, uint64_t count, LargeArray<T>& v) {
+uint64_t take(const ByteSource& src, uint64_t& pos, uint64_t count, LargeArray<T>& v) {
+  using file_checksum::kPiece;
   v.resize(count);
   const uint64_t bytes = count * sizeof(T);
-  constexpr uint64_t kPiece = uint64_t(16) << 20;
-  const size_t pieces = static_cast<size_t>((bytes + kPiece - 1) / kPiece);
-  std::vector<uint32_t> crcs(pieces);
+  std::vector<uint64_t> sums(file_checksum::piece_count(bytes));
   auto* out = reinterpret_cast<unsigned char*>(v.data());
-  parallel_for(pieces, 1, [&](size_t begin, size_t end) {
+  parallel_for(sums.size(), 1, [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) {
       const uint64_t at = k * kPiece, n = std::min(kPiece, bytes - at);
       src.read(pos + at, out + at, static_cast<size_t>(n));
-      crcs[k] = crc_of(out + at, static_cast<size_t>(n));
+      sums[k] = file_checksum::of_piece(out + at, static_cast<size_t>(n));
     }
   });
-  uint32_t crc = crc_of(nullptr, 0);
-  for (size_t k = 0; k < pieces; ++k)
-    crc = static_cast<uint32_t>(crc32_combine(crc, crcs[k], static_cast<z_off_t>(std::min(kPiece, bytes - k * kPiece))));
   pos += bytes;
-  return crc;
+  return file_checksum::of_pieces(sums);
 }
 
 Octree parse_source(const std::string& path, const ByteSource& src);
@@ -123,12 +116,12 @@ void save_octree(const Octree& o, const std::string& path) {
   h.balance_ms = o.stats.balance_ms;
   h.link_ms = o.stats.link_ms;
   h.pack_ms = o.stats.pack_ms;
-  h.crc_cells = crc_of(o.cells.data(), o.cells.size() * 4);
-  h.crc_coords = crc_of(o.tri_coords.data(), o.tri_coords.size() * sizeof(float));
-  h.crc_prims = crc_of(o.tri_prims.data(), o.tri_prims.size() * sizeof(uint32_t));
-  h.crc_boxes = crc_of(o.boxes.data(), o.boxes.size() * sizeof(LeafBox));
-  h.crc_map = crc_of(o.cube_map.data(), o.cube_map.size() * 4);
-  h.crc_header = crc_of(&h, offsetof(FileHeader, crc_header));
+  h.sum_cells = sum_of(o.cells);
+  h.sum_coords = sum_of(o.tri_coords);
+  h.sum_prims = sum_of(o.tri_prims);
+  h.sum_boxes = sum_of(o.boxes);
+  h.sum_map = sum_of(o.cube_map);
+  h.sum_header = header_sum(h);
   // Streamed: the arrays are not copied into one buffer first (1.15 GB more at 10M triangles).
   io::write_file_atomic(path, [&](std::ostream& out) {
     out.write(reinterpret_cast<const char*>(&h), sizeof h);
@@ -175,11 +168,11 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   if (src.size < sizeof h) fail("not an .oct file (shorter than its header)");
   src.read(0, &h, sizeof h);
   if (std::memcmp(h.magic, kMagic, 8) != 0) fail("not an .oct file (bad magic)");
-  if (h.version < kOldestReadable || h.version > kVersion)
-    fail("file format version " + std::to_string(h.version) + ", this octrace reads versions " + std::to_string(kOldestReadable) + " to " +
-         std::to_string(kVersion) + ": rebuild it with `octrace build`");
+  if (h.version != kVersion)
+    fail("file format version " + std::to_string(h.version) + ", this octrace reads version " + std::to_string(kVersion) +
+         ": rebuild it with `octrace build`");
   if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
-  if (crc_of(&h, offsetof(FileHeader, crc_header)) != h.crc_header) fail("corrupt header (checksum mismatch)");
+  if (header_sum(h) != h.sum_header) fail("corrupt header (checksum mismatch)");
   const uint64_t avail = src.size - sizeof h;
   constexpr int kArrays = 5;
   const uint64_t sizes[kArrays] = {h.cell_words, h.tri_count, h.tri_count, h.leaf_count, h.map_entries};
@@ -197,12 +190,12 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.tri_count >= 0xFFFFFFFFull)
     fail("corrupt header (counts)");
   const char* names[kArrays] = {"cells", "triangle coordinates", "triangle indices", "boxes", "cube map"};
-  const uint32_t crcs[kArrays] = {h.crc_cells, h.crc_coords, h.crc_prims, h.crc_boxes, h.crc_map};
+  const uint64_t sums[kArrays] = {h.sum_cells, h.sum_coords, h.sum_prims, h.sum_boxes, h.sum_map};
   // Each array is checked as soon as it is read, before the next is allocated.
   Octree o;
   uint64_t pos = sizeof h;
-  auto check = [&](int k, uint32_t crc) {
-    if (crc != crcs[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
+  auto check = [&](int k, uint64_t sum) {
+    if (sum != sums[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
   };
   check(0, take(src, pos, h.cell_words, o.cells));
   check(1, take(src, pos, 9 * h.tri_count, o.tri_coords));

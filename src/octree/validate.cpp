@@ -39,12 +39,18 @@ void validate_octree(Octree& o, const std::string& name) {
   const size_t leaves = o.boxes.size();
   if (leaves == 0) fail("no leaves");
 
-  // Records: contiguous, in leaf order, counts of 0, 1 or 4, triangle ranges in bounds.
-  std::vector<uint32_t> start(leaves);
-  size_t address = 0;
-  for (size_t k = 0; k < leaves; ++k) {
-    if (address + cell::kHeaderWords > o.cells.size()) fail("leaf " + std::to_string(k) + " record past the end of cells");
-    const uint32_t* rec = o.cells.data() + address;
+  // Records: contiguous, in leaf order, counts of 0, 1 or 4, triangle ranges in bounds. Where
+  // each record starts is a chain (each one's size gives the next one's address), followed on
+  // one core; the records it reaches are then checked on every core, in order when one fails.
+  LargeArray<uint32_t>& start = o.leaf_cells;
+  start.resize(leaves);
+  size_t address = 0, reached = 0;
+  for (; reached < leaves && address + cell::kHeaderWords <= o.cells.size(); ++reached) {
+    start[reached] = static_cast<uint32_t>(address);
+    address += cell::kHeaderWords + cell::total_neighbors(o.cells[address + cell::kNeighborCounts] & 0xFFFFFFu);
+  }
+  check_all(reached, [&](size_t k) {
+    const uint32_t* rec = o.cells.data() + start[k];
     if (rec[cell::kLeafIndex] != k) fail("leaf " + std::to_string(k) + " record has index " + std::to_string(rec[cell::kLeafIndex]));
     const uint32_t counts = rec[cell::kNeighborCounts];
     if (counts >> 24) fail("leaf " + std::to_string(k) + " neighbor counts have stray bits");
@@ -54,31 +60,42 @@ void validate_octree(Octree& o, const std::string& name) {
     }
     if (static_cast<uint64_t>(rec[cell::kTriOffset]) + rec[cell::kTriCount] > o.tri_prims.size())
       fail("leaf " + std::to_string(k) + " triangle range out of bounds");
-    start[k] = static_cast<uint32_t>(address);
-    address += cell::kHeaderWords + cell::total_neighbors(counts);
-  }
+  });
+  if (reached < leaves) fail("leaf " + std::to_string(reached) + " record past the end of cells");
   if (address != o.cells.size()) fail("cells array has " + std::to_string(o.cells.size() - std::min(address, o.cells.size())) + " stray words");
 
-  // Boxes: dyadic cells that tile the root exactly, in Morton order.
+  // Boxes: dyadic cells that tile the root exactly, in Morton order. Each box is read on every
+  // core, and the order checked after it on one, leaf by leaf, so the first fault is named.
   std::vector<Cell> cells(leaves);
   const uint32_t K = o.key_level;
+  o.leaf_keys.resize(leaves);
+  enum BoxFault : uint8_t { kBoxOk, kNotDyadic, kOffGrid };
+  std::vector<uint8_t> box_fault(leaves);
+  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
+    for (size_t k = begin; k < end; ++k) {
+      const LeafBox& b = o.boxes[k];
+      int exponent = 0;  // size = m 2^exponent, m in [0.5, 1): a power of two when m = 0.5
+      const bool dyadic = b.size > 0.0f && is_finite_f(b.size) && std::frexp(b.size, &exponent) == 0.5f && exponent <= 1 &&
+                          static_cast<uint32_t>(1 - exponent) <= K;
+      box_fault[k] = dyadic ? kBoxOk : kNotDyadic;
+      if (!dyadic) continue;
+      Cell& c = cells[k];
+      c.level = static_cast<uint32_t>(1 - exponent);
+      for (int a = 0; a < 3; ++a) {
+        const float x = b.lo[a] / b.size;
+        if (!(x >= 0.0f) || x != std::floor(x) || x >= static_cast<float>(1u << c.level)) box_fault[k] = kOffGrid;
+        c.q[a] = box_fault[k] == kBoxOk ? static_cast<uint32_t>(x) : 0;
+      }
+      const uint32_t shift = K - c.level;
+      o.leaf_keys[k] = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
+    }
+  });
   uint64_t next_key = 0;
   for (size_t k = 0; k < leaves; ++k) {
-    const LeafBox& b = o.boxes[k];
-    const float level_f = -std::log2(b.size);
-    if (!(b.size > 0.0f) || !(level_f >= 0.0f) || level_f != std::floor(level_f) || level_f > static_cast<float>(K))
-      fail("leaf " + std::to_string(k) + " box size is not 2^-level");
-    Cell& c = cells[k];
-    c.level = static_cast<uint32_t>(level_f);
-    for (int a = 0; a < 3; ++a) {
-      const float x = b.lo[a] / b.size;
-      if (!(x >= 0.0f) || x != std::floor(x) || x >= static_cast<float>(1u << c.level)) fail("leaf " + std::to_string(k) + " box is off the grid");
-      c.q[a] = static_cast<uint32_t>(x);
-    }
-    const uint32_t shift = K - c.level;
-    const uint64_t key = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
-    if (key != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
-    next_key = key + (1ull << (3 * shift));
+    if (box_fault[k] == kNotDyadic) fail("leaf " + std::to_string(k) + " box size is not 2^-level");
+    if (box_fault[k] == kOffGrid) fail("leaf " + std::to_string(k) + " box is off the grid");
+    if (o.leaf_keys[k] != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
+    next_key += 1ull << (3 * (K - cells[k].level));
   }
   if (next_key != 1ull << (3 * K)) fail("leaves do not cover the root");
 
@@ -93,28 +110,24 @@ void validate_octree(Octree& o, const std::string& name) {
     for (size_t i = 0; i < o.tri_prims.size(); ++i)
       if (o.tri_prims[i] >= o.source_triangles)
         fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
-  // A vertex is inside the root when local_coordinate() is in [0, 1], that is when its offset
-  // from the root's corner, exact in double, is in [0, size] (NaN and inf are not). The test is
-  // accumulated over a run and only a failure looks for its place: the loop vectorizes.
-  check_all(leaves, [&](size_t k) {
-    const uint32_t* rec = o.cells.data() + start[k];
-    const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
-    bool outside = false;
-    for (int c = 0; c < 9; ++c) {
-      const double lo = o.root_lo[c % 3], size = o.root_size;
-      const float* x = run.coords + c * run.n;
-      for (uint32_t i = 0; i < run.n; ++i) outside |= !(static_cast<double>(x[i]) - lo >= 0.0 && static_cast<double>(x[i]) - lo <= size);
-    }
-    if (!outside) return;
-    for (uint32_t i = 0; i < run.n; ++i)
-      for (int c = 0; c < 9; ++c) {
-        const std::string where = "leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i);
-        if (!is_finite_f(run.coordinate(c, i))) fail(where + " has a coordinate that is not finite");
-        const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
-        if (!(offset >= 0.0 && offset <= o.root_size)) fail(where + " has a vertex outside the root");
-      }
-  });
-  o.derive_arrays();
+  // A vertex must be inside the root: local_coordinate() in [0, 1], that is its offset from
+  // the root's corner, exact in double, in [0, size] (NaN and inf are not). The derivation
+  // tests it as it moves each run to the local frame, in the same pass; only a failure looks
+  // for its place.
+  if (!o.derive_from_index()) {
+    check_all(leaves, [&](size_t k) {
+      const uint32_t* rec = o.cells.data() + start[k];
+      const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
+      for (uint32_t i = 0; i < run.n; ++i)
+        for (int c = 0; c < 9; ++c) {
+          const std::string where = "leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i);
+          const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
+          if (!is_finite_f(run.coordinate(c, i))) fail(where + " has a coordinate that is not finite");
+          if (!(offset >= 0.0 && offset <= o.root_size)) fail(where + " has a vertex outside the root");
+        }
+    });
+    fail("a triangle vertex lies outside the root");
+  }
 
   // Every record begins with its leaf's index (checked above), so an address is a record's
   // when the index it holds names a leaf that starts there.

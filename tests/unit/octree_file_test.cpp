@@ -1,8 +1,6 @@
 // Save -> load gives the same structure; damaged files are rejected with a reason.
 #include <gtest/gtest.h>
 
-#include <zlib.h>
-
 #include <fstream>
 
 #include "helpers.h"
@@ -30,6 +28,14 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   EXPECT_TRUE(same_bytes(o.cube_map, back.cube_map));
   EXPECT_TRUE(same_bytes(o.leaf_keys, back.leaf_keys));
   EXPECT_TRUE(same_bytes(o.leaf_cells, back.leaf_cells));
+  // The loader derives these from what its validation found, the build from its own arrays.
+  EXPECT_TRUE(same_bytes(o.locate_table, back.locate_table));
+  EXPECT_TRUE(same_bytes(o.leaf_slabs, back.leaf_slabs));
+  EXPECT_TRUE(same_bytes(o.bounds_map, back.bounds_map));
+  EXPECT_EQ(std::memcmp(o.scene_lo, back.scene_lo, sizeof o.scene_lo), 0);
+  EXPECT_EQ(std::memcmp(o.scene_hi, back.scene_hi, sizeof o.scene_hi), 0);
+  EXPECT_EQ(std::memcmp(o.dop_lo, back.dop_lo, sizeof o.dop_lo), 0);
+  EXPECT_EQ(std::memcmp(o.dop_hi, back.dop_hi, sizeof o.dop_hi), 0);
   EXPECT_EQ(o.root_size, back.root_size);
   EXPECT_EQ(o.stats.leaves_unbalanced, back.stats.leaves_unbalanced);
   EXPECT_EQ(o.source_triangles, back.source_triangles);
@@ -48,6 +54,7 @@ void expect_rejected(const std::string& name, const std::string& bytes, const st
 }
 
 TEST(OctreeFile, RejectsDamagedFiles) {
+  constexpr size_t kHeader = 184;  // the header's size in version 4
   const std::string path = ::testing::TempDir() + "good.oct";
   save_octree(build_octree(random_soup(300, 1)), path);
   const std::string good = io::read_file_bytes(path);
@@ -60,36 +67,18 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   expect_rejected("magic.oct", flipped(0), "bad magic");
   std::string version = good;
   version[8] = 9;
-  expect_rejected("version.oct", version, "file format version 9, this octrace reads versions 2 to 3");
-  version[8] = 1;  // the first format, triangles as 40-byte records: named, with the fix
-  expect_rejected("version1.oct", version, "rebuild it with `octrace build`");
+  expect_rejected("version.oct", version, "file format version 9, this octrace reads version 4");
+  version[8] = 3;  // the CRC-32 format before this one: named, with the fix
+  expect_rejected("version3.oct", version, "this octrace reads version 4: rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
   expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "bytes, its header describes " + std::to_string(good.size()) + " (truncated or corrupt)");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
-  expect_rejected("cells.oct", flipped(170), "corrupt cells");
+  expect_rejected("cells.oct", flipped(kHeader + 10), "corrupt cells");
   uint64_t cell_words = 0;
   std::memcpy(&cell_words, good.data() + 56, 8);
-  expect_rejected("coords.oct", flipped(160 + 4 * cell_words + 1), "corrupt triangle coordinates");
+  expect_rejected("coords.oct", flipped(kHeader + 4 * cell_words + 1), "corrupt triangle coordinates");
   expect_rejected("map.oct", flipped(good.size() - 3), "corrupt cube map");
   expect_rejected("none.oct", "", "shorter than its header");
-}
-
-TEST(OctreeFile, ReadsVersionTwoTrees) {
-  // Version 2 had the 2:1 balance: a tree without faces of sixteen, as a shallow one is, is the
-  // same bytes under version 2 or 3. Only the version word and the header's checksum change.
-  const Octree o = build_octree(random_soup(300, 2), {1, 1, 0, 0, false});
-  ASSERT_EQ(compute_statistics(o).sixteen_faces, 0u);
-  const std::string path = ::testing::TempDir() + "v3.oct";
-  save_octree(o, path);
-  std::string bytes = io::read_file_bytes(path);
-  const uint32_t two = 2;
-  std::memcpy(&bytes[8], &two, 4);
-  constexpr size_t kHeaderChecksum = 156;  // the last word of the 160-byte header
-  const auto crc = static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(bytes.data()), kHeaderChecksum));
-  std::memcpy(&bytes[kHeaderChecksum], &crc, 4);
-  const Octree back = parse_octree("v2.oct", bytes);
-  EXPECT_EQ(back.cells, o.cells);
-  EXPECT_EQ(back.leaf_count(), o.leaf_count());
 }
 
 }  // namespace

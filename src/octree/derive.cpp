@@ -1,0 +1,181 @@
+// Octree::derive_arrays: what the walk reads beside the paper's four arrays, computed from them
+// at build and at load (an .oct file does not store it): each leaf's Morton key and record, the
+// locator, the triangles' box and k-DOP, each leaf's slab and the bounds map.
+//
+// One pass over the triangles gives the bounds and the slabs: each leaf's run is moved to the
+// local frame once, in double, padded to whole groups of kLanes triangles by repeating the
+// last one (a repeated vertex changes no minimum or maximum), and every bound is kept per lane,
+// so the loops are elementwise and vectorize. This was half of an .oct's load time.
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <vector>
+
+#include "../cpu/parallel.h"
+#include "bounds_map.h"
+#include "octrace/error.h"
+#include "octrace/octree.h"
+
+namespace octrace {
+
+namespace {
+
+constexpr int kLanes = 8;
+constexpr int kBounds = 3 + kDopDirections;  ///< the box's axes, then the k-DOP's directions
+constexpr double kPad = 1.0 / (1 << 16);     ///< like the cells' (build_tree.h), beyond the walk's rounding
+
+/// A run's coordinates in the local frame (root = [0,1]^3): coordinate c of triangle i at
+/// x[c * stride + i], for i below `stride`, a whole number of lanes.
+struct LocalRun {
+  std::vector<double> x;
+  uint32_t n = 0, stride = 0;
+
+  /// local_coordinate() of every coordinate; false if one is outside [0, 1], that is if its
+  /// offset from the root's corner (exact in double) is not in [0, size]: NaN and inf are not.
+  bool assign(const TriangleRun& run, Vec3 root_lo, float root_size, double inv_size) {
+    n = run.n;
+    stride = (n + kLanes - 1) / kLanes * kLanes;
+    x.resize(9 * static_cast<size_t>(stride));
+    int inside = 1;
+    for (int c = 0; c < 9; ++c) {
+      double* out = x.data() + c * static_cast<size_t>(stride);
+      const double lo = root_lo[c % 3];
+      const float* in = run.coords + static_cast<size_t>(c) * n;  // a pointer: run.coordinate()'s 32-bit index could wrap, so it is not vectorized as one load
+      for (uint32_t i = 0; i < n; ++i) {  // local_coordinate(), with the test beside it
+        const double offset = static_cast<double>(in[i]) - lo;
+        inside &= (offset >= 0.0) & (offset <= root_size);
+        out[i] = offset * inv_size;
+      }
+      for (uint32_t i = n; i < stride; ++i) out[i] = out[n - 1];
+    }
+    return inside;
+  }
+  const double* coordinate(int c) const { return x.data() + c * static_cast<size_t>(stride); }
+};
+
+/// Minimum and maximum of kBounds values, per lane: merged into one only at the end.
+struct LaneBounds {
+  double lo[kBounds][kLanes], hi[kBounds][kLanes];
+  LaneBounds() {
+    for (int k = 0; k < kBounds; ++k) std::fill(lo[k], lo[k] + kLanes, 1e300), std::fill(hi[k], hi[k] + kLanes, -1e300);
+  }
+  void add(const LocalRun& r) {
+    for (int vertex = 0; vertex < 3; ++vertex) {
+      const double *px = r.coordinate(3 * vertex), *py = r.coordinate(3 * vertex + 1), *pz = r.coordinate(3 * vertex + 2);
+      for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
+        for (int j = 0; j < kLanes; ++j) {
+          double v[kBounds] = {px[i0 + j], py[i0 + j], pz[i0 + j]};
+          dop_dots(v, v + 3);
+          for (int k = 0; k < kBounds; ++k) lo[k][j] = v[k] < lo[k][j] ? v[k] : lo[k][j], hi[k][j] = v[k] > hi[k][j] ? v[k] : hi[k][j];
+        }
+    }
+  }
+  void merge(const LaneBounds& b) {
+    for (int k = 0; k < kBounds; ++k)
+      for (int j = 0; j < kLanes; ++j) lo[k][j] = std::min(lo[k][j], b.lo[k][j]), hi[k][j] = std::max(hi[k][j], b.hi[k][j]);
+  }
+  double min(int k) const { return *std::min_element(lo[k], lo[k] + kLanes); }
+  double max(int k) const { return *std::max_element(hi[k], hi[k] + kLanes); }
+};
+
+/// The slab of a leaf's triangles (LeafSlab): n is their area-weighted mean normal, and the
+/// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
+/// (leaf_misses_slab). Computed in double, rounded outwards.
+LeafSlab slab_of(const LocalRun& r) {
+  const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
+  double sum[3] = {0, 0, 0};
+  for (uint32_t i = 0; i < r.n; ++i) {  // in order: the same normal for the same run, always
+    double e[2][3];
+    for (int k = 0; k < 2; ++k)
+      for (int a = 0; a < 3; ++a) e[k][a] = r.coordinate(3 * (k + 1) + a)[i] - r.coordinate(a)[i];
+    sum[0] += e[0][1] * e[1][2] - e[0][2] * e[1][1];
+    sum[1] += e[0][2] * e[1][0] - e[0][0] * e[1][2];
+    sum[2] += e[0][0] * e[1][1] - e[0][1] * e[1][0];
+  }
+  const double length = std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+  if (!(length > 0.0) || !std::isfinite(length)) return none;  // no triangles, or their normals cancel
+  LeafSlab slab;
+  for (int a = 0; a < 3; ++a) slab.n[a] = static_cast<float>(sum[a] / length);
+  const double n[3] = {slab.n[0], slab.n[1], slab.n[2]};
+  double lo[kLanes], hi[kLanes];
+  std::fill(lo, lo + kLanes, kInf), std::fill(hi, hi + kLanes, -kInf);
+  for (int vertex = 0; vertex < 3; ++vertex) {
+    const double *px = r.coordinate(3 * vertex), *py = r.coordinate(3 * vertex + 1), *pz = r.coordinate(3 * vertex + 2);
+    for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
+      for (int j = 0; j < kLanes; ++j) {
+        const double d = n[0] * px[i0 + j] + n[1] * py[i0 + j] + n[2] * pz[i0 + j];
+        lo[j] = d < lo[j] ? d : lo[j], hi[j] = d > hi[j] ? d : hi[j];
+      }
+  }
+  slab.lo = std::nextafter(static_cast<float>(*std::min_element(lo, lo + kLanes) - kPad), -kInf);  // one float step below: rounded outwards
+  slab.hi = std::nextafter(static_cast<float>(*std::max_element(hi, hi + kLanes) + kPad), kInf);
+  return slab;
+}
+
+}  // namespace
+
+void Octree::derive_arrays() {
+  const size_t n = boxes.size();
+  leaf_keys.resize(n);
+  leaf_cells.resize(n);
+  size_t address = 0;
+  for (size_t i = 0; i < n; ++i) {  // a record's address is the sum of the sizes before it
+    leaf_cells[i] = static_cast<uint32_t>(address);
+    address += cell::kHeaderWords + cell::total_neighbors(cells[address + cell::kNeighborCounts]);
+  }
+  const float res = static_cast<float>(1u << key_level);
+  parallel_for(n, 4096, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const LeafBox& b = boxes[i];
+      leaf_keys[i] = morton3(static_cast<uint32_t>(b.lo[0] * res), static_cast<uint32_t>(b.lo[1] * res), static_cast<uint32_t>(b.lo[2] * res));
+    }
+  });
+  if (!derive_from_index()) throw Error("octree: a triangle vertex lies outside the root (an internal error)");
+}
+
+bool Octree::derive_from_index() {
+  const size_t n = boxes.size();
+  // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.
+  locate_level = std::min<uint32_t>(key_level, 6);
+  const uint64_t cells_coarse = 1ull << (3 * locate_level), shift = 3 * (key_level - locate_level);
+  locate_table.assign(cells_coarse + 1, static_cast<uint32_t>(n));
+  for (size_t i = n; i-- > 0;) locate_table[leaf_keys[i] >> shift] = static_cast<uint32_t>(i);
+  for (uint64_t c = cells_coarse; c-- > 0;) locate_table[c] = std::min(locate_table[c], locate_table[c + 1]);
+
+  // The triangles' box and k-DOP (empty, lo > hi, when there are none) and each leaf's slab,
+  // on every core: min and max in any order give the same bounds.
+  const double inv_size = 1.0 / root_size;
+  leaf_slabs.resize(n);
+  LaneBounds all;
+  bool inside = true;
+  std::mutex merging;
+  parallel_for(n, 4096, [&](size_t begin, size_t end) {
+    LaneBounds part;
+    LocalRun local;
+    bool part_inside = true;
+    for (size_t leaf = begin; leaf < end; ++leaf) {
+      const uint32_t at = leaf_cells[leaf];
+      const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[at + cell::kTriOffset], cells[at + cell::kTriCount]);
+      part_inside &= local.assign(run, root_lo, root_size, inv_size);
+      if (run.n > 0) part.add(local);
+      leaf_slabs[leaf] = slab_of(local);
+    }
+    const std::lock_guard<std::mutex> lock(merging);
+    all.merge(part);
+    inside &= part_inside;
+  });
+  if (!inside) return false;  // the bounds map would be made of NaN or of bounds beyond the root
+  const bool none = tri_prims.empty();
+  for (int a = 0; a < 3; ++a) {
+    scene_lo[a] = none ? 2.0f : static_cast<float>(all.min(a) - kPad);
+    scene_hi[a] = none ? -2.0f : static_cast<float>(all.max(a) + kPad);
+  }
+  for (int k = 0; k < kDopDirections; ++k) {
+    dop_lo[k] = none ? 1e30f : static_cast<float>(all.min(3 + k) - kPad);
+    dop_hi[k] = none ? 1e30f : static_cast<float>(all.max(3 + k) + kPad);
+  }
+  derive_bounds_map(*this);
+  return true;
+}
+
+}  // namespace octrace
