@@ -47,7 +47,7 @@ add_library(octrace STATIC
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/trace.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp
-  src/render/camera.cpp src/render/shade.cpp src/render/workloads.cpp src/render/text.cpp)
+  src/render/camera.cpp src/render/shade.cpp src/render/workloads.cpp src/render/text.cpp src/render/ray_order.cpp)
 target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
 target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF ${STB_LIBRARY})
 if(embree_FOUND)
@@ -57,7 +57,7 @@ endif()
 
 add_executable(octrace_cli
   apps/main.cpp apps/common.cpp apps/cmd_build.cpp apps/cmd_render.cpp apps/cmd_trace.cpp apps/cmd_info.cpp
-  apps/cmd_scene.cpp apps/cmd_bench.cpp apps/bench_report.cpp)
+  apps/cmd_scene.cpp apps/cmd_bench.cpp apps/bench_report.cpp apps/answer_check.cpp apps/embree_search.cpp)
 set_target_properties(octrace_cli PROPERTIES OUTPUT_NAME octrace)
 target_include_directories(octrace_cli PRIVATE src)
 target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)

@@ -97,8 +97,11 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
   md += "\n## Table 3: Mrays/s (ms per frame, median), and octree / baseline\n\n| mesh | workload | rays |";
   for (const auto& b : backends) md += " " + b + " |";
   for (size_t k = 1; k < backends.size(); ++k) md += " octree / " + backends[k] + " |";
+  const bool best = std::find(backends.begin(), backends.end(), "embree-best") != backends.end();
+  if (best) md += " embree-best is |";
   md += "\n|---|---|---:|";
   for (size_t k = 0; k < 2 * backends.size() - 1; ++k) md += "---:|";
+  if (best) md += "---|";
   md += "\n";
   for (const auto& m : mesh_names)
     for (const auto& w : workloads) {
@@ -113,8 +116,28 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
         const BenchRecord* r = find(records, m, w, backends[k]);
         md += r && r->mrays_per_s > 0 ? fmt::format(" {:.2f}x |", oct->mrays_per_s / r->mrays_per_s) : " |";
       }
+      if (best) {
+        const BenchRecord* b = find(records, m, w, "embree-best");
+        md += " " + (b ? b->config : std::string()) + " |";
+      }
       md += "\n";
     }
+
+  if (best) {
+    md += "\nEmbree at its best: every configuration (scene flags, build quality, call) on the rays in rows and in tiles "
+          "(Morton order), its answers checked first; the fastest that passed, and the fastest robust one.\n\n"
+          "| mesh | workload | embree-best | Mrays/s | embree-robust-best | Mrays/s | passed the check |\n|---|---|---|---:|---|---:|---:|\n";
+    for (const auto& m : mesh_names)
+      for (const auto& w : workloads) {
+        const BenchRecord* b = find(records, m, w, "embree-best");
+        if (!b) continue;
+        const BenchRecord* rb = find(records, m, w, "embree-robust-best");
+        size_t passed = 0;
+        for (const auto& c : b->searched) passed += c.rejected.empty();
+        md += fmt::format("| {} | {} | {} | {:.2f} | {} | {} | {} of {} |\n", m, w, b->config, b->mrays_per_s, rb ? rb->config : "none passed",
+                          rb ? fmt::format("{:.2f}", rb->mrays_per_s) : "", passed, b->searched.size());
+      }
+  }
 
   md += "\n## Table 4: memory (MB)\n\n| mesh | cube map | cells | triangles | boxes | octree total | octree bytes/triangle | locator (derived) | slabs (derived) |";
   for (size_t k = 1; k < backends.size(); ++k) md += " " + backends[k] + " |";
@@ -180,16 +203,21 @@ void write_json(const std::string& path, const std::vector<BenchRecord>& records
   std::string out = "[\n";
   for (size_t i = 0; i < records.size(); ++i) {
     const BenchRecord& r = records[i];
-    std::string stages, memory;
+    std::string stages, memory, searched;
+    for (const auto& c : r.searched)
+      searched += fmt::format(R"({}{{"config": {}, "trace_ms": {}, "disagreements": {}, "rejected": {}}})", searched.empty() ? "" : ", ",
+                              json_string(c.label), c.rejected.empty() ? json_number(c.trace_ms) : "null", c.disagreements,
+                              c.rejected.empty() ? "null" : json_string(c.rejected));
     for (const auto& [name, ms] : r.build_stages) stages += fmt::format("{}{}: {}", stages.empty() ? "" : ", ", json_string(name), json_number(ms));
     for (const auto& m : r.memory) memory += fmt::format("{}{}: {}", memory.empty() ? "" : ", ", json_string(m.array), m.bytes);
     out += fmt::format(
         R"(  {{"mesh": {}, "triangles": {}, "backend": {}, "workload": {}, "rays": {}, "hits": {}, "build_ms": {}, "build_stages_ms": {{{}}}, )"
         R"("trace_ms": {}, "trace_ms_min": {}, "trace_ms_max": {}, "mrays_per_s": {}, "memory_bytes": {{{}}}, "memory_total_bytes": {}, )"
-        R"("cells_per_ray": {}, "tris_per_ray": {}, "disagreements": {}, "machine": {}}}{})",
+        R"("cells_per_ray": {}, "tris_per_ray": {}, "disagreements": {}, "config": {}, "searched": [{}], "machine": {}}}{})",
         json_string(r.mesh), r.triangles, json_string(r.backend), json_string(r.workload), r.rays, r.hits, json_number(r.build_ms), stages,
         json_number(r.trace_ms), json_number(r.trace_ms_min), json_number(r.trace_ms_max), json_number(r.mrays_per_s), memory, memory_total(r),
-        r.counted ? json_number(r.cells_per_ray) : "null", r.counted ? json_number(r.tris_per_ray) : "null", r.disagreements, machine_json,
+        r.counted ? json_number(r.cells_per_ray) : "null", r.counted ? json_number(r.tris_per_ray) : "null", r.disagreements,
+        r.config.empty() ? "null" : json_string(r.config), searched, machine_json,
         i + 1 < records.size() ? ",\n" : "\n");
   }
   out += "]\n";

@@ -9,10 +9,19 @@
 
 namespace octrace::cli {
 
+/// One Embree configuration tried by embree-best.
+struct SearchedConfig {
+  std::string label;           ///< configuration and ray order
+  double trace_ms = 0;         ///< median of the search's repetitions; 0 when rejected
+  uint64_t disagreements = 0;
+  std::string rejected;        ///< why its answers failed the check, or empty
+};
+
 struct BenchRecord {
   std::string mesh;
   uint64_t triangles = 0;
   std::string backend, workload;
+  std::string config;  ///< for embree-best and embree-robust-best: the configuration and ray order chosen
   uint64_t rays = 0, hits = 0;
   double build_ms = 0;
   std::vector<std::pair<std::string, double>> build_stages;
@@ -22,6 +31,7 @@ struct BenchRecord {
   bool counted = false;  ///< cells_per_ray and tris_per_ray are known
   double cells_per_ray = 0, tris_per_ray = 0;
   uint64_t disagreements = 0;  ///< rays whose answer differs from the octree's (settled by brute force)
+  std::vector<SearchedConfig> searched;  ///< embree-best: every configuration it tried
 };
 
 struct BenchMesh {

@@ -8,12 +8,14 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "answer_check.h"
+#include "bench_rays.h"
 #include "bench_report.h"
+#include "embree_search.h"
 #include "io/file_bytes.h"
 #include "io/image.h"
 #include "commands.h"
 #include "common.h"
-#include "octrace/device/brute_force.h"
 #include "octrace/error.h"
 #include "render/camera.h"
 #include "render/workloads.h"
@@ -44,60 +46,61 @@ std::vector<std::string> default_meshes() {
   return {};
 }
 
-bool same_hit(const Hit& a, const Hit& b) { return a.prim == b.prim && a.t == b.t && a.u == b.u && a.v == b.v; }
-
-/// Embree's float test may round the other way on a ray through an edge: it agrees when the
-/// hit status is the same and t is within 1e-5 relative (any-hit: the status alone).
-bool close_hit(const Hit& a, const Hit& b, Query q) {
-  if (a.hit() != b.hit()) return false;
-  return q == Query::Any || !a.hit() || std::fabs(a.t - b.t) <= 1e-5f * (1.0f + std::fabs(b.t));
-}
-
-/// Compares a backend's answers with the octree's. Exact backends must agree bit for bit; a
-/// disagreement with Embree is settled by brute force, and the octree must be the one right.
-/// Returns the number of rays on which the backend differs from the (verified) octree.
-uint64_t verify(const Mesh& mesh, const Workload& w, const std::vector<Hit>& octree, const std::vector<Hit>& other, Backend b) {
-  // Any-hit answers may name different triangles: only the status must agree.
-  const bool exact = b == Backend::Bvh;
-  std::vector<size_t> differ;
-  for (size_t i = 0; i < octree.size(); ++i) {
-    const bool agree = w.query == Query::Any ? octree[i].hit() == other[i].hit()
-                                             : (exact ? same_hit(octree[i], other[i]) : close_hit(other[i], octree[i], w.query));
-    if (!agree) differ.push_back(i);
-  }
-  if (differ.empty()) return 0;
-  const std::vector<Triangle> tris = mesh.triangles();
-  const size_t settle = std::min<size_t>(differ.size(), 256);
-  for (size_t k = 0; k < settle; ++k) {
-    const size_t i = differ[k];
-    const Hit ref = trace_brute_force(tris.data(), static_cast<uint32_t>(tris.size()), w.rays[i]);
-    const bool octree_right = w.query == Query::Closest ? same_hit(ref, octree[i]) : ref.hit() == octree[i].hit();
-    if (!octree_right || exact)
-      throw Error(fmt::format("{} {}: ray {} differs: octree prim {} t {}, {} prim {} t {}, brute force prim {} t {}", mesh.name, w.name, i,
-                              octree[i].prim, octree[i].t, backend_name(b), other[i].prim, other[i].t, ref.prim, ref.t));
-  }
-  if (differ.size() > settle && differ.size() > octree.size() / 1000)
-    throw Error(fmt::format("{} {}: {} differs from the octree on {} of {} rays", mesh.name, w.name, backend_name(b), differ.size(), octree.size()));
-  return differ.size();
-}
-
 struct Args {
   std::vector<std::string> meshes;
-  std::string backends = "octree,bvh,embree,embree8", workloads = "primary,shadow,ao,diffuse", json, plot;
-  uint32_t repeat = 5, width = 1024, height = 1024;
+  std::string backends = "octree,bvh,embree-best", workloads = "primary,shadow,ao,diffuse", json, plot;
+  uint32_t repeat = 5, search_repeat = 3, width = 1024, height = 1024;
   unsigned threads = 0;
   OctreeOptions build;
+};
+
+constexpr const char* kEmbreeBest = "embree-best";
+constexpr const char* kEmbreeRobustBest = "embree-robust-best";
+
+/// What --backends names: the octree (always, first: the reference), our BVH, Embree in a
+/// named configuration (embree and embree8 are two of them), or embree-best.
+struct BackendChoice {
+  std::vector<std::string> fixed;           ///< bvh and Embree configurations, in the order given
+  std::vector<EmbreeConfig> embree_fixed;   ///< the Embree ones' configurations, by name
+  bool best = false;
+};
+
+BackendChoice parse_backends(const std::string& list) {
+  BackendChoice c;
+  for (const auto& name : split_list(list)) {
+    EmbreeConfig config;
+    if (name == kEmbreeBest) {
+      if (!backend_available(Backend::Embree)) throw Error("backend 'embree-best' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
+      c.best = true;
+    } else if (parse_embree_config(name, config)) {
+      if (!backend_available(Backend::Embree)) throw Error("backend '" + name + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
+      c.fixed.push_back(name);
+      c.embree_fixed.push_back(config);
+    } else if (parse_backend(name) != Backend::Octree) {  // throws on an unknown name
+      c.fixed.push_back(name);
+    }
+  }
+  return c;
+}
+
+/// A column of the tables: an accelerator, the order it is given the rays in, and for a
+/// choice (embree-best) what was chosen.
+struct Entry {
+  Entry(std::string name_, const Accelerator* a, bool morton_, std::string config_, double build, uint64_t disagree = 0)
+      : name(std::move(name_)), accel(a), morton(morton_), config(std::move(config_)), build_ms(build), disagreements(disagree) {}
+  std::string name;
+  const Accelerator* accel;
+  bool morton;
+  std::string config;
+  double build_ms;
+  uint64_t disagreements;
+  std::vector<Hit> hits;
 };
 
 void run_bench(const Args& args) {
   if (!args.json.empty()) io::check_writable(args.json);
   if (!args.plot.empty()) io::check_image_path(args.plot);
-  std::vector<Backend> backends;
-  for (const auto& name : split_list(args.backends)) {
-    const Backend b = parse_backend(name);
-    if (b != Backend::Octree) backends.push_back(b);
-  }
-  backends.insert(backends.begin(), Backend::Octree);  // the reference, always measured first
+  const BackendChoice choice = parse_backends(args.backends);
   const std::vector<std::string> workload_names = split_list(args.workloads);
   for (const auto& w : workload_names)
     if (!is_workload_name(w)) throw Error("unknown workload '" + w + "' (choose primary, shadow, ao or diffuse)");
@@ -121,15 +124,34 @@ void run_bench(const Args& args) {
     const Mesh mesh = load_mesh_or_scene(scene);
     const std::string label = path == kBuiltin ? fmt::format("built-in {}k", (mesh.triangle_count() + 500) / 1000)
                                            : std::filesystem::path(path).filename().string();
-    std::vector<std::unique_ptr<Accelerator>> accels;
-    std::vector<double> build_ms;
-    for (Backend b : backends) {
-      note(fmt::format("{}: building {}...", label, backend_name(b)));
+    // Builds: the octree, then each fixed backend, then every Embree configuration (one scene
+    // per scene flags and build quality) when embree-best is asked for.
+    auto timed_build = [&](const std::string& name, auto&& make) {
+      note(fmt::format("{}: building {}...", label, name));
       Stopwatch clock;
-      accels.push_back(make_accelerator(b, mesh, scene.build));
-      build_ms.push_back(clock.ms());
+      auto a = make();
+      return std::make_pair(std::move(a), clock.ms());
+    };
+    std::vector<std::unique_ptr<Accelerator>> owned;
+    std::vector<Entry> fixed;
+    {
+      auto [octree, ms] = timed_build("octree", [&] { return make_accelerator(Backend::Octree, mesh, scene.build); });
+      fixed.emplace_back("octree", octree.get(), false, "", ms);
+      owned.push_back(std::move(octree));
     }
-    const Octree& octree = *accels[0]->octree();
+    size_t embree_k = 0;
+    for (const auto& name : choice.fixed) {
+      auto [a, ms] = timed_build(name, [&]() -> std::unique_ptr<Accelerator> {
+        EmbreeConfig config;
+        if (parse_embree_config(name, config)) return std::move(make_embree_accelerators(mesh, {choice.embree_fixed[embree_k++]}).front());
+        return make_accelerator(parse_backend(name), mesh, scene.build);
+      });
+      fixed.emplace_back(name, a.get(), false, "", ms);
+      owned.push_back(std::move(a));
+    }
+    std::vector<std::unique_ptr<Accelerator>> embree_all;
+    if (choice.best) embree_all = timed_build("every Embree configuration (4 scenes)", [&] { return make_embree_accelerators(mesh, all_embree_configs()); }).first;
+    const Octree& octree = *owned[0]->octree();
     meshes.push_back({label, mesh.triangle_count(), octree.stats.leaves_unbalanced, count_leaves_2to1(mesh, scene.build), octree.leaf_count()});
 
     Vec3 lo, hi;
@@ -137,49 +159,65 @@ void run_bench(const Args& args) {
     const Camera cam = frame_box(lo, hi, 40.0f, args.width, args.height);
     const std::vector<Ray> primary = primary_rays(cam);
     std::vector<Hit> primary_hits(primary.size());
-    accels[0]->trace(primary.data(), primary_hits.data(), primary.size(), base);
+    owned[0]->trace(primary.data(), primary_hits.data(), primary.size(), base);
 
     for (const auto& wname : workload_names) {
       const Workload w = make_workload(wname, mesh, primary, primary_hits, cam.eye);
+      const BenchRays rays(w, args.width);
       const TraceOptions options{w.query, args.threads};
       const size_t n = w.rays.size();
       // Answers first, checked against the octree's, before any timing.
-      std::vector<std::vector<Hit>> hits(backends.size(), std::vector<Hit>(n));
-      std::vector<uint64_t> disagree(backends.size(), 0);
-      for (size_t k = 0; k < backends.size(); ++k) {
-        accels[k]->trace(w.rays.data(), hits[k].data(), n, options);
-        if (k > 0) disagree[k] = verify(mesh, w, hits[0], hits[k], backends[k]);
+      std::vector<Entry> entries = fixed;
+      for (Entry& e : entries) {
+        e.hits = rays.answers(*e.accel, e.morton, options);
+        if (e.name != "octree") e.disagreements = check_answers(mesh, w, entries[0].hits, e.hits, e.name, e.name == "bvh");
+      }
+      EmbreeBest best;
+      if (choice.best) {
+        note(fmt::format("{}: {} ({} rays): Embree in {} configurations x 2 ray orders, {} repetitions each...", label, wname, n,
+                         embree_all.size(), args.search_repeat));
+        best = search_embree(mesh, rays, entries[0].hits, embree_all, args.search_repeat, args.threads);
+        auto chosen = [&](const char* name, const EmbreeCandidate& c) {
+          Entry e{name, c.accel, c.morton, c.label(), c.accel->build_ms().front().second, c.disagreements};  // its own scene's build
+          e.hits = rays.answers(*c.accel, c.morton, options);
+          return e;
+        };
+        entries.insert(entries.begin() + 1, chosen(kEmbreeBest, best.candidates[best.best]));
+        if (best.best_robust >= 0) entries.insert(entries.begin() + 2, chosen(kEmbreeRobustBest, best.candidates[best.best_robust]));
       }
       // Repetitions, alternating backends (a different one first each round), medians.
-      std::vector<std::vector<double>> times(backends.size());
+      std::vector<std::vector<double>> times(entries.size());
       std::vector<Hit> scratch(n);
-      note(fmt::format("{}: {} ({} rays): timing {} backends x {} repetitions...", label, wname, n, backends.size(), args.repeat));
+      note(fmt::format("{}: {} ({} rays): timing {} backends x {} repetitions...", label, wname, n, entries.size(), args.repeat));
       for (uint32_t r = 0; r < args.repeat; ++r)
-        for (size_t j = 0; j < backends.size(); ++j) {
-          const size_t k = (j + r) % backends.size();
-          Stopwatch clock;
-          accels[k]->trace(w.rays.data(), scratch.data(), n, options);
-          times[k].push_back(clock.ms());
+        for (size_t j = 0; j < entries.size(); ++j) {
+          const size_t k = (j + r) % entries.size();
+          times[k].push_back(rays.time_ms(*entries[k].accel, entries[k].morton, options, scratch));
         }
-      for (size_t k = 0; k < backends.size(); ++k) {
+      for (size_t k = 0; k < entries.size(); ++k) {
+        const Entry& e = entries[k];
         BenchRecord rec;
         rec.mesh = label;
         rec.triangles = mesh.triangle_count();
-        rec.backend = backend_name(backends[k]);
+        rec.backend = e.name;
+        rec.config = e.config;
         rec.workload = wname;
         rec.rays = n;
-        for (const Hit& h : hits[k]) rec.hits += h.hit();
-        rec.build_ms = build_ms[k];
-        rec.build_stages = accels[k]->build_ms();
+        for (const Hit& h : e.hits) rec.hits += h.hit();
+        rec.build_ms = e.build_ms;
+        rec.build_stages = e.accel->build_ms();
         std::sort(times[k].begin(), times[k].end());
         rec.trace_ms = times[k][times[k].size() / 2];
         rec.trace_ms_min = times[k].front();
         rec.trace_ms_max = times[k].back();
         rec.mrays_per_s = rec.trace_ms > 0 ? n / (rec.trace_ms * 1e3) : 0;
-        rec.memory = accels[k]->memory();
-        rec.disagreements = disagree[k];
+        rec.memory = e.accel->memory();
+        rec.disagreements = e.disagreements;
+        if (e.name == kEmbreeBest)
+          for (const EmbreeCandidate& c : best.candidates)
+            rec.searched.push_back({c.label(), c.trace_ms, c.disagreements, c.rejected});
         std::vector<RayStats> stats(n);
-        if (accels[k]->trace(w.rays.data(), scratch.data(), n, options, stats.data())) {  // untimed, counting
+        if (e.accel->trace(w.rays.data(), scratch.data(), n, options, stats.data())) {  // untimed, counting
           rec.counted = true;
           for (const RayStats& s : stats) {
             rec.cells_per_ray += s.cells;
@@ -210,11 +248,19 @@ void add_bench_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("bench", "Measure every backend on the same rays and print the paper's tables\n"
                                               "  (meshes: the Stanford meshes from ../shared/meshes when present, else the built-in scene)");
   cmd->add_option("meshes", args->meshes, "Meshes to measure, 'builtin' for the built-in scene (default: Bunny and Dragon, and the built-in scene at 350k)");
-  cmd->add_option("--backends", args->backends, "Comma-separated: octree,bvh,embree,embree8")->capture_default_str();
+  cmd->add_option("--backends", args->backends,
+                  "Comma-separated: octree (always measured, the reference), bvh, embree-best (every Embree configuration tried, the fastest "
+                  "whose answers pass the check reported, with the fastest robust one), embree and embree8 (robust, high quality, "
+                  "rtcIntersect1 / rtcIntersect8 on rows), or one Embree configuration by name: "
+                  "embree-{robust|default}-{high|medium}-{1|4|8|16|1M|Np}[-coherent] (-coherent: streams only)")
+      ->capture_default_str();
   cmd->add_option("--workloads", args->workloads, "Comma-separated: primary,shadow,ao,diffuse")->capture_default_str();
   cmd->add_option("--json", args->json, "Write the records as a JSON list");
   cmd->add_option("--plot", args->plot, "Draw Mrays/s per backend and workload as a bar chart (PNG)");
   cmd->add_option("--repeat", args->repeat, "Timed repetitions per backend (median reported)")->capture_default_str()->check(CLI::Range(1u, 1000u));
+  cmd->add_option("--search-repeat", args->search_repeat, "embree-best: timed repetitions of each Embree configuration while choosing")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 1000u));
   cmd->add_option("--width", args->width, "Primary image width")->capture_default_str()->check(CLI::Range(1u, 16384u));
   cmd->add_option("--height", args->height, "Primary image height")->capture_default_str()->check(CLI::Range(1u, 16384u));
   cmd->add_option("--threads", args->threads, "Worker threads (0 = every core)")->capture_default_str();

@@ -18,6 +18,27 @@ enum class Backend {
   Embree8,  ///< Embree 3, 8-wide packets (rtcIntersect8 / rtcOccluded8), robust mode
 };
 
+/// One way of building and calling Embree, the baseline: a peer is measured at its best, so
+/// `octrace bench` times every one of these and compares against the fastest that answers
+/// right (`embree-best`). Named "embree-{robust|default}-{high|medium}-{call}[-coherent]",
+/// the call being 1, 4, 8, 16 (rtcIntersect1/4/8/16, rtcOccluded for any-hit queries), 1M or
+/// Np (streams of kEmbreeStreamRays rays, as an array of rays or as arrays of their fields).
+struct EmbreeConfig {
+  enum class Call { One, Packet4, Packet8, Packet16, Stream, StreamSoa };
+  bool robust = true;        ///< RTC_SCENE_FLAG_ROBUST (watertight, slower); else the default flags
+  bool high_quality = true;  ///< RTC_BUILD_QUALITY_HIGH; else MEDIUM, Embree's default
+  Call call = Call::One;
+  bool coherent = false;  ///< RTC_INTERSECT_CONTEXT_FLAG_COHERENT, for streams: Embree's advice for primary rays
+};
+constexpr unsigned kEmbreeStreamRays = 64;  ///< an 8x8 tile of an image in Morton order
+
+std::string embree_config_name(const EmbreeConfig& c);
+/// Parses embree_config_name()'s form; false when `name` is not one.
+bool parse_embree_config(const std::string& name, EmbreeConfig& out);
+/// Every configuration: both scene flags, both build qualities, every call, streams with and
+/// without the coherent flag (32).
+std::vector<EmbreeConfig> all_embree_configs();
+
 std::string backend_name(Backend b);
 /// Parses "octree", "bvh", "embree" or "embree8"; throws octrace::Error naming the choices.
 Backend parse_backend(const std::string& name);
@@ -35,6 +56,8 @@ class Accelerator {
  public:
   virtual ~Accelerator() = default;
   virtual Backend backend() const = 0;
+  /// backend_name(), or the Embree configuration's name.
+  virtual std::string name() const { return backend_name(backend()); }
   /// hits[i] answers rays[i]. `stats` (optional, per ray) is filled by backends that count
   /// (octree: leaves, BVH: nodes); others leave it untouched and return false.
   virtual bool trace(const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats = nullptr) const = 0;
@@ -47,6 +70,10 @@ class Accelerator {
 
 std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh, const OctreeOptions& octree_options = {});
 std::unique_ptr<Accelerator> make_accelerator(Octree octree);
+/// Embree in each of `configs`, one scene built per pair of scene flags and build quality
+/// and shared by the configurations that call it differently. Throws octrace::Error when
+/// octrace was built without Embree.
+std::vector<std::unique_ptr<Accelerator>> make_embree_accelerators(const Mesh& mesh, const std::vector<EmbreeConfig>& configs);
 
 /// The triangles an octree was built from, in their original order (three vertices each;
 /// triangles that were skipped, with NaN or infinite vertices, come back as NaN).

@@ -62,6 +62,45 @@ class BvhAccelerator final : public Accelerator {
 
 }  // namespace
 
+namespace {
+
+struct CallName {
+  EmbreeConfig::Call call;
+  const char* name;
+};
+constexpr CallName kCalls[] = {{EmbreeConfig::Call::One, "1"},     {EmbreeConfig::Call::Packet4, "4"}, {EmbreeConfig::Call::Packet8, "8"},
+                               {EmbreeConfig::Call::Packet16, "16"}, {EmbreeConfig::Call::Stream, "1M"}, {EmbreeConfig::Call::StreamSoa, "Np"}};
+
+bool is_stream(EmbreeConfig::Call c) { return c == EmbreeConfig::Call::Stream || c == EmbreeConfig::Call::StreamSoa; }
+
+}  // namespace
+
+std::string embree_config_name(const EmbreeConfig& c) {
+  std::string call;
+  for (const CallName& k : kCalls)
+    if (k.call == c.call) call = k.name;
+  return std::string("embree-") + (c.robust ? "robust" : "default") + (c.high_quality ? "-high-" : "-medium-") + call + (c.coherent ? "-coherent" : "");
+}
+
+bool parse_embree_config(const std::string& name, EmbreeConfig& out) {
+  for (const EmbreeConfig& c : all_embree_configs())
+    if (embree_config_name(c) == name) {
+      out = c;
+      return true;
+    }
+  return false;
+}
+
+std::vector<EmbreeConfig> all_embree_configs() {
+  std::vector<EmbreeConfig> out;
+  for (bool robust : {true, false})
+    for (bool high : {true, false})
+      for (const CallName& k : kCalls)
+        for (bool coherent : {false, true})
+          if (!coherent || is_stream(k.call)) out.push_back({robust, high, k.call, coherent});
+  return out;
+}
+
 std::string backend_name(Backend b) {
   switch (b) {
     case Backend::Octree: return "octree";
@@ -101,7 +140,11 @@ std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh,
       return std::make_unique<BvhAccelerator>(build_bvh(mesh, b));
     }
     case Backend::Embree:
-    case Backend::Embree8: return make_embree_accelerator(mesh, backend == Backend::Embree8);
+    case Backend::Embree8: {
+      EmbreeConfig c;  // robust, high quality: what `embree` and `embree8` always meant
+      c.call = backend == Backend::Embree8 ? EmbreeConfig::Call::Packet8 : EmbreeConfig::Call::One;
+      return std::move(make_embree_accelerators(mesh, {c}).front());
+    }
   }
   throw Error("unknown backend");
 }

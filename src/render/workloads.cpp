@@ -38,10 +38,14 @@ bool is_workload_name(const std::string& name) {
 Workload make_workload(const std::string& name, const Mesh& mesh, const std::vector<Ray>& primary, const std::vector<Hit>& hits,
                        Vec3 eye, uint32_t seed) {
   if (!is_workload_name(name)) throw Error("unknown workload '" + name + "' (choose primary, shadow, ao or diffuse)");
-  if (name == "primary") return {name, Query::Closest, primary};
+  if (name == "primary") {
+    Workload w{name, Query::Closest, primary, std::vector<uint32_t>(primary.size())};
+    for (size_t i = 0; i < primary.size(); ++i) w.pixel[i] = static_cast<uint32_t>(i);
+    return w;
+  }
   const float size = scene_size(mesh), eps = 1e-4f * size;
   const std::vector<Vec3> normals = face_normals(mesh);
-  Workload w{name, name == "diffuse" ? Query::Closest : Query::Any, {}};
+  Workload w{name, name == "diffuse" ? Query::Closest : Query::Any, {}, {}};
   // A light up and to the right of the camera, a scene size away from it.
   const Vec3 light = eye + Vec3{0.6f, 0.8f, 0.0f} * size;
   std::mt19937 rng(seed);
@@ -50,6 +54,7 @@ Workload make_workload(const std::string& name, const Mesh& mesh, const std::vec
     if (!hits[i].hit()) continue;
     const Ray& r = primary[i];
     const Vec3 p = r.org + r.dir * hits[i].t;
+    w.pixel.push_back(static_cast<uint32_t>(i));
     if (name == "shadow") {
       const Vec3 to_light = light - p;
       const float dist = std::sqrt(dot(to_light, to_light));

@@ -14,6 +14,7 @@ struct Workload {
   std::string name;
   Query query;
   std::vector<Ray> rays;
+  std::vector<uint32_t> pixel;  ///< the primary ray (the image's pixel, row-major) each ray comes from
 };
 
 /// Names: primary, shadow, ao, diffuse. `hits` are the primary rays' answers; secondary rays

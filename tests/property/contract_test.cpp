@@ -289,14 +289,17 @@ TEST(PropertyContract, EmbreeTakesEveryRay) {
     if (i % 3 == 1) rays[i].dir = rays[i].dir * 1e25f, rays[i].tmax = kInf;
     if (i % 3 == 2) rays[i].dir = rays[i].dir * 1e-25f, rays[i].tmax = kInf;
   }
+  rays[7].dir = {0.0f, 0.0f, 0.0f};  // answered as misses: Embree gets them as inactive rays
+  rays[8].org.x = std::nanf("");
   const auto ref = brute_force_answers(triangles_of(blob), rays);
-  for (Backend b : {Backend::Embree, Backend::Embree8}) {
+  for (const auto& accel : make_embree_accelerators(blob, all_embree_configs())) {  // every call: rays, packets, streams
     std::vector<Hit> hits(rays.size());
-    make_accelerator(b, blob)->trace(rays.data(), hits.data(), rays.size(), {});
+    accel->trace(rays.data(), hits.data(), rays.size(), {});
     size_t differ = 0;
     for (size_t i = 0; i < rays.size(); ++i)
       differ += hits[i].prim != ref[i].prim && !(hits[i].hit() && std::fabs(hits[i].t - ref[i].t) <= 1e-5f * std::fabs(ref[i].t));
-    EXPECT_LE(differ, rays.size() / 500) << backend_name(b);
+    EXPECT_LE(differ, rays.size() / 500) << accel->name();
+    EXPECT_FALSE(hits[7].hit() || hits[8].hit()) << accel->name();
   }
 }
 

@@ -1,0 +1,43 @@
+// A workload's rays as `octrace bench` hands them over: as generated (image rows, or the
+// primary hits' order) or in Morton order of their pixels (tiles: what packet and stream
+// tracers are fastest on). The order is prepared before any timing; answers come back in the
+// workload's order whichever was used.
+#pragma once
+#include <vector>
+
+#include "common.h"
+#include "octrace/backend.h"
+#include "render/ray_order.h"
+#include "render/workloads.h"
+
+namespace octrace::cli {
+
+class BenchRays {
+ public:
+  BenchRays(const Workload& w, uint32_t width) : workload_(w), order_(morton_order(w.pixel, width)), morton_(permuted(w.rays, order_)) {}
+
+  const Workload& workload() const { return workload_; }
+  size_t size() const { return workload_.rays.size(); }
+
+  std::vector<Hit> answers(const Accelerator& a, bool morton, const TraceOptions& options) const {
+    std::vector<Hit> hits(size());
+    a.trace(rays(morton).data(), hits.data(), size(), options);
+    return morton ? unpermuted(hits, order_) : hits;
+  }
+  /// One timed call, into `scratch`.
+  double time_ms(const Accelerator& a, bool morton, const TraceOptions& options, std::vector<Hit>& scratch) const {
+    scratch.resize(size());
+    Stopwatch clock;
+    a.trace(rays(morton).data(), scratch.data(), size(), options);
+    return clock.ms();
+  }
+
+ private:
+  const std::vector<Ray>& rays(bool morton) const { return morton ? morton_ : workload_.rays; }
+
+  const Workload& workload_;
+  std::vector<uint32_t> order_;
+  std::vector<Ray> morton_;
+};
+
+}  // namespace octrace::cli
