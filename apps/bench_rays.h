@@ -24,11 +24,13 @@ class BenchRays {
     a.trace(rays(morton).data(), hits.data(), size(), options);
     return morton ? unpermuted(hits, order_) : hits;
   }
-  /// One timed call, into `scratch`.
-  double time_ms(const Accelerator& a, bool morton, const TraceOptions& options, std::vector<Hit>& scratch) const {
-    scratch.resize(size());
+  /// One timed traversal: the rays are put in the backend's own layout first, untimed
+  /// (Accelerator::prepare: Embree's RTCRayHit, packets or streams), so that a peer is timed
+  /// on its calls alone.
+  double time_ms(const Accelerator& a, bool morton, const TraceOptions& options) const {
+    const auto batch = a.prepare(rays(morton).data(), size(), options);
     Stopwatch clock;
-    a.trace(rays(morton).data(), scratch.data(), size(), options);
+    batch->run();
     return clock.ms();
   }
 

@@ -192,7 +192,7 @@ void run_bench(const Args& args) {
       for (uint32_t r = 0; r < args.repeat; ++r)
         for (size_t j = 0; j < entries.size(); ++j) {
           const size_t k = (j + r) % entries.size();
-          times[k].push_back(rays.time_ms(*entries[k].accel, entries[k].morton, options, scratch));
+          times[k].push_back(rays.time_ms(*entries[k].accel, entries[k].morton, options));
         }
       for (size_t k = 0; k < entries.size(); ++k) {
         const Entry& e = entries[k];

@@ -33,10 +33,9 @@ EmbreeBest search_embree(const Mesh& mesh, const BenchRays& rays, const std::vec
   // Repetitions in rounds, every candidate once a round, so that a slow moment of the machine
   // is shared instead of falling on one configuration.
   std::vector<std::vector<double>> times(out.candidates.size());
-  std::vector<Hit> scratch;
   for (uint32_t r = 0; r < repeat; ++r)
     for (size_t i = 0; i < out.candidates.size(); ++i)
-      if (out.candidates[i].rejected.empty()) times[i].push_back(rays.time_ms(*out.candidates[i].accel, out.candidates[i].morton, options, scratch));
+      if (out.candidates[i].rejected.empty()) times[i].push_back(rays.time_ms(*out.candidates[i].accel, out.candidates[i].morton, options));
   bool any_passed = false;
   for (size_t i = 0; i < out.candidates.size(); ++i) {
     EmbreeCandidate& c = out.candidates[i];

@@ -21,22 +21,26 @@ enum class Backend {
 /// One way of building and calling Embree, the baseline: a peer is measured at its best, so
 /// `octrace bench` times every one of these and compares against the fastest that answers
 /// right (`embree-best`). Named "embree-{robust|default}-{high|medium}-{call}[-coherent]",
-/// the call being 1, 4, 8, 16 (rtcIntersect1/4/8/16, rtcOccluded for any-hit queries), 1M or
-/// Np (streams of kEmbreeStreamRays rays, as an array of rays or as arrays of their fields).
+/// the call being 1, 4, 8, 16 (rtcIntersect1/4/8/16, rtcOccluded for any-hit queries), or a
+/// stream: 1Mx{size} or Npx{size} (rtcIntersect1M on an array of rays, rtcIntersectNp on
+/// arrays of their fields, `size` rays a call; e.g. embree-default-high-Npx4096-coherent).
 struct EmbreeConfig {
   enum class Call { One, Packet4, Packet8, Packet16, Stream, StreamSoa };
   bool robust = true;        ///< RTC_SCENE_FLAG_ROBUST (watertight, slower); else the default flags
   bool high_quality = true;  ///< RTC_BUILD_QUALITY_HIGH; else MEDIUM, Embree's default
   Call call = Call::One;
-  bool coherent = false;  ///< RTC_INTERSECT_CONTEXT_FLAG_COHERENT, for streams: Embree's advice for primary rays
+  bool coherent = false;     ///< RTC_INTERSECT_CONTEXT_FLAG_COHERENT, for streams: Embree's advice for primary rays
+  unsigned stream_rays = 0;  ///< rays a stream call takes: one of kEmbreeStreamSizes; 0 for the other calls
 };
-constexpr unsigned kEmbreeStreamRays = 64;  ///< an 8x8 tile of an image in Morton order
+/// Stream sizes tried: an 8x8 tile of an image in Morton order, up to a 128x128 one (on the
+/// Bunny's primary rays, 2 cores: 85, 93, 115, 122 and 124 Mrays/s).
+constexpr unsigned kEmbreeStreamSizes[] = {64, 256, 1024, 4096, 16384};
 
 std::string embree_config_name(const EmbreeConfig& c);
 /// Parses embree_config_name()'s form; false when `name` is not one.
 bool parse_embree_config(const std::string& name, EmbreeConfig& out);
-/// Every configuration: both scene flags, both build qualities, every call, streams with and
-/// without the coherent flag (32).
+/// Every configuration: both scene flags, both build qualities, every call, streams of every
+/// size with and without the coherent flag (96).
 std::vector<EmbreeConfig> all_embree_configs();
 
 std::string backend_name(Backend b);
@@ -51,6 +55,18 @@ struct MemoryUse {
   uint64_t bytes;
 };
 
+/// A batch of rays made ready for one backend's calls: run() is the traversal alone, as a
+/// benchmark times it; hits() gives the answers back. Embree's rays are moved into its own
+/// layout (RTCRayHit, its packets or streams) by Accelerator::prepare, as a program calling
+/// Embree directly would have written them, so that a timing of Embree is of Embree's calls,
+/// not of our conversion.
+class PreparedTrace {
+ public:
+  virtual ~PreparedTrace() = default;
+  virtual void run() = 0;
+  virtual void hits(Hit* out) const = 0;
+};
+
 /// A mesh built for one backend. Immutable once built; trace() may be called from any thread.
 class Accelerator {
  public:
@@ -61,6 +77,9 @@ class Accelerator {
   /// hits[i] answers rays[i]. `stats` (optional, per ray) is filled by backends that count
   /// (octree: leaves, BVH: nodes); others leave it untouched and return false.
   virtual bool trace(const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats = nullptr) const = 0;
+  /// `rays` (kept by the caller until the batch is done) made ready for run(); the default
+  /// calls trace() there.
+  virtual std::unique_ptr<PreparedTrace> prepare(const Ray* rays, size_t count, const TraceOptions& options) const;
   virtual std::vector<MemoryUse> memory() const = 0;
   /// Build stages and their milliseconds.
   virtual std::vector<std::pair<std::string, double>> build_ms() const = 0;

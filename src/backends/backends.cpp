@@ -1,4 +1,5 @@
 // The octree and BVH backends, and the backend registry.
+#include <algorithm>
 #include <cmath>
 
 #include "../cpu/parallel.h"
@@ -73,13 +74,40 @@ constexpr CallName kCalls[] = {{EmbreeConfig::Call::One, "1"},     {EmbreeConfig
 
 bool is_stream(EmbreeConfig::Call c) { return c == EmbreeConfig::Call::Stream || c == EmbreeConfig::Call::StreamSoa; }
 
+/// What prepare() gives a backend that reads rays as they are: trace() into a buffer.
+class TraceInPlace final : public PreparedTrace {
+ public:
+  TraceInPlace(const Accelerator& a, const Ray* rays, size_t n, const TraceOptions& o) : accel_(a), rays_(rays), options_(o), hits_(n) {}
+  void run() override { accel_.trace(rays_, hits_.data(), hits_.size(), options_); }
+  void hits(Hit* out) const override { std::copy(hits_.begin(), hits_.end(), out); }
+
+ private:
+  const Accelerator& accel_;
+  const Ray* rays_;
+  TraceOptions options_;
+  std::vector<Hit> hits_;
+};
+
 }  // namespace
+
+std::unique_ptr<PreparedTrace> Accelerator::prepare(const Ray* rays, size_t count, const TraceOptions& options) const {
+  return std::make_unique<TraceInPlace>(*this, rays, count, options);
+}
 
 std::string embree_config_name(const EmbreeConfig& c) {
   std::string call;
   for (const CallName& k : kCalls)
     if (k.call == c.call) call = k.name;
-  return std::string("embree-") + (c.robust ? "robust" : "default") + (c.high_quality ? "-high-" : "-medium-") + call + (c.coherent ? "-coherent" : "");
+  std::string name = "embree-";  // appended a piece at a time: GCC 12 warns falsely on a + chain here (-Wrestrict)
+  name += c.robust ? "robust" : "default";
+  name += c.high_quality ? "-high-" : "-medium-";
+  name += call;
+  if (is_stream(c.call)) {
+    name += 'x';
+    name += std::to_string(c.stream_rays);
+  }
+  if (c.coherent) name += "-coherent";
+  return name;
 }
 
 bool parse_embree_config(const std::string& name, EmbreeConfig& out) {
@@ -95,9 +123,14 @@ std::vector<EmbreeConfig> all_embree_configs() {
   std::vector<EmbreeConfig> out;
   for (bool robust : {true, false})
     for (bool high : {true, false})
-      for (const CallName& k : kCalls)
-        for (bool coherent : {false, true})
-          if (!coherent || is_stream(k.call)) out.push_back({robust, high, k.call, coherent});
+      for (const CallName& k : kCalls) {
+        if (!is_stream(k.call)) {
+          out.push_back({robust, high, k.call, false, 0});
+          continue;
+        }
+        for (unsigned size : kEmbreeStreamSizes)
+          for (bool coherent : {false, true}) out.push_back({robust, high, k.call, coherent, size});
+      }
   return out;
 }
 

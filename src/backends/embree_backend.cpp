@@ -15,6 +15,7 @@
 #include <climits>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "../cpu/parallel.h"
 
@@ -113,51 +114,172 @@ struct EmbreeScene {
   }
 };
 
+/// The layouts Embree's calls take rays in. Each holds a batch's rays, sets ray i, traces the
+/// rays [begin, end) (begin a multiple of `group`, the rays of one call) and reads ray i's
+/// answer back.
+struct SingleRays {  // rtcIntersect1 / rtcOccluded1, and rtcIntersect1M streams of them
+  size_t group = 1;
+  std::vector<RTCRayHit> r;
+  void resize(size_t n) { r.resize(n); }
+  void set(size_t i, const EmbreeRay& e) {
+    RTCRayHit& h = r[i];
+    h = RTCRayHit{};
+    h.ray.org_x = e.org[0], h.ray.org_y = e.org[1], h.ray.org_z = e.org[2];
+    h.ray.dir_x = e.dir[0], h.ray.dir_y = e.dir[1], h.ray.dir_z = e.dir[2];
+    h.ray.tnear = e.tnear, h.ray.tfar = e.tfar;
+    h.ray.mask = UINT_MAX;
+    h.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  }
+  void call(RTCScene s, RTCIntersectContext* c, bool any, size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) any ? rtcOccluded1(s, c, &r[i].ray) : rtcIntersect1(s, c, &r[i]);
+  }
+  float tfar(size_t i) const { return r[i].ray.tfar; }
+  unsigned geom(size_t i) const { return r[i].hit.geomID; }
+  unsigned prim(size_t i) const { return r[i].hit.primID; }
+  float u(size_t i) const { return r[i].hit.u; }
+  float v(size_t i) const { return r[i].hit.v; }
+};
+
+struct StreamRays : SingleRays {  // rtcIntersect1M / rtcOccluded1M, `group` rays a call
+  explicit StreamRays(size_t stream_rays) { group = stream_rays; }
+  void call(RTCScene s, RTCIntersectContext* c, bool any, size_t begin, size_t end) {
+    for (size_t b = begin; b < end; b += group) {
+      const auto m = static_cast<unsigned>(std::min(group, end - b));
+      any ? rtcOccluded1M(s, c, &r[b].ray, m, sizeof(RTCRayHit)) : rtcIntersect1M(s, c, &r[b], m, sizeof(RTCRayHit));
+    }
+  }
+};
+
 /// Embree's packet types and calls by width.
 template <int K>
-struct Packet;
+struct PacketCall;
 template <>
-struct Packet<4> {
+struct PacketCall<4> {
   using RayHit = RTCRayHit4;
   static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) { rtcIntersect4(valid, s, c, r); }
   static void occluded(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) { rtcOccluded4(valid, s, c, &r->ray); }
 };
 template <>
-struct Packet<8> {
+struct PacketCall<8> {
   using RayHit = RTCRayHit8;
   static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) { rtcIntersect8(valid, s, c, r); }
   static void occluded(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) { rtcOccluded8(valid, s, c, &r->ray); }
 };
 template <>
-struct Packet<16> {
+struct PacketCall<16> {
   using RayHit = RTCRayHit16;
   static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) { rtcIntersect16(valid, s, c, r); }
   static void occluded(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) { rtcOccluded16(valid, s, c, &r->ray); }
 };
 
-/// Rays in Embree's field-per-array layout: a packet's lanes, or a stream's (RTCRayHitNp).
-template <int N>
-struct alignas(64) FieldArrays {
-  float org_x[N], org_y[N], org_z[N], tnear[N], dir_x[N], dir_y[N], dir_z[N], time[N], tfar[N];
-  unsigned mask[N], id[N], flags[N];
-  float ng_x[N], ng_y[N], ng_z[N], u[N], v[N];
-  unsigned prim[N], geom[N], inst[N];
+template <int K>
+struct PacketRays {  // rtcIntersect4/8/16 / rtcOccluded4/8/16: K consecutive rays a packet
+  size_t group = K;
+  struct alignas(64) Packet {
+    int valid[K];
+    typename PacketCall<K>::RayHit rh;
+  };
+  std::vector<Packet> p;
+  void resize(size_t n) {
+    p.resize((n + K - 1) / K);
+    for (Packet& q : p) std::fill(q.valid, q.valid + K, 0);  // the last packet's unused lanes
+  }
+  void set(size_t i, const EmbreeRay& e) {
+    Packet& q = p[i / K];
+    const size_t k = i % K;
+    auto& r = q.rh.ray;
+    q.valid[k] = e.active ? -1 : 0;
+    r.org_x[k] = e.org[0], r.org_y[k] = e.org[1], r.org_z[k] = e.org[2];
+    r.dir_x[k] = e.dir[0], r.dir_y[k] = e.dir[1], r.dir_z[k] = e.dir[2];
+    r.tnear[k] = e.tnear, r.tfar[k] = e.tfar, r.time[k] = 0.0f;
+    r.mask[k] = UINT_MAX, r.id[k] = 0, r.flags[k] = 0;
+    q.rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  void call(RTCScene s, RTCIntersectContext* c, bool any, size_t begin, size_t end) {
+    for (size_t b = begin; b < end; b += K)
+      any ? PacketCall<K>::occluded(p[b / K].valid, s, c, &p[b / K].rh) : PacketCall<K>::intersect(p[b / K].valid, s, c, &p[b / K].rh);
+  }
+  float tfar(size_t i) const { return p[i / K].rh.ray.tfar[i % K]; }
+  unsigned geom(size_t i) const { return p[i / K].rh.hit.geomID[i % K]; }
+  unsigned prim(size_t i) const { return p[i / K].rh.hit.primID[i % K]; }
+  float u(size_t i) const { return p[i / K].rh.hit.u[i % K]; }
+  float v(size_t i) const { return p[i / K].rh.hit.v[i % K]; }
+};
 
-  void set(int k, const EmbreeRay& e) {
-    org_x[k] = e.org[0], org_y[k] = e.org[1], org_z[k] = e.org[2];
-    dir_x[k] = e.dir[0], dir_y[k] = e.dir[1], dir_z[k] = e.dir[2];
-    tnear[k] = e.tnear, tfar[k] = e.tfar, time[k] = 0.0f;
-    mask[k] = UINT_MAX, id[k] = 0, flags[k] = 0;
-    geom[k] = RTC_INVALID_GEOMETRY_ID, inst[k] = RTC_INVALID_GEOMETRY_ID;
+struct FieldStreamRays {  // rtcIntersectNp / rtcOccludedNp: `group` rays a call, a field per array
+  explicit FieldStreamRays(size_t stream_rays) : group(stream_rays) {}
+  size_t group;
+  std::vector<float> org_x, org_y, org_z, tnear, dir_x, dir_y, dir_z, time, tfar_, ng_x, ng_y, ng_z, u_, v_;
+  std::vector<unsigned> mask, id, flags, prim_, geom_, inst;
+  void resize(size_t n) {
+    for (auto* f : {&org_x, &org_y, &org_z, &tnear, &dir_x, &dir_y, &dir_z, &time, &tfar_, &ng_x, &ng_y, &ng_z, &u_, &v_}) f->resize(n);
+    for (auto* f : {&mask, &id, &flags, &prim_, &geom_, &inst}) f->resize(n);
   }
-  RTCRayHitNp pointers() {
-    RTCRayHitNp p;
-    p.ray = {org_x, org_y, org_z, tnear, dir_x, dir_y, dir_z, time, tfar, mask, id, flags};
-    p.hit.Ng_x = ng_x, p.hit.Ng_y = ng_y, p.hit.Ng_z = ng_z, p.hit.u = u, p.hit.v = v;
-    p.hit.primID = prim, p.hit.geomID = geom;
-    for (auto& i : p.hit.instID) i = inst;
-    return p;
+  void set(size_t i, const EmbreeRay& e) {
+    org_x[i] = e.org[0], org_y[i] = e.org[1], org_z[i] = e.org[2];
+    dir_x[i] = e.dir[0], dir_y[i] = e.dir[1], dir_z[i] = e.dir[2];
+    tnear[i] = e.tnear, tfar_[i] = e.tfar, time[i] = 0.0f;
+    mask[i] = UINT_MAX, id[i] = 0, flags[i] = 0;
+    geom_[i] = RTC_INVALID_GEOMETRY_ID, inst[i] = RTC_INVALID_GEOMETRY_ID;
   }
+  void call(RTCScene scene, RTCIntersectContext* c, bool any, size_t begin, size_t end) {
+    for (size_t b = begin; b < end; b += group) {
+      RTCRayHitNp p;
+      p.ray = {&org_x[b], &org_y[b], &org_z[b], &tnear[b], &dir_x[b], &dir_y[b], &dir_z[b], &time[b], &tfar_[b], &mask[b], &id[b], &flags[b]};
+      p.hit.Ng_x = &ng_x[b], p.hit.Ng_y = &ng_y[b], p.hit.Ng_z = &ng_z[b], p.hit.u = &u_[b], p.hit.v = &v_[b];
+      p.hit.primID = &prim_[b], p.hit.geomID = &geom_[b];
+      for (auto& i : p.hit.instID) i = &inst[b];
+      const auto m = static_cast<unsigned>(std::min(group, end - b));
+      any ? rtcOccludedNp(scene, c, &p.ray, m) : rtcIntersectNp(scene, c, &p, m);
+    }
+  }
+  float tfar(size_t i) const { return tfar_[i]; }
+  unsigned geom(size_t i) const { return geom_[i]; }
+  unsigned prim(size_t i) const { return prim_[i]; }
+  float u(size_t i) const { return u_[i]; }
+  float v(size_t i) const { return v_[i]; }
+};
+
+/// A batch of rays in one of Embree's layouts: prepared (converted) on every core, traced by
+/// run() on every core, answered by the contract in hits().
+template <class Layout>
+class EmbreeBatch final : public PreparedTrace {
+ public:
+  EmbreeBatch(std::shared_ptr<const EmbreeScene> scene, Layout layout, const Ray* rays, size_t n, const TraceOptions& options, bool coherent)
+      : scene_(std::move(scene)), rays_(rays), n_(n), options_(options), coherent_(coherent), embree_(n), layout_(std::move(layout)),
+        task_(std::max<size_t>(1024, layout_.group)) {
+    layout_.resize(n);
+    parallel_for(n, task_, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) layout_.set(i, embree_[i] = EmbreeRay(rays[i]));
+    }, options.threads);
+  }
+  void run() override {
+    const bool any = options_.query == Query::Any;
+    parallel_for(n_, task_, [&](size_t begin, size_t end) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      if (coherent_) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      layout_.call(scene_->scene, &ctx, any, begin, end);
+    }, options_.threads);
+  }
+  void hits(Hit* out) const override {
+    const bool any = options_.query == Query::Any;
+    parallel_for(n_, task_, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i)
+        out[i] = any ? embree_[i].occluded(rays_[i], layout_.tfar(i))
+                     : embree_[i].closest(rays_[i], layout_.geom(i), layout_.tfar(i), layout_.prim(i), layout_.u(i), layout_.v(i));
+    }, options_.threads);
+  }
+
+ private:
+  std::shared_ptr<const EmbreeScene> scene_;
+  const Ray* rays_;
+  size_t n_;
+  TraceOptions options_;
+  bool coherent_;
+  std::vector<EmbreeRay> embree_;
+  Layout layout_;
+  size_t task_;  ///< rays a task: a whole number of packets or streams (sizes are powers of two)
 };
 
 class EmbreeAccelerator final : public Accelerator {
@@ -167,98 +289,31 @@ class EmbreeAccelerator final : public Accelerator {
   std::string name() const override { return embree_config_name(config_); }
 
   bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
-    const bool any = options.query == Query::Any;
-    using Call = EmbreeConfig::Call;
-    parallel_for(n, 1024, [&](size_t begin, size_t end) {  // 1024: a whole number of streams
-      RTCIntersectContext ctx;
-      rtcInitIntersectContext(&ctx);
-      if (config_.coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      auto in_groups = [&](size_t width, auto&& group) {
-        for (size_t b = begin; b < end; b += width) group(ctx, rays + b, hits + b, std::min(width, end - b), any);
-      };
-      switch (config_.call) {
-        case Call::One: in_groups(1, [&](auto& c, const Ray* r, Hit* h, size_t, bool a) { *h = one(c, *r, a); }); break;
-        case Call::Packet4: in_groups(4, [&](auto&&... x) { packet<4>(x...); }); break;
-        case Call::Packet8: in_groups(8, [&](auto&&... x) { packet<8>(x...); }); break;
-        case Call::Packet16: in_groups(16, [&](auto&&... x) { packet<16>(x...); }); break;
-        case Call::Stream: in_groups(kEmbreeStreamRays, [&](auto&&... x) { stream(x...); }); break;
-        case Call::StreamSoa: in_groups(kEmbreeStreamRays, [&](auto&&... x) { stream_soa(x...); }); break;
-      }
-    }, options.threads);
+    const auto batch = prepare(rays, n, options);
+    batch->run();
+    batch->hits(hits);
     return false;
+  }
+  std::unique_ptr<PreparedTrace> prepare(const Ray* rays, size_t n, const TraceOptions& options) const override {
+    using Call = EmbreeConfig::Call;
+    switch (config_.call) {
+      case Call::One: return batch(SingleRays{}, rays, n, options);
+      case Call::Packet4: return batch(PacketRays<4>{}, rays, n, options);
+      case Call::Packet8: return batch(PacketRays<8>{}, rays, n, options);
+      case Call::Packet16: return batch(PacketRays<16>{}, rays, n, options);
+      case Call::Stream: return batch(StreamRays(config_.stream_rays), rays, n, options);
+      case Call::StreamSoa: return batch(FieldStreamRays(config_.stream_rays), rays, n, options);
+    }
+    throw Error("Embree: unknown call");
   }
 
   std::vector<MemoryUse> memory() const override { return {{"embree", static_cast<uint64_t>(scene_->bytes.load())}}; }
   std::vector<std::pair<std::string, double>> build_ms() const override { return {{"embree_build", scene_->build_ms}}; }
 
  private:
-  Hit one(RTCIntersectContext& ctx, const Ray& r, bool any) const {
-    const EmbreeRay e(r);
-    if (!e.active) return {};
-    RTCRayHit rh{};
-    set_ray(rh, e);
-    if (any) {
-      rtcOccluded1(scene_->scene, &ctx, &rh.ray);
-      return e.occluded(r, rh.ray.tfar);
-    }
-    rtcIntersect1(scene_->scene, &ctx, &rh);
-    return e.closest(r, rh.hit.geomID, rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v);
-  }
-
-  template <int K>
-  void packet(RTCIntersectContext& ctx, const Ray* r, Hit* out, size_t n, bool any) const {
-    alignas(64) int valid[K];
-    alignas(64) typename Packet<K>::RayHit rh;
-    EmbreeRay lanes[K];
-    for (int k = 0; k < K; ++k) {
-      if (static_cast<size_t>(k) < n) lanes[k] = EmbreeRay(r[k]);
-      const EmbreeRay& q = lanes[k];
-      valid[k] = q.active ? -1 : 0;
-      rh.ray.org_x[k] = q.org[0], rh.ray.org_y[k] = q.org[1], rh.ray.org_z[k] = q.org[2];
-      rh.ray.dir_x[k] = q.dir[0], rh.ray.dir_y[k] = q.dir[1], rh.ray.dir_z[k] = q.dir[2];
-      rh.ray.tnear[k] = q.tnear, rh.ray.tfar[k] = q.tfar, rh.ray.time[k] = 0.0f;
-      rh.ray.mask[k] = UINT_MAX, rh.ray.id[k] = 0, rh.ray.flags[k] = 0;
-      rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-    }
-    if (any) Packet<K>::occluded(valid, scene_->scene, &ctx, &rh);
-    else Packet<K>::intersect(valid, scene_->scene, &ctx, &rh);
-    for (size_t k = 0; k < n; ++k)
-      out[k] = any ? lanes[k].occluded(r[k], rh.ray.tfar[k]) : lanes[k].closest(r[k], rh.hit.geomID[k], rh.ray.tfar[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
-  }
-
-  void stream(RTCIntersectContext& ctx, const Ray* r, Hit* out, size_t n, bool any) const {
-    alignas(64) RTCRayHit rh[kEmbreeStreamRays];
-    EmbreeRay e[kEmbreeStreamRays];
-    for (size_t k = 0; k < n; ++k) {
-      e[k] = EmbreeRay(r[k]);
-      rh[k] = RTCRayHit{};
-      set_ray(rh[k], e[k]);
-    }
-    const auto m = static_cast<unsigned>(n);
-    if (any) rtcOccluded1M(scene_->scene, &ctx, &rh[0].ray, m, sizeof(RTCRayHit));
-    else rtcIntersect1M(scene_->scene, &ctx, rh, m, sizeof(RTCRayHit));
-    for (size_t k = 0; k < n; ++k)
-      out[k] = any ? e[k].occluded(r[k], rh[k].ray.tfar) : e[k].closest(r[k], rh[k].hit.geomID, rh[k].ray.tfar, rh[k].hit.primID, rh[k].hit.u, rh[k].hit.v);
-  }
-
-  void stream_soa(RTCIntersectContext& ctx, const Ray* r, Hit* out, size_t n, bool any) const {
-    FieldArrays<kEmbreeStreamRays> f;
-    EmbreeRay e[kEmbreeStreamRays];
-    for (size_t k = 0; k < n; ++k) f.set(static_cast<int>(k), e[k] = EmbreeRay(r[k]));
-    const RTCRayHitNp p = f.pointers();
-    const auto m = static_cast<unsigned>(n);
-    if (any) rtcOccludedNp(scene_->scene, &ctx, &p.ray, m);
-    else rtcIntersectNp(scene_->scene, &ctx, &p, m);
-    for (size_t k = 0; k < n; ++k)
-      out[k] = any ? e[k].occluded(r[k], f.tfar[k]) : e[k].closest(r[k], f.geom[k], f.tfar[k], f.prim[k], f.u[k], f.v[k]);
-  }
-
-  static void set_ray(RTCRayHit& rh, const EmbreeRay& e) {
-    rh.ray.org_x = e.org[0], rh.ray.org_y = e.org[1], rh.ray.org_z = e.org[2];
-    rh.ray.dir_x = e.dir[0], rh.ray.dir_y = e.dir[1], rh.ray.dir_z = e.dir[2];
-    rh.ray.tnear = e.tnear, rh.ray.tfar = e.tfar;
-    rh.ray.mask = UINT_MAX;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  template <class Layout>
+  std::unique_ptr<PreparedTrace> batch(Layout layout, const Ray* rays, size_t n, const TraceOptions& options) const {
+    return std::make_unique<EmbreeBatch<Layout>>(scene_, std::move(layout), rays, n, options, config_.coherent);
   }
 
   std::shared_ptr<const EmbreeScene> scene_;

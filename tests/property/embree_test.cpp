@@ -40,7 +40,7 @@ TEST(PropertyEmbree, AgreesWithBruteForce) {
 
 TEST(PropertyEmbree, ConfigurationsAreNamedOnce) {
   const auto configs = all_embree_configs();
-  EXPECT_EQ(configs.size(), 32u);  // 2 scene flags x 2 qualities x (4 ray and packet calls + 2 streams x 2 flags)
+  EXPECT_EQ(configs.size(), 96u);  // 2 scene flags x 2 qualities x (4 ray and packet calls + 2 streams x 5 sizes x 2 flags)
   std::set<std::string> names;
   for (const EmbreeConfig& c : configs) {
     const std::string name = embree_config_name(c);
@@ -49,11 +49,13 @@ TEST(PropertyEmbree, ConfigurationsAreNamedOnce) {
     ASSERT_TRUE(parse_embree_config(name, back)) << name;
     EXPECT_EQ(embree_config_name(back), name);
   }
-  EXPECT_TRUE(names.count("embree-default-medium-1M-coherent"));
+  EXPECT_TRUE(names.count("embree-default-medium-1Mx64-coherent"));
+  EXPECT_TRUE(names.count("embree-robust-high-Npx16384"));
   EXPECT_TRUE(names.count("embree-robust-high-8"));
   EmbreeConfig unused;
   EXPECT_FALSE(parse_embree_config("embree-robust-high-8-coherent", unused));  // the flag is for streams
   EXPECT_FALSE(parse_embree_config("embree-fast", unused));
+  EXPECT_FALSE(parse_embree_config("embree-robust-high-1M", unused));  // a stream names its size
 }
 
 }  // namespace

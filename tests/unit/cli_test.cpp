@@ -122,20 +122,20 @@ TEST(Cli, BenchChecksAnswersAndWritesTheRecords) {
 TEST(Cli, BenchMeasuresEmbreeAtItsBest) {
   if (!backend_available(Backend::Embree)) GTEST_SKIP() << "built without Embree";
   ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("blob_best.ply")).code, 0);
-  const CliResult r = run("bench --width 64 --height 64 --repeat 1 --search-repeat 1 --backends octree,embree-best,embree-default-medium-1M-coherent "
+  const CliResult r = run("bench --width 64 --height 64 --repeat 1 --search-repeat 1 --backends octree,embree-best,embree-default-medium-1Mx1024-coherent "
                           "--workloads primary,shadow --json " + tmp("best.json") + " " + tmp("blob_best.ply"));
   ASSERT_EQ(r.code, 0) << r.out;
   // Table 3's first ratio is against Embree's best, the robust best beside it; the chosen
   // configurations are named.
-  EXPECT_NE(r.out.find("| octree / embree-best | octree / embree-robust-best | octree / embree-default-medium-1M-coherent |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| octree / embree-best | octree / embree-robust-best | octree / embree-default-medium-1Mx1024-coherent |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Embree at its best"), std::string::npos);
-  EXPECT_NE(r.out.find("of 64 |"), std::string::npos);  // 32 configurations x 2 ray orders, checked
+  EXPECT_NE(r.out.find("of 192 |"), std::string::npos);  // 96 configurations x 2 ray orders, checked
   const std::string json = io::read_file_bytes(tmp("best.json"));
   size_t records = 0, searched = 0;
   for (size_t p = json.find("\"backend\""); p != std::string::npos; p = json.find("\"backend\"", p + 1)) ++records;
   for (size_t p = json.find("\"rejected\""); p != std::string::npos; p = json.find("\"rejected\"", p + 1)) ++searched;
   EXPECT_EQ(records, 8u);   // (octree, embree-best, embree-robust-best, one named configuration) x 2 workloads
-  EXPECT_EQ(searched, 128u);  // every configuration and order, on both workloads, on embree-best's records
+  EXPECT_EQ(searched, 384u);  // every configuration and order, on both workloads, on embree-best's records
   EXPECT_NE(json.find("\"config\": \"embree-"), std::string::npos);
   EXPECT_EQ(run("bench --backends octree,embree-robust-high-8-coherent " + tmp("blob_best.ply")).code, 1);
 }
