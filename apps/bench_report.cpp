@@ -126,7 +126,8 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
   if (best) {
     md += "\nEmbree at its best: every configuration (scene flags, build quality, call) on the rays in rows and in tiles "
           "(Morton order), its answers checked first; the fastest that passed, and the fastest robust one.\n\n"
-          "| mesh | workload | embree-best | Mrays/s | embree-robust-best | Mrays/s | passed the check |\n|---|---|---|---:|---|---:|---:|\n";
+          "| mesh | workload | embree-best | Mrays/s | embree-robust-best | Mrays/s | passed the check | octree-tiles / embree-best |\n"
+          "|---|---|---|---:|---|---:|---:|---:|\n";
     for (const auto& m : mesh_names)
       for (const auto& w : workloads) {
         const BenchRecord* b = find(records, m, w, "embree-best");
@@ -134,8 +135,10 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
         const BenchRecord* rb = find(records, m, w, "embree-robust-best");
         size_t passed = 0;
         for (const auto& c : b->searched) passed += c.rejected.empty();
-        md += fmt::format("| {} | {} | {} | {:.2f} | {} | {} | {} of {} |\n", m, w, b->config, b->mrays_per_s, rb ? rb->config : "none passed",
-                          rb ? fmt::format("{:.2f}", rb->mrays_per_s) : "", passed, b->searched.size());
+        const BenchRecord* tiles = find(records, m, w, "octree-tiles");
+        md += fmt::format("| {} | {} | {} | {:.2f} | {} | {} | {} of {} | {} |\n", m, w, b->config, b->mrays_per_s, rb ? rb->config : "none passed",
+                          rb ? fmt::format("{:.2f}", rb->mrays_per_s) : "", passed, b->searched.size(),
+                          tiles && b->mrays_per_s > 0 ? fmt::format("{:.2f}x", tiles->mrays_per_s / b->mrays_per_s) : "");
       }
   }
 

@@ -136,7 +136,8 @@ void run_bench(const Args& args) {
     std::vector<Entry> fixed;
     {
       auto [octree, ms] = timed_build("octree", [&] { return make_accelerator(Backend::Octree, mesh, scene.build); });
-      fixed.emplace_back("octree", octree.get(), false, "", ms);
+      fixed.emplace_back("octree", octree.get(), false, "", ms);  // the reference: rays as generated, as `trace` takes them
+      fixed.emplace_back("octree-tiles", octree.get(), true, "", ms);  // the same tree on the rays in tiles, as `render` traces them
       owned.push_back(std::move(octree));
     }
     size_t embree_k = 0;
@@ -170,7 +171,7 @@ void run_bench(const Args& args) {
       std::vector<Entry> entries = fixed;
       for (Entry& e : entries) {
         e.hits = rays.answers(*e.accel, e.morton, options);
-        if (e.name != "octree") e.disagreements = check_answers(mesh, w, entries[0].hits, e.hits, e.name, e.name == "bvh");
+        if (e.name != "octree") e.disagreements = check_answers(mesh, w, entries[0].hits, e.hits, e.name, e.name == "bvh" || e.name == "octree-tiles");
       }
       EmbreeBest best;
       if (choice.best) {

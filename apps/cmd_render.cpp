@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <numeric>
 #include <thread>
 
 #include "commands.h"
@@ -11,6 +12,7 @@
 #include "io/image.h"
 #include "octrace/trace.h"
 #include "render/camera.h"
+#include "render/ray_order.h"
 #include "render/shade.h"
 
 namespace octrace::cli {
@@ -62,6 +64,13 @@ void add_render_command(CLI::App& app) {
       cam.up = up;
       rays = primary_rays(cam);
     });
+    // The rays are traced in tiles (Morton order of the pixels: any 64 consecutive rays an 8x8
+    // tile), as a packet or stream tracer wants them and as the octree's lanes also walk faster
+    // (5-11% on primary rays, docs/results.md), and the answers put back in image order.
+    std::vector<uint32_t> pixel(rays.size());
+    std::iota(pixel.begin(), pixel.end(), 0u);
+    const std::vector<uint32_t> order = morton_order(pixel, args->width);
+    const std::vector<Ray> tiled = permuted(rays, order);
     std::vector<Hit> hits(rays.size());
     const bool heat = args->shade == "cells";
     std::vector<RayStats> stats(heat ? rays.size() : 0);
@@ -69,10 +78,12 @@ void add_render_command(CLI::App& app) {
     std::vector<double> times;
     for (uint32_t r = 0; r < args->repeat; ++r) {
       Stopwatch clock;
-      if (!scene.accel->trace(rays.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr) && heat)
+      if (!scene.accel->trace(tiled.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr) && heat)
         throw Error("--shade cells needs a backend that counts visits (octree or bvh)");
       times.push_back(clock.ms());
     }
+    hits = unpermuted(hits, order);
+    if (heat) stats = unpermuted(stats, order);
     std::sort(times.begin(), times.end());
     const double ms = times[times.size() / 2];
     size_t hit = 0;

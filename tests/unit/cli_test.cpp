@@ -114,7 +114,7 @@ TEST(Cli, BenchChecksAnswersAndWritesTheRecords) {
     EXPECT_NE(json.find(key), std::string::npos) << key;
   size_t records = 0;
   for (size_t p = json.find("\"backend\""); p != std::string::npos; p = json.find("\"backend\"", p + 1)) ++records;
-  EXPECT_EQ(records, 8u);  // 2 backends x 4 workloads
+  EXPECT_EQ(records, 12u);  // (octree on rows, octree on tiles, bvh) x 4 workloads
   EXPECT_GT(std::filesystem::file_size(tmp("bench.png")), 1000u);
   EXPECT_EQ(run("bench --backends octree,kdtree " + tmp("blob_bench.ply")).code, 1);
 }
@@ -127,14 +127,14 @@ TEST(Cli, BenchMeasuresEmbreeAtItsBest) {
   ASSERT_EQ(r.code, 0) << r.out;
   // Table 3's first ratio is against Embree's best, the robust best beside it; the chosen
   // configurations are named.
-  EXPECT_NE(r.out.find("| octree / embree-best | octree / embree-robust-best | octree / embree-default-medium-1Mx1024-coherent |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| octree / embree-best | octree / embree-robust-best | octree / octree-tiles | octree / embree-default-medium-1Mx1024-coherent |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Embree at its best"), std::string::npos);
   EXPECT_NE(r.out.find("of 192 |"), std::string::npos);  // 96 configurations x 2 ray orders, checked
   const std::string json = io::read_file_bytes(tmp("best.json"));
   size_t records = 0, searched = 0;
   for (size_t p = json.find("\"backend\""); p != std::string::npos; p = json.find("\"backend\"", p + 1)) ++records;
   for (size_t p = json.find("\"rejected\""); p != std::string::npos; p = json.find("\"rejected\"", p + 1)) ++searched;
-  EXPECT_EQ(records, 8u);   // (octree, embree-best, embree-robust-best, one named configuration) x 2 workloads
+  EXPECT_EQ(records, 10u);  // (octree on rows and on tiles, embree-best, embree-robust-best, one named configuration) x 2 workloads
   EXPECT_EQ(searched, 384u);  // every configuration and order, on both workloads, on embree-best's records
   EXPECT_NE(json.find("\"config\": \"embree-"), std::string::npos);
   EXPECT_EQ(run("bench --backends octree,embree-robust-high-8-coherent " + tmp("blob_best.ply")).code, 1);
