@@ -253,7 +253,8 @@ void add_bench_command(CLI::App& app) {
                   "Comma-separated: octree (always measured, the reference), bvh, embree-best (every Embree configuration tried, the fastest "
                   "whose answers pass the check reported, with the fastest robust one), embree and embree8 (robust, high quality, "
                   "rtcIntersect1 / rtcIntersect8 on rows), or one Embree configuration by name: "
-                  "embree-{robust|default}-{high|medium}-{1|4|8|16|1M|Np}[-coherent] (-coherent: streams only)")
+                  "embree-{robust|default}-{high|medium}-{1|4|8|16|1Mx<size>|Npx<size>}[-coherent] (streams of 64, 256, 1024, 4096 or 16384 rays; "
+                  "-coherent: streams only)")
       ->capture_default_str();
   cmd->add_option("--workloads", args->workloads, "Comma-separated: primary,shadow,ao,diffuse")->capture_default_str();
   cmd->add_option("--json", args->json, "Write the records as a JSON list");

@@ -28,7 +28,9 @@ void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options) {
       ->capture_default_str()->check(CLI::Range(uint64_t(10000), uint64_t(10000000)));
   cmd->add_option("--seed", args.seed, "Seed of the built-in scene")->capture_default_str();
   if (build_options) add_build_options(cmd, args.build);
-  cmd->add_option("--backend", args.backend, "Accelerator: octree, bvh (our Aila-Laine BVH), embree or embree8 (Embree 3, 8-wide packets)")
+  cmd->add_option("--backend", args.backend, "Accelerator: octree, bvh (our Aila-Laine BVH), embree or embree8 (Embree 3, robust: single rays or 8-wide packets), "
+                  "or an Embree configuration by name, embree-{robust|default}-{high|medium}-{1|4|8|16|1Mx<size>|Npx<size>}[-coherent] "
+                  "(see bench --help)")
       ->capture_default_str();
 }
 
@@ -78,7 +80,11 @@ Octree load_octree_scene(const SceneArgs& args) {
 }
 
 LoadedScene load_scene(const SceneArgs& args, const std::function<void(const Mesh&)>& before_build) {
-  const Backend backend = parse_backend(args.backend);
+  EmbreeConfig embree;  // a configuration by name (bench's embree-best says which is fastest)
+  const bool named_embree = parse_embree_config(args.backend, embree);
+  const Backend backend = named_embree ? Backend::Embree : parse_backend(args.backend);
+  if (named_embree && !backend_available(Backend::Embree))
+    throw Error("backend '" + args.backend + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
   LoadedScene scene;
   if (is_octree_file(args.input)) {
     Octree o = load_octree_scene(args);
@@ -98,8 +104,8 @@ LoadedScene load_scene(const SceneArgs& args, const std::function<void(const Mes
     return scene;
   }
   Stopwatch clock;
-  note(fmt::format("building the {} structure...", backend_name(backend)));
-  scene.accel = make_accelerator(backend, scene.mesh, args.build);
+  note(fmt::format("building the {} structure...", args.backend));
+  scene.accel = named_embree ? std::move(make_embree_accelerators(scene.mesh, {embree}).front()) : make_accelerator(backend, scene.mesh, args.build);
   note(fmt::format("  built in {:.0f} ms", clock.ms()));
   return scene;
 }

@@ -150,7 +150,7 @@ Backend parse_backend(const std::string& name) {
       if (!backend_available(b)) throw Error("backend '" + name + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
       return b;
     }
-  throw Error("unknown backend '" + name + "' (choose octree, bvh, embree or embree8)");
+  throw Error("unknown backend '" + name + "' (choose octree, bvh, embree, embree8, or an Embree configuration such as embree-default-high-Npx4096-coherent)");
 }
 
 bool backend_available(Backend b) { return (b != Backend::Embree && b != Backend::Embree8) || embree_available(); }

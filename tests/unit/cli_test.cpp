@@ -119,6 +119,23 @@ TEST(Cli, BenchChecksAnswersAndWritesTheRecords) {
   EXPECT_EQ(run("bench --backends octree,kdtree " + tmp("blob_bench.ply")).code, 1);
 }
 
+TEST(Cli, RenderTakesAnEmbreeConfiguration) {
+  if (!backend_available(Backend::Embree)) GTEST_SKIP() << "built without Embree";
+  const std::string out = tmp("embree_np.png");
+  const CliResult r = run("render builtin --triangles 10000 --width 96 --height 64 --repeat 1 --backend embree-default-high-Npx1024-coherent -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("backend embree-default-high-Npx1024-coherent"), std::string::npos) << r.out;
+  // The octree's hits, up to Embree's float rounding on a ray through an edge.
+  const CliResult o = run("render builtin --triangles 10000 --width 96 --height 64 --repeat 1 -o " + tmp("octree_np.png"));
+  ASSERT_EQ(o.code, 0) << o.out;
+  auto hits = [](const std::string& text) { return std::stol(text.substr(text.find(" rays, ") + 7)); };
+  EXPECT_LE(std::labs(hits(r.out) - hits(o.out)), 2) << r.out << o.out;
+  EXPECT_GT(hits(o.out), 100);
+  const CliResult bad = run("render builtin --triangles 10000 --backend embree-robust-high-1M -o " + out);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.out.find("unknown backend 'embree-robust-high-1M'"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, BenchMeasuresEmbreeAtItsBest) {
   if (!backend_available(Backend::Embree)) GTEST_SKIP() << "built without Embree";
   ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("blob_best.ply")).code, 0);
