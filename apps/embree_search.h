@@ -15,7 +15,7 @@ struct EmbreeCandidate {
   const Accelerator* accel = nullptr;
   EmbreeConfig config;
   bool morton = false;
-  double trace_ms = 0;         ///< median of the search's repetitions; 0 when rejected
+  double trace_ms = 0;         ///< median of the search's repetitions (of the final round's, for a finalist); 0 when rejected
   uint64_t disagreements = 0;  ///< rays settled by brute force in the octree's favour
   std::string rejected;        ///< why its answers failed the check, or empty
 
@@ -30,7 +30,8 @@ struct EmbreeBest {
 };
 
 /// Times each accelerator of `embree` (one per configuration) `repeat` times on each order of
-/// `rays`, after checking its answers against `octree_hits`.
+/// `rays`, after checking its answers against `octree_hits`; then the four fastest, and the
+/// four fastest robust ones, 2 repeat + 1 times more, and chooses among those on that timing.
 EmbreeBest search_embree(const Mesh& mesh, const BenchRays& rays, const std::vector<Hit>& octree_hits,
                          const std::vector<std::unique_ptr<Accelerator>>& embree, uint32_t repeat, unsigned threads);
 
