@@ -57,26 +57,20 @@ struct Args {
 constexpr const char* kEmbreeBest = "embree-best";
 constexpr const char* kEmbreeRobustBest = "embree-robust-best";
 
-/// What --backends names: the octree (always, first: the reference), our BVH, Embree in a
-/// named configuration (embree and embree8 are two of them), or embree-best.
+/// What --backends names: the octree (always, first: the reference), any backend
+/// parse_backend() reads (embree and embree8 are two Embree configurations), or embree-best.
 struct BackendChoice {
-  std::vector<std::string> fixed;           ///< bvh and Embree configurations, in the order given
-  std::vector<EmbreeConfig> embree_fixed;   ///< the Embree ones' configurations, by name
+  std::vector<std::string> fixed;  ///< the backends other than the octree, in the order given
   bool best = false;
 };
 
 BackendChoice parse_backends(const std::string& list) {
   BackendChoice c;
   for (const auto& name : split_list(list)) {
-    EmbreeConfig config;
     if (name == kEmbreeBest) {
       if (!backend_available(Backend::Embree)) throw Error("backend 'embree-best' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
       c.best = true;
-    } else if (parse_embree_config(name, config)) {
-      if (!backend_available(Backend::Embree)) throw Error("backend '" + name + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
-      c.fixed.push_back(name);
-      c.embree_fixed.push_back(config);
-    } else if (parse_backend(name) != Backend::Octree) {  // throws on an unknown name
+    } else if (parse_backend(name) != Backend::Octree) {  // throws on an unknown or missing one
       c.fixed.push_back(name);
     }
   }
@@ -140,13 +134,8 @@ void run_bench(const Args& args) {
       fixed.emplace_back("octree-tiles", octree.get(), true, "", ms);  // the same tree on the rays in tiles, as `render` traces them
       owned.push_back(std::move(octree));
     }
-    size_t embree_k = 0;
     for (const auto& name : choice.fixed) {
-      auto [a, ms] = timed_build(name, [&]() -> std::unique_ptr<Accelerator> {
-        EmbreeConfig config;
-        if (parse_embree_config(name, config)) return std::move(make_embree_accelerators(mesh, {choice.embree_fixed[embree_k++]}).front());
-        return make_accelerator(parse_backend(name), mesh, scene.build);
-      });
+      auto [a, ms] = timed_build(name, [&] { return make_accelerator(name, mesh, scene.build); });
       fixed.emplace_back(name, a.get(), false, "", ms);
       owned.push_back(std::move(a));
     }

@@ -8,7 +8,6 @@
 
 #include "commands.h"
 #include "common.h"
-#include "octrace/error.h"
 #include "io/image.h"
 #include "octrace/trace.h"
 #include "render/camera.h"
@@ -78,8 +77,7 @@ void add_render_command(CLI::App& app) {
     std::vector<double> times;
     for (uint32_t r = 0; r < args->repeat; ++r) {
       Stopwatch clock;
-      if (!scene.accel->trace(tiled.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr) && heat)
-        throw Error("--shade cells needs a backend that counts visits (octree or bvh)");
+      scene.accel->trace(tiled.data(), hits.data(), rays.size(), options, heat ? stats.data() : nullptr);  // --shade cells: octree or bvh, checked above
       times.push_back(clock.ms());
     }
     hits = unpermuted(hits, order);

@@ -80,11 +80,7 @@ Octree load_octree_scene(const SceneArgs& args) {
 }
 
 LoadedScene load_scene(const SceneArgs& args, const std::function<void(const Mesh&)>& before_build) {
-  EmbreeConfig embree;  // a configuration by name (bench's embree-best says which is fastest)
-  const bool named_embree = parse_embree_config(args.backend, embree);
-  const Backend backend = named_embree ? Backend::Embree : parse_backend(args.backend);
-  if (named_embree && !backend_available(Backend::Embree))
-    throw Error("backend '" + args.backend + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
+  const Backend backend = parse_backend(args.backend);  // first: a wrong name is said before any work
   LoadedScene scene;
   if (is_octree_file(args.input)) {
     Octree o = load_octree_scene(args);
@@ -105,7 +101,7 @@ LoadedScene load_scene(const SceneArgs& args, const std::function<void(const Mes
   }
   Stopwatch clock;
   note(fmt::format("building the {} structure...", args.backend));
-  scene.accel = named_embree ? std::move(make_embree_accelerators(scene.mesh, {embree}).front()) : make_accelerator(backend, scene.mesh, args.build);
+  scene.accel = make_accelerator(args.backend, scene.mesh, args.build);
   note(fmt::format("  built in {:.0f} ms", clock.ms()));
   return scene;
 }

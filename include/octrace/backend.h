@@ -44,7 +44,8 @@ bool parse_embree_config(const std::string& name, EmbreeConfig& out);
 std::vector<EmbreeConfig> all_embree_configs();
 
 std::string backend_name(Backend b);
-/// Parses "octree", "bvh", "embree" or "embree8"; throws octrace::Error naming the choices.
+/// Parses "octree", "bvh", "embree", "embree8" or an Embree configuration's name (as
+/// Backend::Embree); throws octrace::Error naming the choices, or saying Embree is missing.
 Backend parse_backend(const std::string& name);
 /// False for Embree when octrace was built without it.
 bool backend_available(Backend b);
@@ -89,6 +90,8 @@ class Accelerator {
 
 std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh, const OctreeOptions& octree_options = {});
 std::unique_ptr<Accelerator> make_accelerator(Octree octree);
+/// The backend parse_backend() reads in `name`, an Embree configuration in the one it names.
+std::unique_ptr<Accelerator> make_accelerator(const std::string& name, const Mesh& mesh, const OctreeOptions& octree_options = {});
 /// Embree in each of `configs`, one scene built per pair of scene flags and build quality
 /// and shared by the configurations that call it differently. Throws octrace::Error when
 /// octrace was built without Embree.

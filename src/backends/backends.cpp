@@ -145,8 +145,10 @@ std::string backend_name(Backend b) {
 }
 
 Backend parse_backend(const std::string& name) {
+  EmbreeConfig unused;
+  const bool configured = parse_embree_config(name, unused);
   for (Backend b : {Backend::Octree, Backend::Bvh, Backend::Embree, Backend::Embree8})
-    if (name == backend_name(b)) {
+    if (name == backend_name(b) || (configured && b == Backend::Embree)) {
       if (!backend_available(b)) throw Error("backend '" + name + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
       return b;
     }
@@ -180,6 +182,13 @@ std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh,
     }
   }
   throw Error("unknown backend");
+}
+
+std::unique_ptr<Accelerator> make_accelerator(const std::string& name, const Mesh& mesh, const OctreeOptions& options) {
+  EmbreeConfig config;
+  const Backend backend = parse_backend(name);  // checks that it is available
+  if (parse_embree_config(name, config)) return std::move(make_embree_accelerators(mesh, {config}).front());
+  return make_accelerator(backend, mesh, options);
 }
 
 Mesh mesh_from_octree(const Octree& o) {

@@ -58,7 +58,7 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
     big = W::max(big, W::magnitude(d[a]));
   }
   // detail::ordinary_scale(): the other lanes are start_walk's (below).
-  const M ordinary = W::both(W::template compare<_CMP_GE_OQ>(big, W::f(7.8886091e-31f)), le(big, W::f(1.2676506e30f)));
+  const M ordinary = W::both(W::template compare<_CMP_GE_OQ>(big, W::f(detail::kOrdinaryScaleMin)), le(big, W::f(detail::kOrdinaryScaleMax)));
   const int extreme = W::bits(W::but_not(ok, ordinary));
   ok = W::both(ok, ordinary);
   const F inv_big = W::div(one, big);

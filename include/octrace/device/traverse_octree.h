@@ -111,7 +111,8 @@ OCTRACE_HD inline double start_point_exactly(const OctreeView& v, const Ray& ray
 /// [2^-100, 2^100]; outside (|d| = 3e38 on a small mesh, 1e-40 on a large one, where it
 /// overflows or loses its bits) start_walk takes it in double, and the lanes hand such rays to
 /// start_walk.
-OCTRACE_HD inline bool ordinary_scale(float big) { return big >= 7.8886091e-31f && big <= 1.2676506e30f; }
+constexpr float kOrdinaryScaleMin = 7.8886091e-31f, kOrdinaryScaleMax = 1.2676506e30f;  // 2^-100, 2^100
+OCTRACE_HD inline bool ordinary_scale(float big) { return big >= kOrdinaryScaleMin && big <= kOrdinaryScaleMax; }
 
 /// A product rounded to float as float arithmetic would: the product of two floats is exact
 /// in double, so only the conversion rounds.
