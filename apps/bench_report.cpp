@@ -172,14 +172,17 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
       md += fmt::format("| {} | {} | {:.0f} | {} |\n", m, b, r->build_ms, stages);
     }
 
-  md += "\n## Work per ray (octree: leaves visited; bvh: nodes visited; triangles tested)\n\n| mesh | workload | octree leaves | octree triangles | bvh nodes | bvh triangles |\n|---|---|---:|---:|---:|---:|\n";
+  md += "\n## Work per ray (octree: leaves visited; bvh: nodes visited; triangles tested, and of them decided by the exact double test: "
+        "those the float filter could not rule out)\n\n| mesh | workload | octree leaves | octree triangles | of them exact | bvh nodes | bvh triangles | of them exact |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& m : mesh_names)
     for (const auto& w : workloads) {
       const BenchRecord* o = find(records, m, w, "octree");
       const BenchRecord* b = find(records, m, w, "bvh");
       if (!o) continue;
-      md += fmt::format("| {} | {} | {:.1f} | {:.1f} | {} | {} |\n", m, w, o->cells_per_ray, o->tris_per_ray,
-                        b && b->counted ? fmt::format("{:.1f}", b->cells_per_ray) : "", b && b->counted ? fmt::format("{:.1f}", b->tris_per_ray) : "");
+      auto counted = [&](double x) { return b && b->counted ? fmt::format("{:.2f}", x) : std::string(); };
+      md += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {} | {} | {} |\n", m, w, o->cells_per_ray, o->tris_per_ray, o->exact_tris_per_ray,
+                        counted(b ? b->cells_per_ray : 0), counted(b ? b->tris_per_ray : 0), counted(b ? b->exact_tris_per_ray : 0));
     }
 
   md += "\n## Agreement with the octree\n\nbvh must agree bit for bit. Embree's float32 test may round the other way on rays through "
@@ -216,10 +219,11 @@ void write_json(const std::string& path, const std::vector<BenchRecord>& records
     out += fmt::format(
         R"(  {{"mesh": {}, "triangles": {}, "backend": {}, "workload": {}, "rays": {}, "hits": {}, "build_ms": {}, "build_stages_ms": {{{}}}, )"
         R"("trace_ms": {}, "trace_ms_min": {}, "trace_ms_max": {}, "mrays_per_s": {}, "memory_bytes": {{{}}}, "memory_total_bytes": {}, )"
-        R"("cells_per_ray": {}, "tris_per_ray": {}, "disagreements": {}, "config": {}, "searched": [{}], "machine": {}}}{})",
+        R"("cells_per_ray": {}, "tris_per_ray": {}, "exact_tris_per_ray": {}, "disagreements": {}, "config": {}, "searched": [{}], "machine": {}}}{})",
         json_string(r.mesh), r.triangles, json_string(r.backend), json_string(r.workload), r.rays, r.hits, json_number(r.build_ms), stages,
         json_number(r.trace_ms), json_number(r.trace_ms_min), json_number(r.trace_ms_max), json_number(r.mrays_per_s), memory, memory_total(r),
-        r.counted ? json_number(r.cells_per_ray) : "null", r.counted ? json_number(r.tris_per_ray) : "null", r.disagreements,
+        r.counted ? json_number(r.cells_per_ray) : "null", r.counted ? json_number(r.tris_per_ray) : "null",
+        r.counted ? json_number(r.exact_tris_per_ray) : "null", r.disagreements,
         r.config.empty() ? "null" : json_string(r.config), searched, machine_json,
         i + 1 < records.size() ? ",\n" : "\n");
   }

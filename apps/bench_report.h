@@ -30,6 +30,7 @@ struct BenchRecord {
   std::vector<MemoryUse> memory;
   bool counted = false;  ///< cells_per_ray and tris_per_ray are known
   double cells_per_ray = 0, tris_per_ray = 0;
+  double exact_tris_per_ray = 0;  ///< triangles per ray that the float filter left to the double test
   uint64_t disagreements = 0;  ///< rays whose answer differs from the octree's (settled by brute force)
   std::vector<SearchedConfig> searched;  ///< embree-best: every configuration it tried
 };

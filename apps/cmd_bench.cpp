@@ -212,7 +212,9 @@ void run_bench(const Args& args) {
           for (const RayStats& s : stats) {
             rec.cells_per_ray += s.cells;
             rec.tris_per_ray += s.tris;
+            rec.exact_tris_per_ray += s.exact;
           }
+          rec.exact_tris_per_ray /= std::max<size_t>(n, 1);
           rec.cells_per_ray /= std::max<size_t>(n, 1);
           rec.tris_per_ray /= std::max<size_t>(n, 1);
         }

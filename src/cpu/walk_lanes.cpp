@@ -259,7 +259,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
   };
   auto finish = [&](Group& g, int l) {
     hits[g.s.ray[l]] = g.s.best[l].hit;
-    if (stats) stats[g.s.ray[l]] = {g.s.visits[l], g.s.stats[l].tris};
+    if (stats) stats[g.s.ray[l]] = {g.s.visits[l], g.s.stats[l].tris, g.s.stats[l].exact};
     g.active &= ~(1 << l);
     fill(g, l);
   };

@@ -57,7 +57,7 @@ void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray
       hit += h.hit();
       const bool counted = !run.stats.empty();
       const bool same = std::memcmp(&h, &run.hits[i], sizeof(Hit)) == 0 &&
-                        (!counted || (one.cells == run.stats[i].cells && one.tris == run.stats[i].tris));
+                        (!counted || (one.cells == run.stats[i].cells && one.tris == run.stats[i].tris && one.exact == run.stats[i].exact));
       if (!same && ++wrong <= 5)
         ADD_FAILURE() << label << query << run.name << ", ray " << i << ": one-ray walk prim " << h.prim << " t " << h.t << " cells "
                       << one.cells << ", lanes prim " << run.hits[i].prim << " t " << run.hits[i].t << " cells "

@@ -15,12 +15,15 @@ enum class Query {
 struct NoStats {
   OCTRACE_HD void cell() {}
   OCTRACE_HD void tri() {}
+  OCTRACE_HD void exact_test() {}
 };
 struct RayStats {
   uint32_t cells = 0;  ///< leaves (or BVH nodes) visited
   uint32_t tris = 0;   ///< ray/triangle tests
+  uint32_t exact = 0;  ///< of them, those the float filter could not rule out: the double test decided
   OCTRACE_HD void cell() { ++cells; }
   OCTRACE_HD void tri() { ++tris; }
+  OCTRACE_HD void exact_test() { ++exact; }
 };
 
 }  // namespace octrace

@@ -35,6 +35,7 @@ struct RayShear {
   /// t = t_scale * plane_numerator() / det: 1 / dz with the sign of the determinant of the
   /// axes (kx, ky, kz), -1 for their even order and +1 where kx and ky were swapped.
   double t_scale;
+  float fsx, fsy;  ///< sx and sy rounded to float, for the float filter (triangle_filter.h)
 };
 
 /// a . ((b - a) x (c - a)) in double, the vertices relative to the ray origin: a . (b x c), the
@@ -68,6 +69,8 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   s.sx = ray.dir[s.kx] / dz;
   s.sy = ray.dir[s.ky] / dz;
   s.t_scale = (swapped ? 1.0 : -1.0) / dz;  // exact: a sign times the quotient
+  s.fsx = static_cast<float>(s.sx);
+  s.fsy = static_cast<float>(s.sy);
   return s;
 }
 

@@ -11,7 +11,9 @@
 #include <cstdint>
 
 #include "triangle.h"
+#include "triangle_filter.h"
 #include "triangle_run.h"
+#include "vfloat.h"
 
 #define OCTRACE_TRIANGLE_SIMD 1
 
@@ -87,6 +89,16 @@ using WidestTriangleLanes = TriangleLanes4;
 #endif
 
 }  // namespace simd
+
+/// The float filter (triangle_filter.h) for references [first, first + n) of `run`, n <= 8:
+/// bit i set where reference first + i may be hit, that is, where the filter did not rule it out.
+inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n) {
+  using simd::vfloat8;
+  vfloat8 q[3][3];
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a) q[k][a] = vfloat8::load(run.coords + (3 * k + a) * run.n + first, n) - vfloat8(ray.org[a]);
+  return static_cast<uint32_t>(~filter::surely_missed(s, q).bits()) & ((1u << n) - 1u);
+}
 
 /// Tests references [first, first + n) of `run` (n <= L::kWidth) as intersect() would, one
 /// after the other; returns true when `best` was replaced.
