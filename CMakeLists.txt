@@ -88,9 +88,12 @@ if(OCTRACE_CUDA_CHECK)
 endif()
 if(OCTRACE_CUDA_CHECK AND CMAKE_CUDA_COMPILER)
   enable_language(CUDA)
-  add_library(octrace_cuda_compile_check OBJECT cuda/compile_check.cu)
+  # Several .cu files with relocatable device code, device-linked: what a CUDA program built on
+  # the headers does (nvlink reports a second definition of anything).
+  add_library(octrace_cuda_compile_check STATIC cuda/compile_check.cu cuda/link_check.cu cuda/tables.cu)
   target_include_directories(octrace_cuda_compile_check PRIVATE include)
-  set_target_properties(octrace_cuda_compile_check PROPERTIES CUDA_ARCHITECTURES 90 CUDA_STANDARD 17 CUDA_EXTENSIONS OFF)
+  set_target_properties(octrace_cuda_compile_check PROPERTIES CUDA_ARCHITECTURES 90 CUDA_STANDARD 17 CUDA_EXTENSIONS OFF
+                        CUDA_SEPARABLE_COMPILATION ON CUDA_RESOLVE_DEVICE_SYMBOLS ON)
   target_compile_options(octrace_cuda_compile_check PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --Werror all-warnings>)
 else()
   message(STATUS "octrace: no CUDA compiler; the device-code compile check is skipped")

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 
+#include "cpu/host_leaf.h"
 #include "cpu/start_lanes.h"
 #include "cpu/walk_lanes.h"
 #include "octrace/bvh.h"
@@ -77,7 +78,7 @@ void BM_ExitFaceStep(benchmark::State& state) {
   for (auto _ : state) {
     const StepCase& c = cases[i];
     const uint32_t* rec = f.octree.cells.data() + c.address;
-    benchmark::DoNotOptimize(leaf_exit(c.w, f.octree.boxes[rec[cell::kLeafIndex]], kInf));
+    benchmark::DoNotOptimize(HostLeaf::exit(c.w, f.octree.boxes[rec[cell::kLeafIndex]], kInf));
     i = i + 1 == cases.size() ? 0 : i + 1;
   }
   state.SetItemsProcessed(state.iterations());
@@ -88,7 +89,7 @@ void BM_NeighborStep(benchmark::State& state) {
   const auto cases = step_cases(f);
   std::vector<LeafExit> exits;
   auto box_of = [&](const StepCase& c) -> const LeafBox& { return f.octree.boxes[f.octree.cells[c.address + cell::kLeafIndex]]; };
-  for (const auto& c : cases) exits.push_back(leaf_exit(c.w, box_of(c), kInf));
+  for (const auto& c : cases) exits.push_back(HostLeaf::exit(c.w, box_of(c), kInf));
   size_t i = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(next_leaf(f.octree.cells.data() + cases[i].address, exits[i], cases[i].w, box_of(cases[i])));
@@ -112,7 +113,7 @@ void BM_LeafVisit(benchmark::State& state) {
     intersect_each<Query::Closest>(shear, v.leaf_triangles(rec), ray, best, none);
     tris += rec[cell::kTriCount];
     const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
-    const LeafExit e = leaf_exit(c.w, box, kInf);
+    const LeafExit e = HostLeaf::exit(c.w, box, kInf);
     benchmark::DoNotOptimize(next_leaf(rec, e, c.w, box));
     benchmark::DoNotOptimize(best);
     i = i + 1 == cases.size() ? 0 : i + 1;
@@ -134,7 +135,7 @@ void BM_LeafTriangles(benchmark::State& state) {
   for (auto _ : state) {
     const uint32_t* rec = v.cells + leaves[i];
     Nearest best;
-    benchmark::DoNotOptimize(intersect_leaf<Query::Closest>(shear, v.leaf_triangles(rec), f.rays[0], best, none));
+    benchmark::DoNotOptimize(HostLeaf::triangles<Query::Closest>(shear, v.leaf_triangles(rec), f.rays[0], best, none));
     tris += rec[cell::kTriCount];
     i = i + 1 == leaves.size() ? 0 : i + 1;
   }
@@ -201,7 +202,7 @@ void full_trace(benchmark::State& state, Trace trace) {
 
 void BM_FullWalkOctree(benchmark::State& state) {
   const OctreeView v = fixture().octree.view();
-  full_trace(state, [&](const Ray& r, RayStats& s) { return trace_octree<Query::Closest>(v, r, s); });
+  full_trace(state, [&](const Ray& r, RayStats& s) { return trace_octree<Query::Closest, RayStats, HostLeaf>(v, r, s); });
 }
 
 void BM_FullTraversalBvh(benchmark::State& state) {

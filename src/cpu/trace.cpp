@@ -2,7 +2,7 @@
 #include "octrace/trace.h"
 
 #include "octrace/device/brute_force.h"
-#include "octrace/device/traverse_octree.h"
+#include "host_leaf.h"
 #include "parallel.h"
 #include "walk_lanes.h"
 
@@ -20,10 +20,10 @@ void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, Ra
   if (stats) {
     for (size_t i = begin; i < end; ++i) {
       stats[i] = RayStats{};
-      hits[i] = trace_octree<Q>(v, rays[i], stats[i]);
+      hits[i] = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], stats[i]);
     }
   } else {
-    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q>(v, rays[i]);
+    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q, HostLeaf>(v, rays[i]);
   }
 }
 }  // namespace

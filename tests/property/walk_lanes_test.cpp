@@ -1,10 +1,13 @@
-// The lane walk (src/cpu/walk_lanes), at every width the host has, against the one-ray walk it
-// transposes: for every ray the same hit, bit for bit, and the same leaves and triangles
-// counted, for both queries. Rays that miss the root, invalid rays and chunks shorter than the
+// The lane walk (src/cpu/walk_lanes), at every width the host has, against the host's one-ray
+// walk it transposes: for every ray the same hit, bit for bit, and the same leaves and
+// triangles counted, for both queries. The portable one-ray walk the device runs must agree with
+// the host's: the same nearest hit and counts, and for any-hit a hit on the same rays in the
+// same leaf (which hit may differ: the host takes eight triangles at a time). Rays that miss the root, invalid rays and chunks shorter than the
 // lanes are mixed in so that lanes finish and refill at every point of the walk. (trace() runs
 // the widest lanes whenever the host has AVX2; the brute-force property tests check them too.)
 #include <filesystem>
 
+#include "cpu/host_leaf.h"
 #include "cpu/start_lanes.h"
 #include "cpu/walk_lanes.h"
 #include "helpers.h"
@@ -49,11 +52,22 @@ template <Query Q>
 void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
   const OctreeView v = octree.view();
   const std::string query = Q == Query::Any ? " any " : " closest ";
+  size_t device_wrong = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    RayStats host, device;
+    const Hit h = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], host), d = trace_octree<Q>(v, rays[i], device);
+    const bool same = Q == Query::Closest ? std::memcmp(&h, &d, sizeof(Hit)) == 0 && host.tris == device.tris && host.exact == device.exact
+                                          : h.hit() == d.hit() && (!d.hit() || (d.t >= rays[i].tmin && d.t <= rays[i].tmax));
+    if ((!same || host.cells != device.cells) && ++device_wrong <= 5)
+      ADD_FAILURE() << label << query << "portable walk, ray " << i << ": host prim " << h.prim << " t " << h.t << ", portable prim " << d.prim
+                    << " t " << d.t;
+  }
+  EXPECT_EQ(device_wrong, 0u) << label << query << "portable walk";
   for (const LaneRun& run : run_lanes<Q>(octree, rays)) {
     size_t wrong = 0, hit = 0;
     for (size_t i = 0; i < rays.size(); ++i) {
       RayStats one;
-      const Hit h = trace_octree<Q>(v, rays[i], one);
+      const Hit h = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], one);
       hit += h.hit();
       const bool counted = !run.stats.empty();
       const bool same = std::memcmp(&h, &run.hits[i], sizeof(Hit)) == 0 &&

@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "octrace/device/traverse_octree.h"
+#include "cpu/host_leaf.h"
 
 namespace octrace {
 namespace {
@@ -39,7 +39,7 @@ TEST(WalkStep, SseAndPortableAgreeBitForBit) {
     box.size = size;
     if (i % 11 == 0) w.org[i % 3] = box.lo[i % 3];  // on a face
     const float tau = i % 3 == 0 ? kInf : unit(rng) * 2.0f * size;
-    const LeafExit a = leaf_exit_portable(w, box, tau), b = leaf_exit_sse(w, box, tau);
+    const LeafExit a = leaf_exit(w, box, tau), b = leaf_exit_sse(w, box, tau);
     ASSERT_EQ(a.face, b.face) << i;
     ASSERT_EQ(a.median_bits, b.median_bits) << i;
     ASSERT_EQ(a.stop, b.stop) << i;

@@ -81,9 +81,13 @@ constexpr QuadrantTable make_quadrant_table() {
 inline constexpr ExitTable kExit = make_exit_table();
 inline constexpr QuadrantTable kQuadrant = make_quadrant_table();
 #if defined(__CUDACC__)
-// Device copies in constant memory (§4.2.1: "one lookup in constant memory").
-__constant__ ExitTable kExitDevice = make_exit_table();
-__constant__ QuadrantTable kQuadrantDevice = make_quadrant_table();
+// Device copies in constant memory (§4.2.1: "one lookup in constant memory"), declared here and
+// defined once, with their values, in cuda/tables.cu: device code that includes these headers
+// is compiled with relocatable device code (-rdc=true, CMake's CUDA_SEPARABLE_COMPILATION) and
+// linked with that file. (Defined in the header, every second .cu file was a second
+// definition: nvlink "Multiple definition of kExitDevice".)
+extern __constant__ ExitTable kExitDevice;
+extern __constant__ QuadrantTable kQuadrantDevice;
 #endif
 
 // Device code reads the constant-memory copy, host code the constexpr one.

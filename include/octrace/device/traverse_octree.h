@@ -18,14 +18,6 @@
 #include "tables.h"
 #include "triangle.h"
 
-// The host walk uses SSE for the per-leaf sign computations; device code stays portable.
-#if !defined(__CUDA_ARCH__) && !defined(__CUDACC__) && defined(__SSE2__)
-#include <immintrin.h>
-#define OCTRACE_WALK_SSE 1
-#else
-#define OCTRACE_WALK_SSE 0
-#endif
-
 namespace octrace {
 
 /// The ray in the octree's local frame, reparameterized for the walk: p(tau) = org + tau * dir
@@ -256,9 +248,9 @@ struct LeafExit {
 
 /// The exit face, the quadrant signs and the stop test of one leaf. Everything depends on the
 /// box only, not on the exit face, so the products for the face, the quadrant and the stop test
-/// run side by side rather than in one chain. (The host runs leaf_exit_sse below, the same
-/// operations lane by lane; a test checks that both agree bit for bit.)
-OCTRACE_HD inline LeafExit leaf_exit_portable(const WalkRay& w, const LeafBox& box, float tau_stop) {
+/// run side by side rather than in one chain. (The host runs leaf_exit_sse, src/cpu/host_leaf.h,
+/// the same operations lane by lane; a test checks that both agree bit for bit.)
+OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float tau_stop) {
   float r[3], m[3];  // the walk origin relative to the exit corner and to the box center
   for (int k = 0; k < 3; ++k) {
     r[k] = w.org[k] - (box.lo[k] + w.high[k] * box.size);
@@ -286,43 +278,6 @@ OCTRACE_HD inline LeafExit leaf_exit_portable(const WalkRay& w, const LeafBox& b
   return e;
 }
 
-#if OCTRACE_WALK_SSE
-/// leaf_exit_portable in SSE: the same IEEE operations in the same order on four lanes (the
-/// fourth unused), so the answers are identical. Measured: the walk's instructions per leaf
-/// fell from about 155 to about 95 per leaf, the Bunny's single-thread rate rose 11%
-/// (docs/results.md).
-inline LeafExit leaf_exit_sse(const WalkRay& w, const LeafBox& box, float tau_stop) {
-  const __m128 b = _mm_loadu_ps(box.lo);  // lo.x lo.y lo.z size
-  const __m128 size = _mm_shuffle_ps(b, b, _MM_SHUFFLE(3, 3, 3, 3));
-  const __m128 org = _mm_load_ps(w.org), dir = _mm_load_ps(w.dir);
-  const __m128 r = _mm_sub_ps(org, _mm_add_ps(b, _mm_mul_ps(_mm_load_ps(w.high), size)));
-  const __m128 m = _mm_sub_ps(org, _mm_add_ps(b, _mm_mul_ps(_mm_set1_ps(0.5f), size)));
-  auto yzx = [](__m128 v) { return _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 0, 2, 1)); };
-  auto zxy = [](__m128 v) { return _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 1, 0, 2)); };
-  const __m128 zero = _mm_setzero_ps();
-  const __m128 p = _mm_sub_ps(_mm_mul_ps(yzx(r), zxy(dir)), _mm_mul_ps(zxy(r), yzx(dir)));
-  const __m128 pb = _mm_sub_ps(_mm_mul_ps(zxy(m), dir), _mm_mul_ps(r, zxy(dir)));
-  const __m128 pc = _mm_sub_ps(_mm_mul_ps(r, yzx(dir)), _mm_mul_ps(yzx(m), dir));
-  const __m128 stop = _mm_mul_ps(_mm_add_ps(r, _mm_mul_ps(_mm_set1_ps(tau_stop), dir)), _mm_load_ps(w.sign));
-  const int face_bits = _mm_movemask_ps(_mm_cmpgt_ps(p, zero)) & 7;
-  const uint32_t b_bits = static_cast<uint32_t>(_mm_movemask_ps(_mm_cmpgt_ps(pb, zero)) & 7);
-  const uint32_t c_bits = static_cast<uint32_t>(_mm_movemask_ps(_mm_cmpgt_ps(pc, zero)) & 7);
-  auto spread = [](uint32_t x) { return (x & 1u) | (x & 2u) << 1 | (x & 4u) << 2; };  // bit a -> bit 2a
-  LeafExit e;
-  e.face = tables::exit_face(w.corner, face_bits);
-  e.median_bits = spread(b_bits) | spread(c_bits) << 1;
-  e.stop = (_mm_movemask_ps(_mm_cmplt_ps(stop, zero)) & 7) == 7;
-  return e;
-}
-#endif
-
-OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float tau_stop) {
-#if OCTRACE_WALK_SSE
-  return leaf_exit_sse(w, box, tau_stop);
-#else
-  return leaf_exit_portable(w, box, tau_stop);
-#endif
-}
 
 /// True when the walk ray's stretch through the leaf (its box padded by 2^-18 of the root,
 /// the pad of the triangle references) lies on one side of the leaf's slab: then none of the
@@ -374,7 +329,18 @@ OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e, con
   return rec[cell::kHeaderWords + cell::neighbor_offset(counts, e.face) + (n >> 2) * q + (n >> 4) * sub];
 }
 
-template <Query Q = Query::Closest, class Stats = NoStats>
+/// The walk's per-leaf operations as the device runs them: leaf_exit() and the filtered
+/// triangle test one triangle at a time. The host passes its own (HostLeaf, src/cpu/host_leaf.h:
+/// SSE and AVX lanes performing the same IEEE operations), so the code here has one plain path.
+struct PortableLeaf {
+  OCTRACE_HD static LeafExit exit(const WalkRay& w, const LeafBox& box, float tau_stop) { return leaf_exit(w, box, tau_stop); }
+  template <Query Q, class Stats>
+  OCTRACE_HD static bool triangles(const RayShear& s, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
+    return intersect_each<Q>(s, run, ray, best, stats);
+  }
+};
+
+template <Query Q = Query::Closest, class Stats = NoStats, class Leaf = PortableLeaf>
 OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   Nearest best;
   const WalkRay w = start_walk(v, ray);
@@ -388,11 +354,11 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
     const uint32_t leaf = rec[cell::kLeafIndex];
     const LeafBox& box = v.boxes[leaf];
     if (rec[cell::kTriCount] && !leaf_misses_slab(w.org, w.dir, w.inv, box, v.slabs[leaf]) &&
-        intersect_leaf<Q>(shear, v.leaf_triangles(rec), ray, best, stats)) {
+        Leaf::template triangles<Q>(shear, v.leaf_triangles(rec), ray, best, stats)) {
       if (Q == Query::Any) return best.hit;
       tau_stop = stop_tau(best.t, w.t_start, w.scale, w.tau_end);
     }
-    const LeafExit e = leaf_exit(w, box, tau_stop);
+    const LeafExit e = Leaf::exit(w, box, tau_stop);
     if (e.stop) break;
     address = next_leaf(rec, e, w, box);
     if (address == kNoCell) break;  // left the root
@@ -400,10 +366,10 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   return best.hit;
 }
 
-template <Query Q = Query::Closest>
+template <Query Q = Query::Closest, class Leaf = PortableLeaf>
 OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray) {
   NoStats none;
-  return trace_octree<Q>(v, ray, none);
+  return trace_octree<Q, NoStats, Leaf>(v, ray, none);
 }
 
 }  // namespace octrace

@@ -1,5 +1,5 @@
 // Several watertight triangle tests at once in double lanes (host only): eight with AVX-512,
-// four with AVX2. Each lane performs the operations of intersect() in triangle.h in the same
+// four with AVX2, behind the float filter's eight lanes (intersect_leaf). Each lane performs the operations of intersect() in triangle.h in the same
 // order, so its t, u and v are bit-identical to the scalar test's, and the lanes are merged
 // under the same tie rule. One test body serves both widths through the small lane types
 // below.
@@ -10,6 +10,7 @@
 
 #include <cstdint>
 
+#include "query.h"
 #include "triangle.h"
 #include "triangle_filter.h"
 #include "triangle_run.h"
@@ -161,6 +162,31 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
     replaced = true;
   }
   return replaced;
+}
+
+/// The run's triangles against one ray, as intersect_each() tests them (the same answers):
+/// eight at a time through the float filter, then each group of the double lanes that holds one
+/// it did not rule out. The double test of a whole group gives the same answer as of its
+/// survivors alone: it rejects the others too. True when `best` changed (for any-hit: as soon as
+/// a hit is found).
+template <Query Q, class Stats>
+inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
+  bool found = false;
+  const uint32_t n = run.n;
+  using Lanes = simd::WidestTriangleLanes;
+  constexpr uint32_t kFilter = simd::vfloat8::kWidth;
+  for (uint32_t i = 0; i < n; i += kFilter) {
+    const uint32_t k = n - i < kFilter ? n - i : kFilter;
+    const uint32_t maybe = filter_lanes(shear, ray, run, i, k);
+    for (uint32_t j = 0; j < k; ++j) stats.tri();
+    for (uint32_t m = maybe; m; m &= m - 1) stats.exact_test();
+    for (uint32_t h = 0; h < k; h += Lanes::kWidth) {
+      if (!((maybe >> h) & ((1u << Lanes::kWidth) - 1u))) continue;
+      found |= intersect_lanes<Lanes>(shear, run, i + h, k - h < Lanes::kWidth ? k - h : Lanes::kWidth, ray.tmin, ray.tmax, best);
+      if (Q == Query::Any && found) return true;
+    }
+  }
+  return found;
 }
 
 }  // namespace octrace
