@@ -35,10 +35,28 @@ void BuildTree::child_lists(const BuildNode& parent, std::array<std::vector<uint
     center[c][1] = (2.0 * parent.y + ((c >> 1) & 1) + 0.5) * size;
     center[c][2] = (2.0 * parent.z + ((c >> 2) & 1) + 0.5) * size;
   }
+  const double half = 0.5 * size + kOverlapPad;
   for (uint32_t t : parent.tris) {
     const TriangleD tri = local(t);
-    for (int c = 0; c < 8; ++c)
-      if (overlaps_box(tri, center[c], 0.5 * size + kOverlapPad)) lists[c].push_back(t);
+    // overlaps_box's first test (the bounding boxes meet) decides most children alone, and a
+    // triangle whose bounding box lies inside a child's box overlaps it: only the others need
+    // the separating axes. Per axis a child's center takes one of two values (low or high half),
+    // so the test is taken per axis and side, on the triangle's bounding box: rounding is
+    // monotonic, so min(v - c) is min(v) - c and the decisions are overlaps_box's.
+    bool apart[3][2], inside[3][2];
+    for (int a = 0; a < 3; ++a) {
+      const double lo = std::min({tri.v[0][a], tri.v[1][a], tri.v[2][a]}), hi = std::max({tri.v[0][a], tri.v[1][a], tri.v[2][a]});
+      for (int side = 0; side < 2; ++side) {
+        const double c = center[side << a][a], l = lo - c, h = hi - c;
+        apart[a][side] = l > half || h < -half;
+        inside[a][side] = l >= -half && h <= half;
+      }
+    }
+    for (int c = 0; c < 8; ++c) {
+      const int x = c & 1, y = (c >> 1) & 1, z = c >> 2;
+      if (apart[0][x] || apart[1][y] || apart[2][z]) continue;
+      if ((inside[0][x] && inside[1][y] && inside[2][z]) || overlaps_box(tri, center[c], half)) lists[c].push_back(t);
+    }
   }
 }
 
