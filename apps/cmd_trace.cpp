@@ -48,7 +48,7 @@ void add_trace_command(CLI::App& app) {
   struct Args {
     SceneArgs scene;
     std::string rays, out;
-    bool any = false, normals = false, faces = false;
+    bool any = false, normals = false, faces = false, reorder = false;
     unsigned threads = 0;
   };
   auto args = std::make_shared<Args>();
@@ -62,6 +62,9 @@ void add_trace_command(CLI::App& app) {
       ->required();
   cmd->add_option("--out", args->out, "Output hits (.npy)")->required();
   cmd->add_flag("--any", args->any, "Any-hit (occlusion) query instead of the nearest hit");
+  cmd->add_flag("--reorder", args->reorder,
+                "Sort the rays by origin and direction before tracing (the hits stay in the input order): faster for large batches "
+                "in no coherent order, slower for rays already in one (a camera's, or secondary rays in pixel order)");
   cmd->add_flag("--normals", args->normals, "Add the hit triangle's unit geometric normal: fields nx ny nz (0 on a miss)");
   cmd->add_flag("--faces", args->faces, "Add the file's face of the hit, where polygons were split into triangles: field face (-1 on a miss)");
   cmd->callback([args, cmd] {
@@ -78,7 +81,8 @@ void add_trace_command(CLI::App& app) {
     std::vector<Hit> hits(rays.size());
     Stopwatch clock;
     // In slices of 2^20 rays, so that a long trace reports its progress (on a terminal).
-    const TraceOptions options{args->any ? Query::Any : Query::Closest, args->scene.build.threads};
+    TraceOptions options{args->any ? Query::Any : Query::Closest, args->scene.build.threads};
+    options.reorder = args->reorder;
     const size_t slice = size_t(1) << 20;
     for (size_t begin = 0; begin < rays.size(); begin += slice) {
       scene.accel->trace(rays.data() + begin, hits.data() + begin, std::min(slice, rays.size() - begin), options);

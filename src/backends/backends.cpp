@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "../cpu/parallel.h"
+#include "../cpu/ray_sort.h"
 #include "embree_backend.h"
 #include "octrace/backend.h"
 #include "octrace/bvh.h"
@@ -42,6 +43,12 @@ class BvhAccelerator final : public Accelerator {
   explicit BvhAccelerator(Bvh b) : bvh_(std::move(b)) {}
   Backend backend() const override { return Backend::Bvh; }
   bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
+    if (options.reorder && worth_reordering(n)) {
+      TraceOptions as_given = options;
+      as_given.reorder = false;
+      trace_in_coherent_order(rays, hits, n, stats, [&](const Ray* r, Hit* h, size_t k, RayStats* s) { trace(r, h, k, as_given, s); });
+      return true;
+    }
     const BvhView v = bvh_.view();
     parallel_for(n, 1024, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) {
