@@ -11,7 +11,7 @@ endif()
 option(OCTRACE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
 option(OCTRACE_TESTS "Build the GoogleTest suite" ON)
 option(OCTRACE_FUZZ "Build the libFuzzer targets (clang)" OFF)
-option(OCTRACE_CUDA_CHECK "Compile the device code with nvcc when a CUDA compiler is found" ON)
+option(OCTRACE_CUDA_CHECK "Build the CUDA backends and check the device code with nvcc when a CUDA compiler is found" ON)
 
 # Every backend must give bit-identical answers (tests compare them ray by ray), so the
 # compiler may not fuse a*b+c differently in different inlining contexts.
@@ -73,21 +73,28 @@ else()
   message(STATUS "octrace: Google Benchmark not found (apt-get install libbenchmark-dev): no micro benchmarks")
 endif()
 
-if(OCTRACE_TESTS)
-  enable_testing()
-  add_subdirectory(tests)
-endif()
-if(OCTRACE_FUZZ)
-  add_subdirectory(fuzz)
-endif()
 
-# The device headers must keep compiling under nvcc (the CUDA backend reuses them as they are).
+# The GPU backends (cuda/), and the device headers compiled as a program of several .cu files
+# would include them, whenever CMake finds a CUDA compiler: a build error there fails the build.
 include(CheckLanguage)
 if(OCTRACE_CUDA_CHECK)
   check_language(CUDA)
 endif()
 if(OCTRACE_CUDA_CHECK AND CMAKE_CUDA_COMPILER)
+  if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+    set(CMAKE_CUDA_ARCHITECTURES 80-real 90)  # A100 and H100 code, and PTX for newer devices
+  endif()
   enable_language(CUDA)
+  find_package(CUDAToolkit REQUIRED)
+  add_library(octrace_cuda STATIC cuda/cuda_backend.cu cuda/tables.cu)
+  target_include_directories(octrace_cuda PRIVATE include)
+  set_target_properties(octrace_cuda PROPERTIES CUDA_STANDARD 17 CUDA_EXTENSIONS OFF CUDA_SEPARABLE_COMPILATION ON
+                        CUDA_RESOLVE_DEVICE_SYMBOLS ON POSITION_INDEPENDENT_CODE ON)
+  # No fused multiply-adds, as -ffp-contract=off on the host: the same bits on both.
+  target_compile_options(octrace_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --Werror all-warnings>)
+  target_link_libraries(octrace_cuda PUBLIC CUDA::cudart_static)
+  target_link_libraries(octrace PRIVATE octrace_cuda)
+  set(OCTRACE_HAVE_CUDA ON)
   # Several .cu files with relocatable device code, device-linked: what a CUDA program built on
   # the headers does (nvlink reports a second definition of anything).
   add_library(octrace_cuda_compile_check STATIC cuda/compile_check.cu cuda/link_check.cu cuda/tables.cu)
@@ -96,5 +103,15 @@ if(OCTRACE_CUDA_CHECK AND CMAKE_CUDA_COMPILER)
                         CUDA_SEPARABLE_COMPILATION ON CUDA_RESOLVE_DEVICE_SYMBOLS ON)
   target_compile_options(octrace_cuda_compile_check PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --Werror all-warnings>)
 else()
-  message(STATUS "octrace: no CUDA compiler; the device-code compile check is skipped")
+  target_sources(octrace PRIVATE src/backends/no_cuda.cpp)
+  set(OCTRACE_HAVE_CUDA OFF)
+  message(STATUS "octrace: no CUDA compiler; the CUDA backends and the device-code check are skipped")
+endif()
+
+if(OCTRACE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(OCTRACE_FUZZ)
+  add_subdirectory(fuzz)
 endif()

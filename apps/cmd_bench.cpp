@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "answer_check.h"
+#include "backends/cuda_backend.h"
 #include "bench_rays.h"
 #include "bench_report.h"
 #include "embree_search.h"
@@ -160,7 +161,8 @@ void run_bench(const Args& args) {
       std::vector<Entry> entries = fixed;
       for (Entry& e : entries) {
         e.hits = rays.answers(*e.accel, e.morton, options);
-        if (e.name != "octree") e.disagreements = check_answers(mesh, w, entries[0].hits, e.hits, e.name, e.name == "bvh" || e.name == "octree-tiles");
+        if (e.name != "octree")
+          e.disagreements = check_answers(mesh, w, entries[0].hits, e.hits, e.name, e.name == "bvh" || e.name == "octree-tiles" || e.name.rfind("cuda-", 0) == 0);
       }
       EmbreeBest best;
       if (choice.best) {
@@ -245,7 +247,8 @@ void add_bench_command(CLI::App& app) {
                   "whose answers pass the check reported, with the fastest robust one), embree and embree8 (robust, high quality, "
                   "rtcIntersect1 / rtcIntersect8 on rows), or one Embree configuration by name: "
                   "embree-{robust|default}-{high|medium}-{1|4|8|16|1Mx<size>|Npx<size>}[-coherent] (streams of 64, 256, 1024, 4096 or 16384 rays; "
-                  "-coherent: streams only)")
+                  "-coherent: streams only), cuda-octree, cuda-bvh and cuda-bvh-persistent (on a CUDA device: the kernel's time, rays "
+                  "and hits already on the device)")
       ->capture_default_str();
   cmd->add_option("--workloads", args->workloads, "Comma-separated: primary,shadow,ao,diffuse")->capture_default_str();
   cmd->add_option("--json", args->json, "Write the records as a JSON list");
@@ -259,7 +262,15 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "Worker threads (0 = every core)")->capture_default_str();
   cmd->add_option("--max-depth", args->build.max_depth, "Octree max depth (0 = automatic)")->check(CLI::Range(0u, kMaxDepthLimit));
   cmd->add_option("--leaf-size", args->build.leaf_size, "Octree leaf size (0 = automatic)");
-  cmd->callback([args] { run_bench(*args); });
+  cmd->callback([args, cmd] {
+    // The GPU backends join the default set where there is a device; otherwise bench says why not.
+    if (cmd->count("--backends") == 0) {
+      std::string why;
+      if (cuda_available(&why)) args->backends += ",cuda-octree,cuda-bvh,cuda-bvh-persistent";
+      else note("cuda-octree and cuda-bvh are not measured: " + why);
+    }
+    run_bench(*args);
+  });
 }
 
 }  // namespace octrace::cli

@@ -30,7 +30,7 @@ void add_scene_options(CLI::App* cmd, SceneArgs& args, bool build_options) {
   if (build_options) add_build_options(cmd, args.build);
   cmd->add_option("--backend", args.backend, "Accelerator: octree, bvh (our Aila-Laine BVH), embree or embree8 (Embree 3, robust: single rays or 8-wide packets), "
                   "or an Embree configuration by name, embree-{robust|default}-{high|medium}-{1|4|8|16|1Mx<size>|Npx<size>}[-coherent] "
-                  "(see bench --help)")
+                  "(see bench --help), or on a CUDA device cuda-octree, cuda-bvh or cuda-bvh-persistent")
       ->capture_default_str();
 }
 

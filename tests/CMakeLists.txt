@@ -18,3 +18,12 @@ add_test(NAME unit COMMAND octrace_tests --gtest_filter=-*Property*)
 set_tests_properties(unit PROPERTIES LABELS unit)
 add_test(NAME property COMMAND octrace_tests --gtest_filter=*Property*)
 set_tests_properties(property PROPERTIES LABELS property)
+
+# The GPU backends against the CPU (label gpu): the program exits 77, which ctest reports as
+# skipped, where octrace has no CUDA or the machine no device.
+add_executable(octrace_gpu_tests gpu/gpu_test.cpp)
+target_include_directories(octrace_gpu_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(octrace_gpu_tests PRIVATE octrace GTest::gtest)
+target_compile_definitions(octrace_gpu_tests PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
+add_test(NAME gpu COMMAND octrace_gpu_tests)
+set_tests_properties(gpu PROPERTIES LABELS gpu SKIP_RETURN_CODE 77)

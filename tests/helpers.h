@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <string>
@@ -156,6 +157,11 @@ inline size_t expect_same_as_brute_force(const Octree& octree, const std::vector
   return hits;
 }
 
-inline std::string mesh_path(const std::string& file) { return std::string(OCTRACE_MESH_DIR) + "/" + file; }
+/// A Stanford mesh: from $OCTRACE_MESH_DIR where set (a machine the tests were carried to), else
+/// from ../shared/meshes beside the checkout.
+inline std::string mesh_path(const std::string& file) {
+  const char* dir = std::getenv("OCTRACE_MESH_DIR");
+  return std::string(dir ? dir : OCTRACE_MESH_DIR) + "/" + file;
+}
 
 }  // namespace octrace::test

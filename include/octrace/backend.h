@@ -16,6 +16,8 @@ enum class Backend {
   Bvh,      ///< our Aila-Laine style BVH
   Embree,   ///< Embree 3, single rays (rtcIntersect1 / rtcOccluded1), robust mode
   Embree8,  ///< Embree 3, 8-wide packets (rtcIntersect8 / rtcOccluded8), robust mode
+  CudaOctree,  ///< the octree walk on a CUDA device (paper §5), one thread per ray
+  CudaBvh,     ///< the Aila-Laine BVH traversal on a CUDA device ("cuda-bvh-persistent": with persistent threads)
 };
 
 /// One way of building and calling Embree, the baseline: a peer is measured at its best, so
@@ -44,10 +46,12 @@ bool parse_embree_config(const std::string& name, EmbreeConfig& out);
 std::vector<EmbreeConfig> all_embree_configs();
 
 std::string backend_name(Backend b);
-/// Parses "octree", "bvh", "embree", "embree8" or an Embree configuration's name (as
-/// Backend::Embree); throws octrace::Error naming the choices, or saying Embree is missing.
+/// Parses "octree", "bvh", "embree", "embree8", "cuda-octree", "cuda-bvh", "cuda-bvh-persistent"
+/// or an Embree configuration's name (as Backend::Embree); throws octrace::Error naming the
+/// choices, or saying what a backend is missing (Embree, CUDA, a device).
 Backend parse_backend(const std::string& name);
-/// False for Embree when octrace was built without it.
+/// False for Embree when octrace was built without it, for the CUDA backends without CUDA or a
+/// device.
 bool backend_available(Backend b);
 std::vector<Backend> available_backends();
 

@@ -4,6 +4,7 @@
 
 #include "../cpu/parallel.h"
 #include "../cpu/ray_sort.h"
+#include "cuda_backend.h"
 #include "embree_backend.h"
 #include "octrace/backend.h"
 #include "octrace/bvh.h"
@@ -147,26 +148,42 @@ std::string backend_name(Backend b) {
     case Backend::Bvh: return "bvh";
     case Backend::Embree: return "embree";
     case Backend::Embree8: return "embree8";
+    case Backend::CudaOctree: return "cuda-octree";
+    case Backend::CudaBvh: return "cuda-bvh";
   }
   return "?";
 }
 
+namespace {
+constexpr Backend kBackends[] = {Backend::Octree, Backend::Bvh, Backend::Embree, Backend::Embree8, Backend::CudaOctree, Backend::CudaBvh};
+constexpr const char* kPersistent = "cuda-bvh-persistent";
+bool is_cuda(Backend b) { return b == Backend::CudaOctree || b == Backend::CudaBvh; }
+}  // namespace
+
 Backend parse_backend(const std::string& name) {
   EmbreeConfig unused;
   const bool configured = parse_embree_config(name, unused);
-  for (Backend b : {Backend::Octree, Backend::Bvh, Backend::Embree, Backend::Embree8})
-    if (name == backend_name(b) || (configured && b == Backend::Embree)) {
-      if (!backend_available(b)) throw Error("backend '" + name + "' is not available: octrace was built without Embree (install libembree-dev and rebuild)");
+  for (Backend b : kBackends)
+    if (name == backend_name(b) || (configured && b == Backend::Embree) || (name == kPersistent && b == Backend::CudaBvh)) {
+      std::string why = "octrace was built without Embree (install libembree-dev and rebuild)";
+      if (is_cuda(b)) cuda_available(&why);
+      if (!backend_available(b)) throw Error("backend '" + name + "' is not available: " + why);
       return b;
     }
-  throw Error("unknown backend '" + name + "' (choose octree, bvh, embree, embree8, or an Embree configuration such as embree-default-high-Npx4096-coherent)");
+  throw Error("unknown backend '" + name +
+              "' (choose octree, bvh, embree, embree8, cuda-octree, cuda-bvh, cuda-bvh-persistent, or an Embree configuration such as "
+              "embree-default-high-Npx4096-coherent)");
 }
 
-bool backend_available(Backend b) { return (b != Backend::Embree && b != Backend::Embree8) || embree_available(); }
+bool backend_available(Backend b) {
+  if (b == Backend::Embree || b == Backend::Embree8) return embree_available();
+  if (is_cuda(b)) return cuda_available();
+  return true;
+}
 
 std::vector<Backend> available_backends() {
   std::vector<Backend> out;
-  for (Backend b : {Backend::Octree, Backend::Bvh, Backend::Embree, Backend::Embree8})
+  for (Backend b : kBackends)
     if (backend_available(b)) out.push_back(b);
   return out;
 }
@@ -187,6 +204,8 @@ std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh,
       c.call = backend == Backend::Embree8 ? EmbreeConfig::Call::Packet8 : EmbreeConfig::Call::One;
       return std::move(make_embree_accelerators(mesh, {c}).front());
     }
+    case Backend::CudaOctree:
+    case Backend::CudaBvh: return make_cuda_accelerator(backend, mesh, options);
   }
   throw Error("unknown backend");
 }
@@ -195,6 +214,11 @@ std::unique_ptr<Accelerator> make_accelerator(const std::string& name, const Mes
   EmbreeConfig config;
   const Backend backend = parse_backend(name);  // checks that it is available
   if (parse_embree_config(name, config)) return std::move(make_embree_accelerators(mesh, {config}).front());
+  if (is_cuda(backend)) {
+    CudaLaunch launch;
+    launch.persistent = name == kPersistent;
+    return make_cuda_accelerator(backend, mesh, options, launch);
+  }
   return make_accelerator(backend, mesh, options);
 }
 
