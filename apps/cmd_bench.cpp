@@ -98,7 +98,7 @@ void run_bench(const Args& args) {
   const BackendChoice choice = parse_backends(args.backends);
   const std::vector<std::string> workload_names = split_list(args.workloads);
   for (const auto& w : workload_names)
-    if (!is_workload_name(w)) throw Error("unknown workload '" + w + "' (choose primary, shadow, ao or diffuse)");
+    if (!is_workload_name(w)) throw Error("unknown workload '" + w + "' (choose primary, shadow, ao, diffuse or random)");
   std::vector<std::pair<std::string, uint64_t>> inputs;  // path, or kBuiltin with a triangle count
   for (const auto& m : args.meshes.empty() ? default_meshes() : args.meshes) inputs.push_back({m, 0});
   if (args.meshes.empty()) {
@@ -250,7 +250,8 @@ void add_bench_command(CLI::App& app) {
                   "-coherent: streams only), cuda-octree, cuda-bvh and cuda-bvh-persistent (on a CUDA device: the kernel's time, rays "
                   "and hits already on the device)")
       ->capture_default_str();
-  cmd->add_option("--workloads", args->workloads, "Comma-separated: primary,shadow,ao,diffuse")->capture_default_str();
+  cmd->add_option("--workloads", args->workloads, "Comma-separated: primary, shadow, ao, diffuse, random (rays from points uniform in the box, in uniform directions)")
+      ->capture_default_str();
   cmd->add_option("--json", args->json, "Write the records as a JSON list");
   cmd->add_option("--plot", args->plot, "Draw Mrays/s per backend and workload as a bar chart (PNG)");
   cmd->add_option("--repeat", args->repeat, "Timed repetitions per backend (median reported)")->capture_default_str()->check(CLI::Range(1u, 1000u));

@@ -32,15 +32,34 @@ Vec3 cosine_direction(Vec3 n, float u1, float u2) {
 }  // namespace
 
 bool is_workload_name(const std::string& name) {
-  return name == "primary" || name == "shadow" || name == "ao" || name == "diffuse";
+  return name == "primary" || name == "shadow" || name == "ao" || name == "diffuse" || name == "random";
 }
 
 Workload make_workload(const std::string& name, const Mesh& mesh, const std::vector<Ray>& primary, const std::vector<Hit>& hits,
                        Vec3 eye, uint32_t seed) {
-  if (!is_workload_name(name)) throw Error("unknown workload '" + name + "' (choose primary, shadow, ao or diffuse)");
+  if (!is_workload_name(name)) throw Error("unknown workload '" + name + "' (choose primary, shadow, ao, diffuse or random)");
   if (name == "primary") {
     Workload w{name, Query::Closest, primary, std::vector<uint32_t>(primary.size())};
     for (size_t i = 0; i < primary.size(); ++i) w.pixel[i] = static_cast<uint32_t>(i);
+    return w;
+  }
+  if (name == "random") {
+    // As many rays as pixels, from points uniform in the triangles' box, in uniform directions:
+    // no two alike, the hardest case for any structure. Pixel i is only a label here.
+    Workload w{name, Query::Closest, {}, std::vector<uint32_t>(primary.size())};
+    Vec3 lo, hi;
+    mesh.bounds(lo, hi);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    std::normal_distribution<float> normal;
+    w.rays.reserve(primary.size());
+    for (size_t i = 0; i < primary.size(); ++i) {
+      const Vec3 o{lo.x + unit(rng) * (hi.x - lo.x), lo.y + unit(rng) * (hi.y - lo.y), lo.z + unit(rng) * (hi.z - lo.z)};
+      Vec3 d{normal(rng), normal(rng), normal(rng)};
+      if (!(dot(d, d) > 0.0f)) d = {0, 0, 1};
+      w.rays.push_back({o, 0.0f, normalized(d), kInf});
+      w.pixel[i] = static_cast<uint32_t>(i);
+    }
     return w;
   }
   const float size = scene_size(mesh), eps = 1e-4f * size;

@@ -17,11 +17,13 @@ struct Workload {
   std::vector<uint32_t> pixel;  ///< the primary ray (the image's pixel, row-major) each ray comes from
 };
 
-/// Names: primary, shadow, ao, diffuse. `hits` are the primary rays' answers; secondary rays
+/// Names: primary, shadow, ao, diffuse, random. `hits` are the primary rays' answers; secondary rays
 /// start at each hit point (tmin = 1e-4 of the scene's size, so they do not hit their own
 /// triangle), shadow rays toward a point light above and right of the camera (any-hit, up to
 /// the light), ao and diffuse rays cosine-distributed about the normal facing the viewer
-/// (ao: any-hit within 1/10 of the scene's size; diffuse: nearest hit, unbounded), one per hit.
+/// (ao: any-hit within 1/10 of the scene's size; diffuse: nearest hit, unbounded), one per hit;
+/// random rays, one per pixel, from points uniform in the triangles' box in uniform directions
+/// (nearest hit, unbounded).
 Workload make_workload(const std::string& name, const Mesh& mesh, const std::vector<Ray>& primary, const std::vector<Hit>& hits,
                        Vec3 eye, uint32_t seed = 1);
 

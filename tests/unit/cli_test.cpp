@@ -103,18 +103,19 @@ TEST(Cli, BenchChecksAnswersAndWritesTheRecords) {
   // The mesh does not exist yet: a clear error, exit 1.
   EXPECT_EQ(r.code, 1);
   ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("blob_bench.ply")).code, 0);
-  const CliResult ok = run("bench --width 64 --height 64 --repeat 1 --backends octree,bvh --workloads primary,shadow,ao,diffuse --json " +
+  const CliResult ok = run("bench --width 64 --height 64 --repeat 1 --backends octree,bvh --workloads primary,shadow,ao,diffuse,random --json " +
                            tmp("bench.json") + " --plot " + tmp("bench.png") + " " + tmp("blob_bench.ply"));
   ASSERT_EQ(ok.code, 0) << ok.out;
   for (const char* table : {"Table 1", "Table 3", "Table 4", "Build time", "Work per ray", "Agreement"})
     EXPECT_NE(ok.out.find(table), std::string::npos) << table;
   const std::string json = io::read_file_bytes(tmp("bench.json"));
   for (const char* key : {"\"mesh\"", "\"triangles\"", "\"backend\"", "\"workload\"", "\"rays\"", "\"build_ms\"", "\"trace_ms\"",
-                          "\"mrays_per_s\"", "\"memory_bytes\"", "\"cells_per_ray\"", "\"tris_per_ray\"", "\"machine\""})
+                          "\"mrays_per_s\"", "\"memory_bytes\"", "\"cells_per_ray\"", "\"tris_per_ray\"", "\"exact_tris_per_ray\"", "\"machine\"",
+                          "\"random\""})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   size_t records = 0;
   for (size_t p = json.find("\"backend\""); p != std::string::npos; p = json.find("\"backend\"", p + 1)) ++records;
-  EXPECT_EQ(records, 12u);  // (octree on rows, octree on tiles, bvh) x 4 workloads
+  EXPECT_EQ(records, 15u);  // (octree on rows, octree on tiles, bvh) x 5 workloads
   EXPECT_GT(std::filesystem::file_size(tmp("bench.png")), 1000u);
   EXPECT_EQ(run("bench --backends octree,kdtree " + tmp("blob_bench.ply")).code, 1);
 }
