@@ -3,7 +3,7 @@
 // the same leaves and triangles in the cache and the same branches (issue 13, item 3; ray
 // sorting as in Embree's stream mode and Pharr et al. 1997, "Rendering complex scenes with
 // memory-coherent ray tracing"). Measured in docs/results.md: shuffled secondary rays on the
-// Dragon run twice as fast sorted, the sort included; rays already in pixel order gain nothing
+// Dragon run 1.6-1.9x as fast sorted, the sort included; rays already in pixel order gain nothing
 // and pay for the sort, so it is asked for (TraceOptions::reorder), not automatic.
 #pragma once
 
