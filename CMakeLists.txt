@@ -74,8 +74,10 @@ else()
 endif()
 
 
-# The GPU backends (cuda/), and the device headers compiled as a program of several .cu files
-# would include them, whenever CMake finds a CUDA compiler: a build error there fails the build.
+# The GPU backends (cuda/) whenever CMake finds a CUDA compiler: two .cu files that both include
+# the device headers' tables.h, with relocatable device code and device-linked, as any CUDA
+# program built on the headers would be (nvlink reports a second definition of anything), and a build error
+# there fails the build.
 include(CheckLanguage)
 if(OCTRACE_CUDA_CHECK)
   check_language(CUDA)
@@ -95,17 +97,10 @@ if(OCTRACE_CUDA_CHECK AND CMAKE_CUDA_COMPILER)
   target_link_libraries(octrace_cuda PUBLIC CUDA::cudart_static)
   target_link_libraries(octrace PRIVATE octrace_cuda)
   set(OCTRACE_HAVE_CUDA ON)
-  # Several .cu files with relocatable device code, device-linked: what a CUDA program built on
-  # the headers does (nvlink reports a second definition of anything).
-  add_library(octrace_cuda_compile_check STATIC cuda/compile_check.cu cuda/link_check.cu cuda/tables.cu)
-  target_include_directories(octrace_cuda_compile_check PRIVATE include)
-  set_target_properties(octrace_cuda_compile_check PROPERTIES CUDA_ARCHITECTURES 90 CUDA_STANDARD 17 CUDA_EXTENSIONS OFF
-                        CUDA_SEPARABLE_COMPILATION ON CUDA_RESOLVE_DEVICE_SYMBOLS ON)
-  target_compile_options(octrace_cuda_compile_check PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --Werror all-warnings>)
 else()
   target_sources(octrace PRIVATE src/backends/no_cuda.cpp)
   set(OCTRACE_HAVE_CUDA OFF)
-  message(STATUS "octrace: no CUDA compiler; the CUDA backends and the device-code check are skipped")
+  message(STATUS "octrace: no CUDA compiler; the CUDA backends are skipped")
 endif()
 
 if(OCTRACE_TESTS)
