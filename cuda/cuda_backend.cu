@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "../src/backends/accelerator_reports.h"
 #include "../src/backends/cuda_backend.h"
 #include "octrace/bvh.h"
 #include "octrace/device/traverse_bvh.h"
@@ -193,7 +194,7 @@ class CudaAccelerator final : public Accelerator {
  public:
   template <class Host>
   CudaAccelerator(Backend backend, Host host, const CudaLaunch& launch, DeviceTrace::Launch run)
-      : backend_(backend), host_memory_(memory_of(host)), build_(build_of(host)), launch_(launch), run_(run), scene_(host) {}
+      : backend_(backend), host_memory_(memory_use(host)), build_(build_stages(host)), launch_(launch), run_(run), scene_(host) {}
   Backend backend() const override { return backend_; }
   std::string name() const override { return backend_name(backend_) + (launch_.persistent ? "-persistent" : ""); }
   bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
@@ -209,19 +210,6 @@ class CudaAccelerator final : public Accelerator {
   std::vector<std::pair<std::string, double>> build_ms() const override { return build_; }
 
  private:
-  static std::vector<MemoryUse> memory_of(const Octree& o) {
-    return {{"cells", o.cells.size() * 4},         {"triangles", o.tri_coords.size() * 4 + o.tri_prims.size() * 4},
-            {"boxes", o.boxes.size() * 16},        {"cube_map", o.cube_map.size() * 4},
-            {"locator", o.leaf_keys.size() * 12 + o.locate_table.size() * 4}, {"slabs", o.leaf_slabs.size() * sizeof(LeafSlab)}};
-  }
-  static std::vector<MemoryUse> memory_of(const Bvh& b) {
-    return {{"nodes", b.nodes.size() * sizeof(BvhNode)}, {"triangles", b.tri_coords.size() * 4 + b.tri_prims.size() * 4}};
-  }
-  static std::vector<std::pair<std::string, double>> build_of(const Octree& o) {
-    return {{"subdivide", o.stats.subdivide_ms}, {"balance", o.stats.balance_ms}, {"link", o.stats.link_ms}, {"pack", o.stats.pack_ms}};
-  }
-  static std::vector<std::pair<std::string, double>> build_of(const Bvh& b) { return {{"binned_sah", b.build_ms}}; }
-
   Backend backend_;
   std::vector<MemoryUse> host_memory_;
   std::vector<std::pair<std::string, double>> build_;

@@ -4,6 +4,7 @@
 
 #include "../cpu/parallel.h"
 #include "../cpu/ray_sort.h"
+#include "accelerator_reports.h"
 #include "cuda_backend.h"
 #include "embree_backend.h"
 #include "octrace/backend.h"
@@ -13,6 +14,23 @@
 #include "octrace/statistics.h"
 
 namespace octrace {
+
+std::vector<MemoryUse> memory_use(const Octree& octree) {
+  const OctreeStatistics s = compute_statistics(octree);
+  return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes},
+          {"boxes", s.boxes_bytes},       {"locator", s.locator_bytes}, {"slabs", s.slabs_bytes}};
+}
+
+std::vector<MemoryUse> memory_use(const Bvh& bvh) {
+  return {{"nodes", bvh.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh.tri_coords.size() * sizeof(float) + bvh.tri_prims.size() * sizeof(uint32_t)}};
+}
+
+std::vector<std::pair<std::string, double>> build_stages(const Octree& octree) {
+  const BuildStats& s = octree.stats;
+  return {{"subdivide", s.subdivide_ms}, {"balance", s.balance_ms}, {"link", s.link_ms}, {"pack", s.pack_ms}};
+}
+
+std::vector<std::pair<std::string, double>> build_stages(const Bvh& bvh) { return {{"binned_sah", bvh.build_ms}}; }
 
 namespace {
 
@@ -24,15 +42,8 @@ class OctreeAccelerator final : public Accelerator {
     octrace::trace(octree_, rays, hits, n, options, stats);
     return true;
   }
-  std::vector<MemoryUse> memory() const override {
-    const OctreeStatistics s = compute_statistics(octree_);
-    return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes},
-            {"boxes", s.boxes_bytes}, {"locator", s.locator_bytes}, {"slabs", s.slabs_bytes}};
-  }
-  std::vector<std::pair<std::string, double>> build_ms() const override {
-    const BuildStats& s = octree_.stats;
-    return {{"subdivide", s.subdivide_ms}, {"balance", s.balance_ms}, {"link", s.link_ms}, {"pack", s.pack_ms}};
-  }
+  std::vector<MemoryUse> memory() const override { return memory_use(octree_); }
+  std::vector<std::pair<std::string, double>> build_ms() const override { return build_stages(octree_); }
   const Octree* octree() const override { return &octree_; }
 
  private:
@@ -44,12 +55,9 @@ class BvhAccelerator final : public Accelerator {
   explicit BvhAccelerator(Bvh b) : bvh_(std::move(b)) {}
   Backend backend() const override { return Backend::Bvh; }
   bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
-    if (options.reorder && worth_reordering(n)) {
-      TraceOptions as_given = options;
-      as_given.reorder = false;
-      trace_in_coherent_order(rays, hits, n, stats, [&](const Ray* r, Hit* h, size_t k, RayStats* s) { trace(r, h, k, as_given, s); });
+    if (trace_sorted_if_asked(rays, hits, n, stats, options,
+                              [&](const Ray* r, Hit* h, size_t k, RayStats* s, const TraceOptions& o) { trace(r, h, k, o, s); }))
       return true;
-    }
     const BvhView v = bvh_.view();
     parallel_for(n, 1024, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) {
@@ -60,10 +68,8 @@ class BvhAccelerator final : public Accelerator {
     }, options.threads);
     return true;
   }
-  std::vector<MemoryUse> memory() const override {
-    return {{"nodes", bvh_.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh_.tri_coords.size() * sizeof(float) + bvh_.tri_prims.size() * sizeof(uint32_t)}};
-  }
-  std::vector<std::pair<std::string, double>> build_ms() const override { return {{"binned_sah", bvh_.build_ms}}; }
+  std::vector<MemoryUse> memory() const override { return memory_use(bvh_); }
+  std::vector<std::pair<std::string, double>> build_ms() const override { return build_stages(bvh_); }
 
  private:
   Bvh bvh_;
@@ -165,10 +171,10 @@ Backend parse_backend(const std::string& name) {
   const bool configured = parse_embree_config(name, unused);
   for (Backend b : kBackends)
     if (name == backend_name(b) || (configured && b == Backend::Embree) || (name == kPersistent && b == Backend::CudaBvh)) {
+      if (backend_available(b)) return b;
       std::string why = "octrace was built without Embree (install libembree-dev and rebuild)";
       if (is_cuda(b)) cuda_available(&why);
-      if (!backend_available(b)) throw Error("backend '" + name + "' is not available: " + why);
-      return b;
+      throw Error("backend '" + name + "' is not available: " + why);
     }
   throw Error("unknown backend '" + name +
               "' (choose octree, bvh, embree, embree8, cuda-octree, cuda-bvh, cuda-bvh-persistent, or an Embree configuration such as "

@@ -48,10 +48,11 @@ std::vector<uint32_t> coherent_order(const Ray* rays, size_t n) {
   // Least significant digit first: each pass is stable, so ties keep the caller's order.
   for (int d = 0; d < kDigits; ++d) {
     const int shift = 32 + d * kDigitBits;
+    auto digit = [shift](uint64_t x) { return (x >> shift) & ((1u << kDigitBits) - 1); };
     std::vector<size_t> start((1u << kDigitBits) + 1, 0);
-    for (uint64_t x : items) ++start[((x >> shift) & ((1u << kDigitBits) - 1)) + 1];
+    for (uint64_t x : items) ++start[digit(x) + 1];
     for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
-    for (uint64_t x : items) other[start[(x >> shift) & ((1u << kDigitBits) - 1)]++] = x;
+    for (uint64_t x : items) other[start[digit(x)]++] = x;
     items.swap(other);
   }
   std::vector<uint32_t> order(n);
@@ -59,17 +60,25 @@ std::vector<uint32_t> coherent_order(const Ray* rays, size_t n) {
   return order;
 }
 
-void trace_in_coherent_order(const Ray* rays, Hit* hits, size_t n, RayStats* stats,
-                             const std::function<void(const Ray*, Hit*, size_t, RayStats*)>& trace) {
+bool trace_sorted_if_asked(const Ray* rays, Hit* hits, size_t n, RayStats* stats, const TraceOptions& options, const TraceAsGiven& trace) {
+  if (!options.reorder || !worth_reordering(n)) return false;
   const std::vector<uint32_t> order = coherent_order(rays, n);
   std::vector<Ray> sorted(n);
-  for (size_t j = 0; j < n; ++j) sorted[j] = rays[order[j]];
   std::vector<Hit> found(n);
   std::vector<RayStats> counted(stats ? n : 0);
-  trace(sorted.data(), found.data(), n, stats ? counted.data() : nullptr);
-  for (size_t j = 0; j < n; ++j) hits[order[j]] = found[j];
-  if (stats)
-    for (size_t j = 0; j < n; ++j) stats[order[j]] = counted[j];
+  parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
+    for (size_t j = begin; j < end; ++j) sorted[j] = rays[order[j]];
+  }, options.threads);
+  TraceOptions as_given = options;
+  as_given.reorder = false;
+  trace(sorted.data(), found.data(), n, stats ? counted.data() : nullptr, as_given);
+  parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
+    for (size_t j = begin; j < end; ++j) {
+      hits[order[j]] = found[j];
+      if (stats) stats[order[j]] = counted[j];
+    }
+  }, options.threads);
+  return true;
 }
 
 }  // namespace octrace

@@ -14,6 +14,7 @@
 
 #include "octrace/device/query.h"
 #include "octrace/device/ray.h"
+#include "octrace/trace.h"
 
 namespace octrace {
 
@@ -27,9 +28,12 @@ inline bool worth_reordering(size_t n) { return n >= kReorderMin && n < kReorder
 /// non-finite origin sort first. n < kReorderMax. order[j] is the index of the j-th ray to trace.
 std::vector<uint32_t> coherent_order(const Ray* rays, size_t n);
 
-/// trace(sorted rays, their hits, n, their stats or null) on the rays in coherent_order(), the
-/// answers (and counts) put back in the caller's order.
-void trace_in_coherent_order(const Ray* rays, Hit* hits, size_t n, RayStats* stats,
-                             const std::function<void(const Ray*, Hit*, size_t, RayStats*)>& trace);
+/// The traversal a backend runs on rays as given: (rays, hits, n, stats or null, options).
+using TraceAsGiven = std::function<void(const Ray*, Hit*, size_t, RayStats*, const TraceOptions&)>;
+
+/// Where `options` asks for reordering and the batch is worth it (worth_reordering), traces the
+/// rays in coherent_order() with `trace`, reordering off, puts the answers (and counts) back in
+/// the caller's order and returns true; otherwise does nothing and returns false.
+bool trace_sorted_if_asked(const Ray* rays, Hit* hits, size_t n, RayStats* stats, const TraceOptions& options, const TraceAsGiven& trace);
 
 }  // namespace octrace

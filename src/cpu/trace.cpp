@@ -30,11 +30,9 @@ void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, Ra
 }  // namespace
 
 void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
-  if (options.reorder && worth_reordering(count)) {
-    TraceOptions as_given = options;
-    as_given.reorder = false;
-    return trace_in_coherent_order(rays, hits, count, stats, [&](const Ray* r, Hit* h, size_t n, RayStats* s) { trace(octree, r, h, n, as_given, s); });
-  }
+  if (trace_sorted_if_asked(rays, hits, count, stats, options,
+                            [&](const Ray* r, Hit* h, size_t n, RayStats* s, const TraceOptions& o) { trace(octree, r, h, n, o, s); }))
+    return;
   const OctreeView v = octree.view();
   const bool lanes = walk_lanes_supports(octree.cells.size());
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {

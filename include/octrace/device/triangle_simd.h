@@ -1,7 +1,7 @@
 // Several watertight triangle tests at once in double lanes (host only): eight with AVX-512,
-// four with AVX2, behind the float filter's eight lanes (intersect_leaf). Each lane performs the operations of intersect() in triangle.h in the same
-// order, so its t, u and v are bit-identical to the scalar test's, and the lanes are merged
-// under the same tie rule. One test body serves both widths through the small lane types
+// four with AVX2, behind the float filter's eight lanes (intersect_leaf). Each lane performs
+// the operations of intersect() in triangle.h in the same order, so its t, u and v are
+// bit-identical to the scalar test's, and the lanes are merged under the same tie rule. One test body serves both widths through the small lane types
 // below.
 #pragma once
 
