@@ -42,10 +42,10 @@ add_library(octrace STATIC
   src/error.cpp
   src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp src/io/image.cpp
   src/io/stl.cpp src/io/off.cpp src/io/text_lines.cpp src/io/gltf.cpp
-  src/scene/procedural.cpp
+  src/scene/procedural.cpp src/scene/scene.cpp
   src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
-  src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
+  src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp
   src/render/camera.cpp src/render/shade.cpp src/render/workloads.cpp src/render/text.cpp src/render/ray_order.cpp)
 target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})

@@ -69,8 +69,6 @@ void add_trace_command(CLI::App& app) {
   cmd->add_flag("--faces", args->faces, "Add the file's face of the hit, where polygons were split into triangles: field face (-1 on a miss)");
   cmd->callback([args, cmd] {
     check_scene_args(cmd, args->scene);
-    if (args->faces && is_octree_file(args->scene.input))
-      throw CLI::ValidationError("--faces", "an .oct file keeps the triangles, not the file's faces; trace the mesh file");
     io::check_writable(args->out);
     refuse_overwrite(args->out, {args->rays, args->scene.input});
     std::string converted;

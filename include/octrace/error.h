@@ -11,6 +11,13 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// A caller's argument that cannot be used (a shape, a NaN vertex, an index out of range), named
+/// first in the message: the Python package raises it as ValueError.
+class ArgumentError : public Error {
+ public:
+  using Error::Error;
+};
+
 [[noreturn]] void check_failed(const char* cond, const char* file, int line);
 
 }  // namespace octrace

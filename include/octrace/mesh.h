@@ -16,12 +16,23 @@ struct Mesh {
   /// The file's face of each triangle, where a polygon was split into several (its index in
   /// the file's face list); empty while triangle i is face i.
   std::vector<uint32_t> faces;
+  /// The first triangle of each geometry, where several meshes were put in one scene (Scene,
+  /// scene.h: hits name the geometry and its own face); empty for one geometry.
+  std::vector<uint32_t> geometry_first;
   std::string name;               ///< file name or scene description, for messages
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return indices.size() / 3; }
-  /// The file's face that triangle `prim` comes from.
-  uint32_t face_of(uint32_t prim) const { return faces.empty() ? prim : faces[prim]; }
+  /// The face that triangle `prim` comes from, counted in its geometry (its file's face list).
+  uint32_t face_of(uint32_t prim) const {
+    if (!faces.empty()) return faces[prim];
+    return geometry_first.empty() ? prim : prim - geometry_first[geometry_of(prim)];
+  }
+  /// The geometry that triangle `prim` belongs to (0 for a mesh of one).
+  uint32_t geometry_of(uint32_t prim) const;
+  /// Appends `other`'s triangles as a new geometry, its faces counted from 0 again; returns the
+  /// new geometry's index.
+  uint32_t append_geometry(const Mesh& other);
   /// Says that the triangles from `first` on were made from face `face` of the file; the map
   /// is started (with the identity before it) by the first face that is not one triangle.
   void note_face(uint32_t face, size_t first);

@@ -78,6 +78,9 @@ struct Octree {
   uint32_t map_level = 0;
   uint32_t key_level = 0;          ///< deepest leaf level
   uint32_t source_triangles = 0;   ///< triangles in the mesh it was built from
+  /// The mesh's Mesh::geometry_first and Mesh::faces, kept so that a scene loaded from its file
+  /// still names the geometry and the file's face of each hit (scene.h).
+  LargeArray<uint32_t> geometry_first, faces;
   BuildStats stats;
 
   uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
@@ -105,8 +108,11 @@ uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options 
 /// Leaves of the same octree under the paper's 2:1 constraint instead of octrace's 4:1 (Table 1).
 uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options = {});
 
-/// `.oct` file: magic, version, sizes, a checksum of each array; written atomically.
+/// `.oct` file: magic, version, sizes, a checksum of each array, then the geometry table;
+/// written atomically.
 void save_octree(const Octree& octree, const std::string& path);
+/// The file's bytes, in memory (what a pickled scene carries).
+std::string octree_file_bytes(const Octree& octree);
 /// Validates every count, address, neighbor and checksum; throws octrace::Error naming the
 /// file and what is wrong.
 Octree load_octree(const std::string& path);

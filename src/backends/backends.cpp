@@ -234,6 +234,8 @@ Mesh mesh_from_octree(const Octree& o) {
   m.positions.assign(static_cast<size_t>(o.source_triangles) * 9, std::nanf(""));
   m.indices.resize(static_cast<size_t>(o.source_triangles) * 3);
   for (uint32_t i = 0; i < m.indices.size(); ++i) m.indices[i] = i;
+  m.geometry_first.assign(o.geometry_first.begin(), o.geometry_first.end());
+  m.faces.assign(o.faces.begin(), o.faces.end());
   const OctreeView v = o.view();
   for (uint32_t address : o.leaf_cells) {
     const TriangleRun run = v.leaf_triangles(v.cells + address);

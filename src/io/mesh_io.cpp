@@ -68,6 +68,35 @@ void Mesh::note_face(uint32_t face, size_t first) {
   faces.resize(n, face);
 }
 
+uint32_t Mesh::geometry_of(uint32_t prim) const {
+  const auto after = std::upper_bound(geometry_first.begin(), geometry_first.end(), prim);
+  return after == geometry_first.begin() ? 0 : static_cast<uint32_t>(after - geometry_first.begin() - 1);
+}
+
+uint32_t Mesh::append_geometry(const Mesh& other) {
+  const size_t first_vertex = vertex_count(), first_triangle = triangle_count();
+  if (first_vertex + other.vertex_count() > UINT32_MAX || first_triangle + other.triangle_count() >= UINT32_MAX)
+    throw Error(name + ": more than 2^32 - 1 vertices or triangles in one scene");
+  if (first_triangle == 0 && geometry_first.empty()) {  // the first geometry: a copy
+    const std::string keep = name.empty() ? other.name : name;
+    *this = other;
+    name = keep;
+    return 0;
+  }
+  if (geometry_first.empty()) geometry_first.push_back(0);
+  const auto id = static_cast<uint32_t>(geometry_first.size());
+  geometry_first.push_back(static_cast<uint32_t>(first_triangle));
+  positions.insert(positions.end(), other.positions.begin(), other.positions.end());
+  indices.reserve(indices.size() + other.indices.size());
+  for (const uint32_t i : other.indices) indices.push_back(i + static_cast<uint32_t>(first_vertex));
+  if (!faces.empty() || !other.faces.empty()) {
+    // Faces count within their geometry: the identity where a geometry kept none.
+    for (size_t i = faces.size(); i < first_triangle; ++i) faces.push_back(static_cast<uint32_t>(i - geometry_first[geometry_of(static_cast<uint32_t>(i))]));
+    for (size_t i = 0; i < other.triangle_count(); ++i) faces.push_back(other.face_of(static_cast<uint32_t>(i)));
+  }
+  return id;
+}
+
 bool Mesh::bounds(Vec3& lo, Vec3& hi) const {
   lo = {kInf, kInf, kInf};
   hi = {-kInf, -kInf, -kInf};

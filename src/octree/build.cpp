@@ -95,6 +95,8 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   out.root_lo = p.root_lo;
   out.root_size = p.root_size;
   out.source_triangles = static_cast<uint32_t>(mesh.triangle_count());
+  out.geometry_first.assign(mesh.geometry_first.begin(), mesh.geometry_first.end());
+  out.faces.assign(mesh.faces.begin(), mesh.faces.end());
   out.stats.skipped_triangles = p.skipped;
   out.stats.max_depth = p.options.max_depth;
   out.stats.leaf_size = p.options.leaf_size;

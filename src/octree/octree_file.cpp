@@ -14,6 +14,8 @@
 #include <cerrno>
 #include <cstring>
 #include <functional>
+#include <ostream>
+#include <sstream>
 #include <string>
 
 #include "../cpu/parallel.h"
@@ -29,9 +31,10 @@ namespace {
 
 constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
 // 1: triangles as 40-byte records (AoS). 2: the 2:1 balance. 3: the 4:1 balance (faces of 16
-// neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load); an older file
-// is refused with the command that rebuilds it.
-constexpr uint32_t kVersion = 4;
+// neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load). 5: the
+// geometry table after the arrays (GeometryTable). A file older than 4 is refused with the
+// command that rebuilds it; a version 4 file reads as one geometry whose faces are its triangles.
+constexpr uint32_t kVersion = 5, kOldestVersion = 4;
 
 struct FileHeader {
   char magic[8];
@@ -47,6 +50,17 @@ struct FileHeader {
   uint64_t sum_header;  ///< over every byte above
 };
 static_assert(sizeof(FileHeader) == 184, "the .oct header layout is part of the file format");
+
+/// Version 5's last part: Octree::geometry_first (geometries entries) and Octree::faces
+/// (face_entries: 0, or one per source triangle), each after this record.
+struct GeometryTable {
+  char magic[8];
+  uint64_t geometries, face_entries;
+  uint64_t sum_geometry_first, sum_faces;
+  uint64_t sum_table;  ///< over every byte above
+};
+static_assert(sizeof(GeometryTable) == 48, "the .oct geometry table layout is part of the file format");
+constexpr char kTableMagic[8] = {'G', 'E', 'O', 'M', 'E', 'T', 'R', 'Y'};
 
 uint64_t header_sum(const FileHeader& h) { return file_checksum::of_piece(&h, offsetof(FileHeader, sum_header)); }
 
@@ -94,7 +108,9 @@ Octree parse_source(const std::string& path, const ByteSource& src);
 
 }  // namespace
 
-void save_octree(const Octree& o, const std::string& path) {
+namespace {
+
+void write_octree(const Octree& o, std::ostream& out) {
   FileHeader h{};
   std::memcpy(h.magic, kMagic, 8);
   h.version = kVersion;
@@ -122,15 +138,35 @@ void save_octree(const Octree& o, const std::string& path) {
   h.sum_boxes = sum_of(o.boxes);
   h.sum_map = sum_of(o.cube_map);
   h.sum_header = header_sum(h);
+  GeometryTable g{};
+  std::memcpy(g.magic, kTableMagic, 8);
+  g.geometries = o.geometry_first.size();
+  g.face_entries = o.faces.size();
+  g.sum_geometry_first = sum_of(o.geometry_first);
+  g.sum_faces = sum_of(o.faces);
+  g.sum_table = file_checksum::of_piece(&g, offsetof(GeometryTable, sum_table));
+  out.write(reinterpret_cast<const char*>(&h), sizeof h);
+  append(out, o.cells);
+  append(out, o.tri_coords);
+  append(out, o.tri_prims);
+  append(out, o.boxes);
+  append(out, o.cube_map);
+  out.write(reinterpret_cast<const char*>(&g), sizeof g);
+  append(out, o.geometry_first);
+  append(out, o.faces);
+}
+
+}  // namespace
+
+void save_octree(const Octree& o, const std::string& path) {
   // Streamed: the arrays are not copied into one buffer first (1.15 GB more at 10M triangles).
-  io::write_file_atomic(path, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(&h), sizeof h);
-    append(out, o.cells);
-    append(out, o.tri_coords);
-    append(out, o.tri_prims);
-    append(out, o.boxes);
-    append(out, o.cube_map);
-  });
+  io::write_file_atomic(path, [&](std::ostream& out) { write_octree(o, out); });
+}
+
+std::string octree_file_bytes(const Octree& o) {
+  std::ostringstream out;
+  write_octree(o, out);
+  return std::move(out).str();
 }
 
 Octree load_octree(const std::string& path) {
@@ -162,15 +198,36 @@ Octree parse_octree(const std::string& path, const std::string& bytes) {
 
 namespace {
 
+/// Reads and checks the geometry table at `pos`, the file's last bytes.
+template <class Fail>
+void read_geometry_table(const ByteSource& src, uint64_t& pos, uint32_t triangles, Octree& o, const Fail& fail) {
+  GeometryTable g;
+  src.read(pos, &g, sizeof g);
+  pos += sizeof g;
+  if (std::memcmp(g.magic, kTableMagic, 8) != 0 || file_checksum::of_piece(&g, offsetof(GeometryTable, sum_table)) != g.sum_table)
+    fail("corrupt geometry table (checksum mismatch)");
+  const uint64_t avail = src.size - pos;
+  if (g.geometries > avail / 4 || g.face_entries > avail / 4 || 4 * (g.geometries + g.face_entries) != avail)
+    fail("file is " + std::to_string(src.size) + " bytes, its geometry table describes " +
+         std::to_string(pos + 4 * (g.geometries + g.face_entries)) + " (truncated or corrupt)");
+  if (g.face_entries != 0 && g.face_entries != triangles)
+    fail("corrupt geometry table (" + std::to_string(g.face_entries) + " faces for " + std::to_string(triangles) + " triangles)");
+  if (take(src, pos, g.geometries, o.geometry_first) != g.sum_geometry_first) fail("corrupt geometry table (checksum mismatch)");
+  if (take(src, pos, g.face_entries, o.faces) != g.sum_faces) fail("corrupt face array (checksum mismatch)");
+  for (size_t i = 0; i < o.geometry_first.size(); ++i)
+    if (o.geometry_first[i] >= triangles || (i == 0 ? o.geometry_first[i] != 0 : o.geometry_first[i] <= o.geometry_first[i - 1]))
+      fail("corrupt geometry table (geometry " + std::to_string(i) + " starts at triangle " + std::to_string(o.geometry_first[i]) + ")");
+}
+
 Octree parse_source(const std::string& path, const ByteSource& src) {
   auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
   FileHeader h;
   if (src.size < sizeof h) fail("not an .oct file (shorter than its header)");
   src.read(0, &h, sizeof h);
   if (std::memcmp(h.magic, kMagic, 8) != 0) fail("not an .oct file (bad magic)");
-  if (h.version != kVersion)
-    fail("file format version " + std::to_string(h.version) + ", this octrace reads version " + std::to_string(kVersion) +
-         ": rebuild it with `octrace build`");
+  if (h.version < kOldestVersion || h.version > kVersion)
+    fail("file format version " + std::to_string(h.version) + ", this octrace reads versions " + std::to_string(kOldestVersion) +
+         " to " + std::to_string(kVersion) + ": rebuild it with `octrace build`");
   if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
   if (header_sum(h) != h.sum_header) fail("corrupt header (checksum mismatch)");
   const uint64_t avail = src.size - sizeof h;
@@ -182,7 +239,8 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
     if (sizes[k] > avail / item[k]) fail("array sizes exceed the file's length (truncated or corrupt)");
     need += sizes[k] * item[k];
   }
-  if (need != avail)
+  if (h.version >= 5) need += sizeof(GeometryTable);  // its arrays are checked once it is read
+  if (h.version < 5 ? need != avail : need > avail)
     fail("file is " + std::to_string(src.size) + " bytes, its header describes " + std::to_string(need + sizeof h) +
          " (truncated or corrupt)");
   if (h.map_level > kMaxMapLevel || h.map_entries != 6ull << (2 * h.map_level)) fail("corrupt header (cube map size)");
@@ -202,6 +260,7 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   check(2, take(src, pos, h.tri_count, o.tri_prims));
   check(3, take(src, pos, h.leaf_count, o.boxes));
   check(4, take(src, pos, h.map_entries, o.cube_map));
+  if (h.version >= 5) read_geometry_table(src, pos, h.source_triangles, o, fail);
   for (int a = 0; a < 3; ++a) o.root_lo[a] = h.root_lo[a];
   o.root_size = h.root_size;
   o.map_level = h.map_level;

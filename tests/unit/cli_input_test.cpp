@@ -164,8 +164,10 @@ TEST(CliInput, TraceAddsNormalsAndTheFilesFaces) {
   }
   io::write_rays_npy(tmp("face_rays.npy"), rays);
   ASSERT_EQ(run("build " + tmp("faces.obj") + " -o " + tmp("faces.oct")).code, 0);
-  const CliResult oct = run("trace " + tmp("faces.oct") + " --faces --rays " + tmp("face_rays.npy") + " --out " + tmp("face_hits2.npy"));
-  EXPECT_EQ(oct.code, 2) << oct.out;
+  // The .oct file keeps the faces (its geometry table): the same answers from it.
+  const CliResult oct = run("trace " + tmp("faces.oct") + " --normals --faces --rays " + tmp("face_rays.npy") + " --out " + tmp("face_hits2.npy"));
+  ASSERT_EQ(oct.code, 0) << oct.out;
+  EXPECT_EQ(io::read_file_bytes(tmp("face_hits2.npy")), bytes);
 }
 
 }  // namespace

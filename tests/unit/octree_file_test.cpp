@@ -3,9 +3,14 @@
 
 #include <fstream>
 
+#include <cmath>
+#include <cstring>
+
+#include "../fuzz/oct_checksums.h"
 #include "helpers.h"
 #include "io/file_bytes.h"
 #include "octrace/error.h"
+#include "octrace/backend.h"
 #include "octrace/statistics.h"
 
 namespace octrace::test {
@@ -54,7 +59,7 @@ void expect_rejected(const std::string& name, const std::string& bytes, const st
 }
 
 TEST(OctreeFile, RejectsDamagedFiles) {
-  constexpr size_t kHeader = 184;  // the header's size in version 4
+  constexpr size_t kHeader = 184;  // the header's size in versions 4 and 5
   const std::string path = ::testing::TempDir() + "good.oct";
   save_octree(build_octree(random_soup(300, 1)), path);
   const std::string good = io::read_file_bytes(path);
@@ -67,9 +72,9 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   expect_rejected("magic.oct", flipped(0), "bad magic");
   std::string version = good;
   version[8] = 9;
-  expect_rejected("version.oct", version, "file format version 9, this octrace reads version 4");
+  expect_rejected("version.oct", version, "file format version 9, this octrace reads versions 4 to 5");
   version[8] = 3;  // the CRC-32 format before this one: named, with the fix
-  expect_rejected("version3.oct", version, "this octrace reads version 4: rebuild it with `octrace build`");
+  expect_rejected("version3.oct", version, "this octrace reads versions 4 to 5: rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
   expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "bytes, its header describes " + std::to_string(good.size()) + " (truncated or corrupt)");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
@@ -77,8 +82,51 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   uint64_t cell_words = 0;
   std::memcpy(&cell_words, good.data() + 56, 8);
   expect_rejected("coords.oct", flipped(kHeader + 4 * cell_words + 1), "corrupt triangle coordinates");
-  expect_rejected("map.oct", flipped(good.size() - 3), "corrupt cube map");
+  constexpr size_t kTable = 48;  // version 5's geometry table, here with empty arrays
+  expect_rejected("map.oct", flipped(good.size() - kTable - 3), "corrupt cube map");
+  expect_rejected("table.oct", flipped(good.size() - 3), "corrupt geometry table");
+  expect_rejected("notable.oct", good.substr(0, good.size() - kTable), "truncated or corrupt");
   expect_rejected("none.oct", "", "shorter than its header");
+}
+
+// Several geometries, one with polygons: the file keeps which geometry and face each triangle is.
+TEST(OctreeFile, KeepsGeometriesAndFaces) {
+  Mesh scene = random_soup(40, 3);
+  Mesh hexagon;
+  for (int k = 0; k < 6; ++k) hexagon.positions.insert(hexagon.positions.end(), {std::cos(k * 1.0472f), std::sin(k * 1.0472f), 2.0f});
+  hexagon.indices = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 5};
+  hexagon.faces = {7, 7, 7, 7};  // four triangles of the file's face 7
+  EXPECT_EQ(scene.append_geometry(hexagon), 1u);
+  const std::string path = ::testing::TempDir() + "geometries.oct";
+  save_octree(build_octree(scene), path);
+  const Mesh back = mesh_from_octree(load_octree(path));
+  ASSERT_EQ(back.geometry_first, (std::vector<uint32_t>{0, 40}));
+  EXPECT_EQ(back.geometry_of(39), 0u);
+  EXPECT_EQ(back.geometry_of(41), 1u);
+  EXPECT_EQ(back.face_of(39), 39u);
+  EXPECT_EQ(back.face_of(43), 7u);
+  // A table whose geometries do not start in order is refused, checksums and all right.
+  std::string bytes = io::read_file_bytes(path);
+  const size_t second = bytes.size() - 4 * (44 + 2) + 4;  // geometry_first[1], before the 44 faces
+  const uint32_t wrong = 50;
+  std::memcpy(bytes.data() + second, &wrong, 4);
+  fuzz::fix_checksums(bytes);
+  expect_rejected("order.oct", bytes, "geometry 1 starts at triangle 50");
+}
+
+// A version 4 file (no geometry table) still loads, as one geometry.
+TEST(OctreeFile, ReadsVersion4) {
+  const std::string path = ::testing::TempDir() + "v5.oct";
+  save_octree(build_octree(random_soup(100, 4)), path);
+  std::string bytes = io::read_file_bytes(path);
+  bytes.resize(bytes.size() - 48);
+  bytes[8] = 4;
+  fuzz::fix_checksums(bytes);
+  const std::string old = ::testing::TempDir() + "v4.oct";
+  std::ofstream(old, std::ios::binary) << bytes;
+  const Octree o = load_octree(old);
+  EXPECT_EQ(o.source_triangles, 100u);
+  EXPECT_TRUE(o.geometry_first.empty());
 }
 
 }  // namespace

@@ -1,0 +1,95 @@
+// A scene as a program using octrace as a library sees it, shaped like Open3D's
+// RaycastingScene: meshes added as geometries, the accelerator built on the first query after
+// a change, nearest hits, occlusion, counts and lists of intersections, and one .oct file that
+// keeps the geometries. The Python package (python/) is a thin layer over this class.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "backend.h"
+#include "mesh.h"
+#include "octree.h"
+
+namespace octrace {
+
+/// Open3D's INVALID_ID: the geometry and primitive of a miss.
+constexpr uint32_t kInvalidId = 0xFFFFFFFFu;
+
+struct SceneOptions {
+  std::string backend = "octree";  ///< any name parse_backend() reads: octree, bvh, embree, cuda-octree, ...
+  OctreeOptions octree;            ///< the octree's build (also built for intersection lists on any backend)
+};
+
+/// Where cast_rays() writes, per ray; any pointer may be null (not asked).
+struct CastResult {
+  float* t_hit = nullptr;              ///< inf on a miss
+  uint32_t* geometry_ids = nullptr;    ///< kInvalidId on a miss
+  uint32_t* primitive_ids = nullptr;   ///< the face in its geometry's own list (polygons count once), kInvalidId on a miss
+  float* primitive_uvs = nullptr;      ///< two per ray (Hit::u, Hit::v), 0 on a miss
+  float* primitive_normals = nullptr;  ///< three per ray: the hit triangle's unit normal, 0 on a miss
+};
+
+/// Open3D's list_intersections(): the hits of ray i are entries ray_splits[i] .. ray_splits[i+1]-1.
+struct IntersectionList {
+  std::vector<uint64_t> ray_splits;
+  std::vector<uint32_t> ray_ids, geometry_ids, primitive_ids;
+  std::vector<float> t_hit, primitive_uvs;  ///< one, and two, per hit
+};
+
+class Scene {
+ public:
+  explicit Scene(SceneOptions options = {});
+  /// A mesh file (any load_mesh() reads: its polygons' faces kept) or an .oct file (its
+  /// geometries kept).
+  static Scene load(const std::string& path, SceneOptions options = {});
+  /// The bytes of octree_bytes(); `name` is used in messages.
+  static Scene from_octree_bytes(const std::string& name, const std::string& bytes, SceneOptions options = {});
+  Scene(Scene&&) noexcept;
+  Scene& operator=(Scene&&) noexcept;
+  ~Scene();
+
+  /// Adds a mesh of `vertex_count` x y z triples and `triangle_count` index triples; returns
+  /// its geometry id (0, 1, ...). Throws ArgumentError naming `vertices` or `triangles` for
+  /// an empty mesh, a NaN or infinite vertex, or an index out of range.
+  uint32_t add_triangles(const float* vertices, size_t vertex_count, const uint32_t* triangles, size_t triangle_count);
+  /// The same for a mesh already loaded (its faces kept).
+  uint32_t add_mesh(const Mesh& mesh);
+  uint32_t geometry_count() const;
+  const Mesh& mesh() const { return mesh_; }
+  const SceneOptions& options() const { return options_; }
+
+  /// Builds the backend when a geometry was added since the last build; every query calls it.
+  /// Throws ArgumentError for a scene with no geometry.
+  void commit();
+  /// The built backend (commit() first).
+  const Accelerator& accelerator();
+
+  /// The nearest hit of each ray (Ray: tmin <= t <= tmax; invalid rays miss).
+  void cast_rays(const Ray* rays, size_t count, const CastResult& out, unsigned threads = 0);
+  /// True where a ray hits anything in [tmin, tmax].
+  void test_occlusions(const Ray* rays, size_t count, bool* occluded, unsigned threads = 0);
+  /// Triangles each ray meets in [tmin, tmax], each once (a polygon's triangles apart).
+  void count_intersections(const Ray* rays, size_t count, int32_t* counts, unsigned threads = 0);
+  IntersectionList list_intersections(const Ray* rays, size_t count, unsigned threads = 0);
+
+  /// The octree (built if the backend is another) with the geometry table, as an .oct file.
+  void save(const std::string& path);
+  std::string octree_bytes();
+
+ private:
+  static Scene from_octree(Octree octree, SceneOptions options);
+  const Octree& octree_for_lists();
+
+  SceneOptions options_;
+  Mesh mesh_;
+  std::vector<Vec3> normals_;
+  std::unique_ptr<Accelerator> accel_;
+  std::unique_ptr<Octree> own_octree_;  ///< for lists and files when the backend is not the octree
+  bool built_ = false;
+  std::unique_ptr<std::mutex> lock_ = std::make_unique<std::mutex>();
+};
+
+}  // namespace octrace

@@ -1,0 +1,169 @@
+// Scene (scene.h): geometries merged into one mesh (Mesh::append_geometry), so that one
+// accelerator answers for all of them and a hit's triangle tells its geometry and face.
+#include "octrace/scene.h"
+
+#include <cmath>
+
+#include "../cpu/parallel.h"
+#include "../render/shade.h"
+#include "octrace/error.h"
+#include "octrace/trace.h"
+
+namespace octrace {
+
+namespace {
+
+bool is_octree_path(const std::string& path) { return path.size() >= 4 && path.compare(path.size() - 4, 4, ".oct") == 0; }
+
+}  // namespace
+
+Scene::Scene(SceneOptions options) : options_(std::move(options)) {
+  parse_backend(options_.backend);  // an unknown or unavailable backend is refused now, not at the first query
+}
+Scene::Scene(Scene&&) noexcept = default;
+Scene& Scene::operator=(Scene&&) noexcept = default;
+Scene::~Scene() = default;
+
+/// A scene read from an .oct file: its octree is the octree backend, or is kept for lists and
+/// files beside another backend built from its triangles.
+Scene Scene::from_octree(Octree octree, SceneOptions options) {
+  Scene scene(std::move(options));
+  scene.add_mesh(mesh_from_octree(octree));
+  if (parse_backend(scene.options_.backend) == Backend::Octree) {
+    scene.accel_ = make_accelerator(std::move(octree));
+    scene.normals_ = face_normals(scene.mesh_);
+    scene.built_ = true;
+  } else {
+    scene.own_octree_ = std::make_unique<Octree>(std::move(octree));
+  }
+  return scene;
+}
+
+Scene Scene::load(const std::string& path, SceneOptions options) {
+  if (is_octree_path(path)) return from_octree(load_octree(path), std::move(options));
+  Scene scene(std::move(options));
+  scene.add_mesh(load_mesh(path));
+  return scene;
+}
+
+Scene Scene::from_octree_bytes(const std::string& name, const std::string& bytes, SceneOptions options) {
+  return from_octree(parse_octree(name, bytes), std::move(options));
+}
+
+uint32_t Scene::add_triangles(const float* vertices, size_t vertex_count, const uint32_t* triangles, size_t triangle_count) {
+  if (vertex_count == 0) throw ArgumentError("vertices: an empty array (a mesh needs at least three vertices)");
+  if (triangle_count == 0) throw ArgumentError("triangles: an empty array (a mesh needs at least one triangle)");
+  for (size_t i = 0; i < 3 * vertex_count; ++i)
+    if (!std::isfinite(vertices[i]))
+      throw ArgumentError("vertices: row " + std::to_string(i / 3) + " has a NaN or infinite coordinate");
+  for (size_t i = 0; i < 3 * triangle_count; ++i)
+    if (triangles[i] >= vertex_count)
+      throw ArgumentError("triangles: row " + std::to_string(i / 3) + " names vertex " + std::to_string(triangles[i]) + " of " +
+                          std::to_string(vertex_count));
+  Mesh m;
+  m.name = "geometry " + std::to_string(geometry_count());
+  m.positions.assign(vertices, vertices + 3 * vertex_count);
+  m.indices.assign(triangles, triangles + 3 * triangle_count);
+  return add_mesh(m);
+}
+
+uint32_t Scene::add_mesh(const Mesh& mesh) {
+  std::lock_guard<std::mutex> hold(*lock_);
+  if (mesh.triangle_count() == 0) throw ArgumentError(mesh.name + ": no triangles");
+  built_ = false;
+  own_octree_.reset();
+  if (mesh_.name.empty()) mesh_.name = mesh.name;
+  return mesh_.append_geometry(mesh);
+}
+
+uint32_t Scene::geometry_count() const {
+  if (mesh_.triangle_count() == 0) return 0;
+  return mesh_.geometry_first.empty() ? 1 : static_cast<uint32_t>(mesh_.geometry_first.size());
+}
+
+void Scene::commit() {
+  std::lock_guard<std::mutex> hold(*lock_);
+  if (built_) return;
+  if (mesh_.triangle_count() == 0) throw ArgumentError("the scene has no geometry: add_triangles() first");
+  accel_ = make_accelerator(options_.backend, mesh_, options_.octree);
+  normals_ = face_normals(mesh_);
+  built_ = true;
+}
+
+const Accelerator& Scene::accelerator() {
+  commit();
+  return *accel_;
+}
+
+void Scene::cast_rays(const Ray* rays, size_t count, const CastResult& out, unsigned threads) {
+  commit();
+  std::vector<Hit> hits(count);
+  accel_->trace(rays, hits.data(), count, TraceOptions{Query::Closest, threads});
+  parallel_for(count, 4096, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const Hit& h = hits[i];
+      const bool hit = h.hit();
+      const auto prim = static_cast<uint32_t>(h.prim);
+      if (out.t_hit) out.t_hit[i] = h.t;
+      if (out.geometry_ids) out.geometry_ids[i] = hit ? mesh_.geometry_of(prim) : kInvalidId;
+      if (out.primitive_ids) out.primitive_ids[i] = hit ? mesh_.face_of(prim) : kInvalidId;
+      if (out.primitive_uvs) {
+        out.primitive_uvs[2 * i] = hit ? h.u : 0.0f;
+        out.primitive_uvs[2 * i + 1] = hit ? h.v : 0.0f;
+      }
+      if (out.primitive_normals) {
+        const Vec3 n = hit ? normals_[prim] : Vec3{0, 0, 0};
+        for (int a = 0; a < 3; ++a) out.primitive_normals[3 * i + a] = n[a];
+      }
+    }
+  }, threads);
+}
+
+void Scene::test_occlusions(const Ray* rays, size_t count, bool* occluded, unsigned threads) {
+  commit();
+  std::vector<Hit> hits(count);
+  accel_->trace(rays, hits.data(), count, TraceOptions{Query::Any, threads});
+  for (size_t i = 0; i < count; ++i) occluded[i] = hits[i].hit();
+}
+
+const Octree& Scene::octree_for_lists() {
+  commit();
+  std::lock_guard<std::mutex> hold(*lock_);
+  if (const Octree* o = accel_->octree()) return *o;
+  if (!own_octree_) own_octree_ = std::make_unique<Octree>(build_octree(mesh_, options_.octree));
+  return *own_octree_;
+}
+
+void Scene::count_intersections(const Ray* rays, size_t count, int32_t* counts, unsigned threads) {
+  const AllHits all = trace_all_hits(octree_for_lists(), rays, count, TraceOptions{Query::Closest, threads});
+  for (size_t i = 0; i < count; ++i) counts[i] = static_cast<int32_t>(all.first[i + 1] - all.first[i]);
+}
+
+IntersectionList Scene::list_intersections(const Ray* rays, size_t count, unsigned threads) {
+  const AllHits all = trace_all_hits(octree_for_lists(), rays, count, TraceOptions{Query::Closest, threads});
+  IntersectionList list;
+  list.ray_splits = all.first;
+  const size_t n = all.hits.size();
+  list.ray_ids.resize(n);
+  list.geometry_ids.resize(n);
+  list.primitive_ids.resize(n);
+  list.t_hit.resize(n);
+  list.primitive_uvs.resize(2 * n);
+  for (size_t r = 0; r < count; ++r)
+    for (uint64_t k = all.first[r]; k < all.first[r + 1]; ++k) {
+      const Hit& h = all.hits[k];
+      list.ray_ids[k] = static_cast<uint32_t>(r);
+      list.geometry_ids[k] = mesh_.geometry_of(static_cast<uint32_t>(h.prim));
+      list.primitive_ids[k] = mesh_.face_of(static_cast<uint32_t>(h.prim));
+      list.t_hit[k] = h.t;
+      list.primitive_uvs[2 * k] = h.u;
+      list.primitive_uvs[2 * k + 1] = h.v;
+    }
+  return list;
+}
+
+void Scene::save(const std::string& path) { save_octree(octree_for_lists(), path); }
+
+std::string Scene::octree_bytes() { return octree_file_bytes(octree_for_lists()); }
+
+}  // namespace octrace
