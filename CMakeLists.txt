@@ -11,6 +11,7 @@ endif()
 option(OCTRACE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
 option(OCTRACE_TESTS "Build the GoogleTest suite" ON)
 option(OCTRACE_FUZZ "Build the libFuzzer targets (clang)" OFF)
+option(OCTRACE_PYTHON "Build the Python package's compiled core (python/, nanobind)" OFF)
 option(OCTRACE_CUDA_CHECK "Build the CUDA backends and check the device code with nvcc when a CUDA compiler is found" ON)
 
 # Every backend must give bit-identical answers (tests compare them ray by ray), so the
@@ -103,6 +104,10 @@ else()
   message(STATUS "octrace: no CUDA compiler; the CUDA backends are skipped")
 endif()
 
+if(OCTRACE_PYTHON)
+  set_target_properties(octrace PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a shared module
+  add_subdirectory(python)
+endif()
 if(OCTRACE_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -32,7 +32,7 @@ struct Wave {
 
 Mesh make_procedural_scene(const ProceduralOptions& options) {
   if (options.triangles < 10000 || options.triangles > 10000000)
-    throw Error("procedural scene: --triangles must be between 10000 and 10000000, got " + std::to_string(options.triangles));
+    throw ArgumentError("procedural scene: the triangle count (--triangles) must be between 10000 and 10000000, got " + std::to_string(options.triangles));
   const uint32_t n = static_cast<uint32_t>(std::lround(std::sqrt(static_cast<double>(options.triangles) / 12.0)));
 
   // Waves from broad lobes to fine ridges; amplitudes fall as 1/freq and sum below 0.45, so the

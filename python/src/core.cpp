@@ -1,0 +1,184 @@
+// octrace._core: the library's Scene (scene.h) for Python, over NumPy buffers the caller
+// (octrace/__init__.py) has already shaped and typed, so that nothing here copies an array
+// and every long call runs without the GIL.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+#include <nanobind/stl/pair.h>
+
+#include "octrace/error.h"
+#include "octrace/scene.h"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace octrace {
+namespace {
+
+template <class T, int... Shape>
+using In = nb::ndarray<const T, nb::shape<Shape...>, nb::c_contig, nb::device::cpu>;
+template <class T, int... Shape>
+using Out = nb::ndarray<T, nb::shape<Shape...>, nb::c_contig, nb::device::cpu>;
+
+const Ray* ray_data(const In<float, -1, 8>& rays) { return reinterpret_cast<const Ray*>(rays.data()); }
+
+/// Checks that an output array has one entry per ray (the Python layer makes them so).
+template <class A>
+void expect_rows(const A& a, size_t rows, const char* name) {
+  if (a.shape(0) != rows) throw ArgumentError(std::string(name) + ": " + std::to_string(a.shape(0)) + " rows for " + std::to_string(rows) + " rays");
+}
+
+/// A vector handed to NumPy without a copy: the array owns it through a capsule.
+template <class T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, size_t columns = 1) {
+  auto* owned = new std::vector<T>(std::move(v));
+  nb::capsule free_it(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+  const size_t shape[2] = {owned->size() / columns, columns};
+  return nb::ndarray<nb::numpy, T>(owned->data(), columns == 1 ? 1 : 2, shape, free_it);
+}
+
+SceneOptions scene_options(const std::string& backend, uint32_t leaf_size, uint32_t max_depth, uint32_t map_level, unsigned threads) {
+  SceneOptions o;
+  o.backend = backend;
+  o.octree.leaf_size = leaf_size;
+  o.octree.max_depth = max_depth;
+  o.octree.map_level = map_level;
+  o.octree.threads = threads;
+  return o;
+}
+
+}  // namespace
+}  // namespace octrace
+
+NB_MODULE(_core, m) {
+  using namespace octrace;
+  m.doc() = "octrace's compiled core; use the octrace package (RaycastingScene) rather than this module.";
+  static nb::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  nb::register_exception_translator([](const std::exception_ptr& p, void*) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const ArgumentError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+  m.attr("INVALID_ID") = kInvalidId;
+
+  nb::class_<Scene>(m, "Scene", "A scene of triangle meshes (octrace::Scene); built on the first query after a change.")
+      .def("__init__",
+           [](Scene* self, const std::string& backend, uint32_t leaf_size, uint32_t max_depth, uint32_t map_level, unsigned threads) {
+             new (self) Scene(scene_options(backend, leaf_size, max_depth, map_level, threads));
+           },
+           "backend"_a = "octree", "leaf_size"_a = 0, "max_depth"_a = 0, "map_level"_a = 0, "threads"_a = 0)
+      .def_static("load",
+                  [](const std::string& path, const std::string& backend, uint32_t leaf_size, uint32_t max_depth, uint32_t map_level,
+                     unsigned threads) {
+                    nb::gil_scoped_release unlocked;
+                    return Scene::load(path, scene_options(backend, leaf_size, max_depth, map_level, threads));
+                  },
+                  "path"_a, "backend"_a = "octree", "leaf_size"_a = 0, "max_depth"_a = 0, "map_level"_a = 0, "threads"_a = 0,
+                  "A mesh file (PLY, OBJ, STL, OFF, glTF, each optionally .gz) or an .oct file.")
+      .def_static("from_bytes",
+                  [](nb::bytes data, const std::string& backend, uint32_t leaf_size, uint32_t max_depth, uint32_t map_level,
+                     unsigned threads) {
+                    std::string bytes(data.c_str(), data.size());
+                    nb::gil_scoped_release unlocked;
+                    return Scene::from_octree_bytes("pickled scene", bytes, scene_options(backend, leaf_size, max_depth, map_level, threads));
+                  },
+                  "data"_a, "backend"_a = "octree", "leaf_size"_a = 0, "max_depth"_a = 0, "map_level"_a = 0, "threads"_a = 0)
+      .def("add_triangles",
+           [](Scene& s, In<float, -1, 3> vertices, In<uint32_t, -1, 3> triangles) {
+             nb::gil_scoped_release unlocked;
+             return s.add_triangles(vertices.data(), vertices.shape(0), triangles.data(), triangles.shape(0));
+           },
+           "vertices"_a, "triangles"_a)
+      .def("commit", [](Scene& s) {
+        nb::gil_scoped_release unlocked;
+        s.commit();
+      })
+      .def_prop_ro("geometry_count", &Scene::geometry_count)
+      .def_prop_ro("triangle_count", [](const Scene& s) { return s.mesh().triangle_count(); })
+      .def_prop_ro("backend", [](Scene& s) {
+        nb::gil_scoped_release unlocked;
+        return s.accelerator().name();
+      })
+      .def("memory", [](Scene& s) {
+        std::vector<std::pair<std::string, uint64_t>> out;
+        nb::gil_scoped_release unlocked;
+        for (const MemoryUse& u : s.accelerator().memory()) out.emplace_back(u.array, u.bytes);
+        return out;
+      })
+      .def("build_ms", [](Scene& s) {
+        nb::gil_scoped_release unlocked;
+        return s.accelerator().build_ms();
+      })
+      .def("cast_rays",
+           [](Scene& s, In<float, -1, 8> rays, Out<float, -1> t, Out<uint32_t, -1> geometry, Out<uint32_t, -1> primitive,
+              Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads) {
+             const size_t n = rays.shape(0);
+             expect_rows(t, n, "t_hit");
+             expect_rows(geometry, n, "geometry_ids");
+             expect_rows(primitive, n, "primitive_ids");
+             expect_rows(uv, n, "primitive_uvs");
+             expect_rows(normal, n, "primitive_normals");
+             nb::gil_scoped_release unlocked;
+             s.cast_rays(ray_data(rays), n, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
+           },
+           "rays"_a, "t_hit"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a, "threads"_a = 0)
+      .def("test_occlusions",
+           [](Scene& s, In<float, -1, 8> rays, Out<bool, -1> occluded, unsigned threads) {
+             expect_rows(occluded, rays.shape(0), "occluded");
+             nb::gil_scoped_release unlocked;
+             s.test_occlusions(ray_data(rays), rays.shape(0), occluded.data(), threads);
+           },
+           "rays"_a, "occluded"_a, "threads"_a = 0)
+      .def("count_intersections",
+           [](Scene& s, In<float, -1, 8> rays, Out<int32_t, -1> counts, unsigned threads) {
+             expect_rows(counts, rays.shape(0), "counts");
+             nb::gil_scoped_release unlocked;
+             s.count_intersections(ray_data(rays), rays.shape(0), counts.data(), threads);
+           },
+           "rays"_a, "counts"_a, "threads"_a = 0)
+      .def("list_intersections",
+           [](Scene& s, In<float, -1, 8> rays, unsigned threads) {
+             IntersectionList list;
+             {
+               nb::gil_scoped_release unlocked;
+               list = s.list_intersections(ray_data(rays), rays.shape(0), threads);
+             }
+             nb::dict out;
+             out["ray_splits"] = to_numpy(std::move(list.ray_splits));
+             out["ray_ids"] = to_numpy(std::move(list.ray_ids));
+             out["geometry_ids"] = to_numpy(std::move(list.geometry_ids));
+             out["primitive_ids"] = to_numpy(std::move(list.primitive_ids));
+             out["t_hit"] = to_numpy(std::move(list.t_hit));
+             out["primitive_uvs"] = to_numpy(std::move(list.primitive_uvs), 2);
+             return out;
+           },
+           "rays"_a, "threads"_a = 0)
+      .def("save",
+           [](Scene& s, const std::string& path) {
+             nb::gil_scoped_release unlocked;
+             s.save(path);
+           },
+           "path"_a)
+      .def("to_bytes", [](Scene& s) {
+        std::string bytes;
+        {
+          nb::gil_scoped_release unlocked;
+          bytes = s.octree_bytes();
+        }
+        return nb::bytes(bytes.data(), bytes.size());
+      });
+
+  m.def("procedural_scene",
+        [](uint64_t triangles, uint32_t seed) {
+          Mesh mesh;
+          {
+            nb::gil_scoped_release unlocked;
+            mesh = make_procedural_scene({triangles, seed});
+          }
+          return nb::make_tuple(to_numpy(std::move(mesh.positions), 3), to_numpy(std::move(mesh.indices), 3));
+        },
+        "triangles"_a = 350000, "seed"_a = 1, "The built-in scene (`octrace render builtin`): vertices (V, 3) float32, triangles (T, 3) uint32.");
+}
