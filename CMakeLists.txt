@@ -9,14 +9,17 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(OCTRACE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
-option(OCTRACE_TESTS "Build the GoogleTest suite" ON)
+# Tests, the command line and the benchmarks are built when octrace is the project being built,
+# not when another project adds it with add_subdirectory() or FetchContent.
+option(OCTRACE_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(OCTRACE_APPS "Build the octrace command line and the micro benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(OCTRACE_FUZZ "Build the libFuzzer targets (clang)" OFF)
 option(OCTRACE_PYTHON "Build the Python package's compiled core (python/, nanobind)" OFF)
 option(OCTRACE_CUDA_CHECK "Build the CUDA backends and check the device code with nvcc when a CUDA compiler is found" ON)
 
 # Every backend must give bit-identical answers (tests compare them ray by ray), so the
 # compiler may not fuse a*b+c differently in different inlining contexts.
-add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra> $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 if(OCTRACE_NATIVE)
   add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=native>)
 endif()
@@ -49,29 +52,35 @@ add_library(octrace STATIC
   src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp
   src/render/camera.cpp src/render/shade.cpp src/render/workloads.cpp src/render/text.cpp src/render/ray_order.cpp)
-target_include_directories(octrace PUBLIC include PRIVATE src ${STB_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
+target_include_directories(octrace PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+                           PRIVATE src ${STB_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
+# Public, so that it travels with the installed target: a program that inlines the host+device
+# headers must round as the library does.
+target_compile_options(octrace PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF ${STB_LIBRARY})
 if(embree_FOUND)
   target_link_libraries(octrace PRIVATE embree)
   target_compile_definitions(octrace PRIVATE OCTRACE_HAVE_EMBREE)
 endif()
 
-add_executable(octrace_cli
-  apps/main.cpp apps/common.cpp apps/cmd_build.cpp apps/cmd_render.cpp apps/cmd_trace.cpp apps/cmd_info.cpp
-  apps/cmd_scene.cpp apps/cmd_bench.cpp apps/bench_report.cpp apps/answer_check.cpp apps/embree_search.cpp)
-set_target_properties(octrace_cli PROPERTIES OUTPUT_NAME octrace)
-target_include_directories(octrace_cli PRIVATE src)
-target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)
+if(OCTRACE_APPS)
+  add_executable(octrace_cli
+    apps/main.cpp apps/common.cpp apps/cmd_build.cpp apps/cmd_render.cpp apps/cmd_trace.cpp apps/cmd_info.cpp
+    apps/cmd_scene.cpp apps/cmd_bench.cpp apps/bench_report.cpp apps/answer_check.cpp apps/embree_search.cpp)
+  set_target_properties(octrace_cli PROPERTIES OUTPUT_NAME octrace)
+  target_include_directories(octrace_cli PRIVATE src)
+  target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)
 
-# Google Benchmark micro cases (they report, they do not assert): build/octrace_micro.
-find_package(benchmark QUIET)
-if(benchmark_FOUND)
-  add_executable(octrace_micro bench/micro.cpp)
-  target_include_directories(octrace_micro PRIVATE src)
-  target_link_libraries(octrace_micro PRIVATE octrace benchmark::benchmark)
-  target_compile_definitions(octrace_micro PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
-else()
-  message(STATUS "octrace: Google Benchmark not found (apt-get install libbenchmark-dev): no micro benchmarks")
+  # Google Benchmark micro cases (they report, they do not assert): build/octrace_micro.
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_executable(octrace_micro bench/micro.cpp)
+    target_include_directories(octrace_micro PRIVATE src)
+    target_link_libraries(octrace_micro PRIVATE octrace benchmark::benchmark)
+    target_compile_definitions(octrace_micro PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
+  else()
+    message(STATUS "octrace: Google Benchmark not found (apt-get install libbenchmark-dev): no micro benchmarks")
+  endif()
 endif()
 
 
@@ -108,7 +117,11 @@ if(OCTRACE_PYTHON)
   set_target_properties(octrace PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a shared module
   add_subdirectory(python)
 endif()
+include(cmake/install.cmake)
 if(OCTRACE_TESTS)
+  if(NOT OCTRACE_APPS)
+    message(FATAL_ERROR "octrace: the tests run the command line; OCTRACE_TESTS needs OCTRACE_APPS")
+  endif()
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -56,7 +56,7 @@ void add_trace_command(CLI::App& app) {
                                               "  rays: float32 (N,8) ox oy oz tmin dx dy dz tmax\n"
                                               "  hits: [('t','<f4'),('prim','<i4'),('u','<f4'),('v','<f4')], t=inf, prim=-1 on a miss\n"
                                               "  Rays with a NaN/inf origin or direction, a zero direction or tmin > tmax miss.\n"
-                                              "  With --any, embree/embree8 report occlusion only: prim = 2147483647, t = tmin.");
+                                              "  With --any, every backend reports occlusion only: prim = 2147483647 and t = tmin where the ray is occluded.");
   add_scene_options(cmd, args->scene);
   cmd->add_option("--rays", args->rays, "Input rays (.npy): float32 or float64, (N, 8) or (N, 6) (tmin 0, tmax inf), C or Fortran order")
       ->required();

@@ -142,7 +142,7 @@ class DeviceTrace final : public PreparedTrace {
  public:
   using Launch = void (*)(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, Hit* hits, uint32_t n);
   DeviceTrace(const void* scene, const CudaLaunch& launch, Launch run, Query q, const Ray* rays, size_t n)
-      : scene_(scene), launch_(launch), run_(run), query_(q), rays_(checked_count(rays, n), n), hits_(n) {}
+      : scene_(scene), launch_(launch), run_(run), query_(q), host_rays_(rays), rays_(checked_count(rays, n), n), hits_(n) {}
   /// The kernel alone, waited for: what `bench` times (the upload was prepare's, the download is
   /// hits'), so its figure is the device's; `trace` and trace() time the whole round trip.
   void run() override {
@@ -151,13 +151,18 @@ class DeviceTrace final : public PreparedTrace {
     check(cudaGetLastError(), "kernel launch");
     check(cudaDeviceSynchronize(), "kernel run");
   }
-  void hits(Hit* out) const override { hits_.download(out); }
+  void hits(Hit* out) const override {
+    hits_.download(out);
+    if (query_ == Query::Any)
+      for (size_t i = 0; i < rays_.size(); ++i) out[i] = occlusion_answer(host_rays_[i], out[i].hit());
+  }
 
  private:
   const void* scene_;
   CudaLaunch launch_;
   Launch run_;
   Query query_;
+  const Ray* host_rays_;  ///< the caller's, for the any-hit answers
   DeviceBuffer<Ray> rays_;
   DeviceBuffer<Hit> hits_;
 };
@@ -197,7 +202,7 @@ class CudaAccelerator final : public Accelerator {
       : backend_(backend), host_memory_(memory_use(host)), build_(build_stages(host)), launch_(launch), run_(run), scene_(host) {}
   Backend backend() const override { return backend_; }
   std::string name() const override { return backend_name(backend_) + (launch_.persistent ? "-persistent" : ""); }
-  bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
+  bool trace_rays(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
     DeviceTrace t(&scene_, launch_, run_, options.query, rays, n);
     t.run();
     t.hits(hits);

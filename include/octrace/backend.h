@@ -72,6 +72,16 @@ class PreparedTrace {
   virtual void hits(Hit* out) const = 0;
 };
 
+/// The any-hit (occlusion) answer of every backend: an occluded ray gets prim = kOccludedPrim,
+/// t = its tmin and u = v = 0, an unoccluded one a miss. A peer's occlusion call (Embree's
+/// rtcOccluded) says only whether something is hit, so no backend says more.
+constexpr int32_t kOccludedPrim = 0x7FFFFFFF;
+inline Hit occlusion_answer(const Ray& ray, bool occluded) {
+  Hit h;
+  if (occluded) h.t = ray.tmin, h.prim = kOccludedPrim;
+  return h;
+}
+
 /// A mesh built for one backend. Immutable once built; trace() may be called from any thread.
 class Accelerator {
  public:
@@ -79,9 +89,10 @@ class Accelerator {
   virtual Backend backend() const = 0;
   /// backend_name(), or the Embree configuration's name.
   virtual std::string name() const { return backend_name(backend()); }
-  /// hits[i] answers rays[i]. `stats` (optional, per ray) is filled by backends that count
-  /// (octree: leaves, BVH: nodes); others leave it untouched and return false.
-  virtual bool trace(const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats = nullptr) const = 0;
+  /// hits[i] answers rays[i]: the nearest hit, or for Query::Any the occlusion_answer(). `stats`
+  /// (optional, per ray) is filled by backends that count (octree: leaves, BVH: nodes); others
+  /// leave it untouched and return false.
+  bool trace(const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats = nullptr) const;
   /// `rays` (kept by the caller until the batch is done) made ready for run(); the default
   /// calls trace() there.
   virtual std::unique_ptr<PreparedTrace> prepare(const Ray* rays, size_t count, const TraceOptions& options) const;
@@ -90,6 +101,11 @@ class Accelerator {
   virtual std::vector<std::pair<std::string, double>> build_ms() const = 0;
   /// The octree behind the octree backend, null for the others.
   virtual const Octree* octree() const { return nullptr; }
+
+ protected:
+  /// The backend's traversal; for Query::Any a hit may name any triangle in the window
+  /// (trace() turns it into the occlusion answer).
+  virtual bool trace_rays(const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) const = 0;
 };
 
 std::unique_ptr<Accelerator> make_accelerator(Backend backend, const Mesh& mesh, const OctreeOptions& octree_options = {});

@@ -26,9 +26,9 @@ from typing import Any, Dict, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._core import Error, procedural_scene
+from ._core import Error, load_mesh, procedural_scene
 
-__all__ = ["RaycastingScene", "INVALID_ID", "Error", "procedural_scene", "create_rays_pinhole"]
+__all__ = ["RaycastingScene", "INVALID_ID", "Error", "load_mesh", "procedural_scene", "create_rays_pinhole"]
 __version__ = "0.1.0"
 
 #: The geometry and primitive id of a miss (Open3D's ``RaycastingScene.INVALID_ID``): 2^32 - 1.
@@ -168,6 +168,11 @@ class RaycastingScene:
     def backend(self) -> str:
         """The built backend's name (builds the scene)."""
         return self._scene.backend
+
+    def bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        """The scene's box: the lowest and highest corners, (3,) float32 each."""
+        lo, hi = self._scene.bounds()
+        return np.array(lo, np.float32), np.array(hi, np.float32)
 
     def memory(self) -> Dict[str, int]:
         """Bytes per array of the built structure."""

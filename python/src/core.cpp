@@ -97,6 +97,11 @@ NB_MODULE(_core, m) {
         s.commit();
       })
       .def_prop_ro("geometry_count", &Scene::geometry_count)
+      .def("bounds", [](const Scene& s) {
+        Vec3 lo, hi;
+        s.mesh().bounds(lo, hi);
+        return nb::make_tuple(nb::make_tuple(lo.x, lo.y, lo.z), nb::make_tuple(hi.x, hi.y, hi.z));
+      }, "The box of the finite vertices that triangles use: ((x, y, z), (x, y, z)).")
       .def_prop_ro("triangle_count", [](const Scene& s) { return s.mesh().triangle_count(); })
       .def_prop_ro("backend", [](Scene& s) {
         nb::gil_scoped_release unlocked;
@@ -171,6 +176,16 @@ NB_MODULE(_core, m) {
         return nb::bytes(bytes.data(), bytes.size());
       });
 
+  m.def("load_mesh",
+        [](const std::string& path) {
+          Mesh mesh;
+          {
+            nb::gil_scoped_release unlocked;
+            mesh = octrace::load_mesh(path);
+          }
+          return nb::make_tuple(to_numpy(std::move(mesh.positions), 3), to_numpy(std::move(mesh.indices), 3));
+        },
+        "path"_a, "A mesh file's vertices (V, 3) float32 and triangles (T, 3) uint32, polygons split into triangles.");
   m.def("procedural_scene",
         [](uint64_t triangles, uint32_t seed) {
           Mesh mesh;

@@ -4,6 +4,7 @@ import concurrent.futures
 import os
 import pickle
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -214,3 +215,19 @@ def test_create_rays_pinhole_is_open3ds():
         return
     theirs = o3d.t.geometry.RaycastingScene.create_rays_pinhole(60, [0, 0, 0], [0, -4, 0], [0, 0, 1], 64, 48).numpy()
     np.testing.assert_allclose(rays, theirs, rtol=1e-5, atol=1e-6)
+
+
+def test_bounds_and_the_example(tmp_path):
+    vertices, triangles = octrace.procedural_scene(10000, seed=3)
+    scene = octrace.RaycastingScene(vertices, triangles)
+    lo, hi = scene.bounds()
+    np.testing.assert_array_equal(lo, vertices.min(0))
+    np.testing.assert_array_equal(hi, vertices.max(0))
+    scene.save(tmp_path / "blob.oct")
+    example = ROOT / "examples" / "python" / "depth_and_normals.py"
+    done = subprocess.run([sys.executable, str(example), str(tmp_path / "blob.oct"), str(tmp_path / "blob")],
+                          capture_output=True, text=True, check=True)
+    assert "Mrays/s" in done.stdout
+    for kind in ("depth", "normal"):
+        png = (tmp_path / f"blob-{kind}.png").read_bytes()
+        assert png.startswith(b"\x89PNG") and len(png) > 2000

@@ -38,7 +38,7 @@ class OctreeAccelerator final : public Accelerator {
  public:
   explicit OctreeAccelerator(Octree o) : octree_(std::move(o)) {}
   Backend backend() const override { return Backend::Octree; }
-  bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
+  bool trace_rays(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
     octrace::trace(octree_, rays, hits, n, options, stats);
     return true;
   }
@@ -54,9 +54,9 @@ class BvhAccelerator final : public Accelerator {
  public:
   explicit BvhAccelerator(Bvh b) : bvh_(std::move(b)) {}
   Backend backend() const override { return Backend::Bvh; }
-  bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
+  bool trace_rays(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats* stats) const override {
     if (trace_sorted_if_asked(rays, hits, n, stats, options,
-                              [&](const Ray* r, Hit* h, size_t k, RayStats* s, const TraceOptions& o) { trace(r, h, k, o, s); }))
+                              [&](const Ray* r, Hit* h, size_t k, RayStats* s, const TraceOptions& o) { trace_rays(r, h, k, o, s); }))
       return true;
     const BvhView v = bvh_.view();
     parallel_for(n, 1024, [&](size_t begin, size_t end) {
@@ -103,6 +103,13 @@ class TraceInPlace final : public PreparedTrace {
 };
 
 }  // namespace
+
+bool Accelerator::trace(const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) const {
+  const bool counted = trace_rays(rays, hits, count, options, stats);
+  if (options.query == Query::Any)
+    for (size_t i = 0; i < count; ++i) hits[i] = occlusion_answer(rays[i], hits[i].hit());
+  return counted;
+}
 
 std::unique_ptr<PreparedTrace> Accelerator::prepare(const Ray* rays, size_t count, const TraceOptions& options) const {
   return std::make_unique<TraceInPlace>(*this, rays, count, options);

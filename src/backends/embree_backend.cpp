@@ -29,9 +29,6 @@ bool count_bytes(void* user, ssize_t bytes, bool /*post*/) {
   return true;
 }
 
-// Any-hit answers from Embree say only that something is hit: prim is kOccluded, t is tmin.
-constexpr int32_t kOccluded = INT32_MAX;
-
 /// A ray as Embree takes it. Embree asserts tnear >= 0 and a direction whose square it can
 /// form (|d| >= 1e19 aborted the process, as did tmin < 0), so a ray outside that domain is
 /// moved into it: the direction scaled by a power of two into [1, 2) (exact: t scales back
@@ -73,11 +70,7 @@ struct EmbreeRay {
     return {static_cast<float>(back), static_cast<int32_t>(prim), u, v};
   }
   /// Embree's any-hit answer: it sets tfar to -inf when something is hit.
-  Hit occluded(const Ray& r, float tfar_after) const {
-    Hit h;
-    if (active && tfar_after < 0.0f) h.t = r.tmin, h.prim = kOccluded;
-    return h;
-  }
+  Hit occluded(const Ray& r, float tfar_after) const { return occlusion_answer(r, active && tfar_after < 0.0f); }
 };
 
 /// A device and a committed scene: one per scene flags and build quality.
@@ -288,7 +281,7 @@ class EmbreeAccelerator final : public Accelerator {
   Backend backend() const override { return config_.call == EmbreeConfig::Call::Packet8 ? Backend::Embree8 : Backend::Embree; }
   std::string name() const override { return embree_config_name(config_); }
 
-  bool trace(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
+  bool trace_rays(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
     const auto batch = prepare(rays, n, options);
     batch->run();
     batch->hits(hits);
