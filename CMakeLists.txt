@@ -26,12 +26,8 @@ endif()
 
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(fmt REQUIRED)
-find_package(CLI11 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(TinyGLTF REQUIRED)
-find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
-find_library(STB_LIBRARY stb REQUIRED)
 # xxHash is used header-only (XXH_INLINE_ALL, the .oct checksums: src/octree/file_checksum.h).
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 # Embree is a baseline, not a requirement: without it the embree backends say so.
@@ -44,39 +40,48 @@ endif()
 
 add_library(octrace STATIC
   src/error.cpp
-  src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp src/io/image.cpp
+  src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp
   src/io/stl.cpp src/io/off.cpp src/io/text_lines.cpp src/io/gltf.cpp
   src/scene/procedural.cpp src/scene/scene.cpp
   src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
-  src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp
-  src/render/camera.cpp src/render/shade.cpp src/render/workloads.cpp src/render/text.cpp src/render/ray_order.cpp)
+  src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp)
 target_include_directories(octrace PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
-                           PRIVATE src ${STB_INCLUDE_DIR} ${XXHASH_INCLUDE_DIR})
+                           PRIVATE src ${XXHASH_INCLUDE_DIR})
 # Public, so that it travels with the installed target: a program that inlines the host+device
 # headers must round as the library does.
 target_compile_options(octrace PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
-target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF ${STB_LIBRARY})
+target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
 if(embree_FOUND)
   target_link_libraries(octrace PRIVATE embree)
   target_compile_definitions(octrace PRIVATE OCTRACE_HAVE_EMBREE)
 endif()
 
 if(OCTRACE_APPS)
+  find_package(fmt REQUIRED)
+  find_package(CLI11 REQUIRED)
+  find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
+  find_library(STB_LIBRARY stb REQUIRED)
+  # What the command line, the benchmarks and the tests share beyond the library: cameras, ray
+  # orders and workloads, shading, the bitmap font, image files (stb).
+  add_library(octrace_apps STATIC
+    apps/render/camera.cpp apps/render/shade.cpp apps/render/workloads.cpp apps/render/text.cpp apps/render/ray_order.cpp
+    apps/render/image.cpp)
+  target_include_directories(octrace_apps PUBLIC apps src PRIVATE ${STB_INCLUDE_DIR})
+  target_link_libraries(octrace_apps PUBLIC octrace PRIVATE ${STB_LIBRARY})
+
   add_executable(octrace_cli
     apps/main.cpp apps/common.cpp apps/cmd_build.cpp apps/cmd_render.cpp apps/cmd_trace.cpp apps/cmd_info.cpp
     apps/cmd_scene.cpp apps/cmd_bench.cpp apps/bench_report.cpp apps/answer_check.cpp apps/embree_search.cpp)
   set_target_properties(octrace_cli PROPERTIES OUTPUT_NAME octrace)
-  target_include_directories(octrace_cli PRIVATE src)
-  target_link_libraries(octrace_cli PRIVATE octrace fmt::fmt CLI11::CLI11)
+  target_link_libraries(octrace_cli PRIVATE octrace_apps fmt::fmt CLI11::CLI11)
 
   # Google Benchmark micro cases (they report, they do not assert): build/octrace_micro.
   find_package(benchmark QUIET)
   if(benchmark_FOUND)
     add_executable(octrace_micro bench/micro.cpp)
-    target_include_directories(octrace_micro PRIVATE src)
-    target_link_libraries(octrace_micro PRIVATE octrace benchmark::benchmark)
+    target_link_libraries(octrace_micro PRIVATE octrace_apps benchmark::benchmark)
     target_compile_definitions(octrace_micro PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
   else()
     message(STATUS "octrace: Google Benchmark not found (apt-get install libbenchmark-dev): no micro benchmarks")

@@ -12,7 +12,7 @@
 #include <thread>
 
 #include "io/file_bytes.h"
-#include "io/image.h"
+#include "render/image.h"
 #include "octrace/error.h"
 #include "render/text.h"
 

@@ -14,7 +14,7 @@
 #include "bench_report.h"
 #include "embree_search.h"
 #include "io/file_bytes.h"
-#include "io/image.h"
+#include "render/image.h"
 #include "commands.h"
 #include "common.h"
 #include "octrace/error.h"

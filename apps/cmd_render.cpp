@@ -8,7 +8,7 @@
 
 #include "commands.h"
 #include "common.h"
-#include "io/image.h"
+#include "render/image.h"
 #include "octrace/trace.h"
 #include "render/camera.h"
 #include "render/ray_order.h"

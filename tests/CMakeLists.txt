@@ -6,7 +6,7 @@ add_executable(octrace_tests
   property/walk_lanes_test.cpp property/slab_test.cpp property/bounds_map_test.cpp property/dop_test.cpp property/sixteen_test.cpp
   property/contract_test.cpp property/reorder_test.cpp property/scene_test.cpp)
 target_include_directories(octrace_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(octrace_tests PRIVATE octrace fmt::fmt GTest::gtest GTest::gtest_main)
+target_link_libraries(octrace_tests PRIVATE octrace_apps fmt::fmt GTest::gtest GTest::gtest_main)
 target_compile_definitions(octrace_tests PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes"
                                                OCTRACE_CLI="$<TARGET_FILE:octrace_cli>"
                                                OCTRACE_FUZZ_REGRESSIONS="${PROJECT_SOURCE_DIR}/fuzz/regressions")
@@ -23,7 +23,7 @@ set_tests_properties(property PROPERTIES LABELS property)
 # skipped, where octrace has no CUDA or the machine no device.
 add_executable(octrace_gpu_tests gpu/gpu_test.cpp)
 target_include_directories(octrace_gpu_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(octrace_gpu_tests PRIVATE octrace GTest::gtest)
+target_link_libraries(octrace_gpu_tests PRIVATE octrace_apps GTest::gtest)
 target_compile_definitions(octrace_gpu_tests PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
 add_test(NAME gpu COMMAND octrace_gpu_tests)
 set_tests_properties(gpu PROPERTIES LABELS gpu SKIP_RETURN_CODE 77)

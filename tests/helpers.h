@@ -110,11 +110,16 @@ inline std::vector<Hit> brute_force_answers(const std::vector<Triangle>& tris, c
 
 /// Every ray must give exactly the brute force's answer: the same triangle, bit-identical t,
 /// u and v (both run the same watertight test on the same floats; the shared tie rule makes
-/// the nearest hit unique). For any-hit, the same hit/miss, and a hit that is a real one.
+/// the nearest hit unique). For any-hit, the occlusion answer of the brute force's status and,
+/// for the octree, a walk whose own hit is a real one.
 inline void expect_same_answers(const Accelerator& accel, const std::vector<Ray>& rays, const std::vector<Hit>& ref,
                                 const std::string& label, Query query) {
-  std::vector<Hit> hits(rays.size());
+  std::vector<Hit> hits(rays.size()), walked;
   accel.trace(rays.data(), hits.data(), rays.size(), {query, 0});
+  if (query == Query::Any && accel.octree()) {
+    walked.resize(rays.size());
+    trace(*accel.octree(), rays.data(), walked.data(), rays.size(), {query, 0});
+  }
   size_t wrong = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
     bool ok;
@@ -122,8 +127,11 @@ inline void expect_same_answers(const Accelerator& accel, const std::vector<Ray>
       ok = ref[i].prim == hits[i].prim && (ref[i].t == hits[i].t || (!ref[i].hit() && std::isinf(hits[i].t))) &&
            ref[i].u == hits[i].u && ref[i].v == hits[i].v;
     } else {
-      ok = ref[i].hit() == hits[i].hit() &&
-           (!hits[i].hit() || (hits[i].t >= rays[i].tmin && hits[i].t <= rays[i].tmax && hits[i].t >= ref[i].t));
+      const Hit want = occlusion_answer(rays[i], ref[i].hit());
+      ok = std::memcmp(&hits[i], &want, sizeof(Hit)) == 0;
+      if (!walked.empty())
+        ok &= walked[i].hit() == ref[i].hit() &&
+              (!walked[i].hit() || (walked[i].t >= rays[i].tmin && walked[i].t <= rays[i].tmax && walked[i].t >= ref[i].t));
     }
     if (!ok && ++wrong <= 5) {
       const Ray& r = rays[i];

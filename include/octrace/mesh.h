@@ -52,6 +52,10 @@ struct Mesh {
   }
 };
 
+/// Unit face normals by triangle index, in the triangles' winding (zero for degenerate or
+/// non-finite triangles).
+std::vector<Vec3> face_normals(const Mesh& mesh);
+
 /// Reads a mesh file by its extension: PLY (ASCII, binary little or big endian), OBJ, STL
 /// (binary or ASCII), OFF, each optionally gzip-compressed (name.ply.gz, ...), or glTF (.gltf,
 /// .glb).

@@ -15,6 +15,7 @@
 #include <climits>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <vector>
 
 #include "../cpu/parallel.h"
@@ -73,37 +74,42 @@ struct EmbreeRay {
   Hit occluded(const Ray& r, float tfar_after) const { return occlusion_answer(r, active && tfar_after < 0.0f); }
 };
 
+/// Embree's handles, released when their owner goes, an exception in the build included.
+template <class Handle, void (*Release)(Handle)>
+struct Releaser {
+  void operator()(Handle h) const { Release(h); }
+};
+using DeviceHandle = std::unique_ptr<RTCDeviceTy, Releaser<RTCDevice, rtcReleaseDevice>>;
+using SceneHandle = std::unique_ptr<RTCSceneTy, Releaser<RTCScene, rtcReleaseScene>>;
+using GeometryHandle = std::unique_ptr<RTCGeometryTy, Releaser<RTCGeometry, rtcReleaseGeometry>>;
+
 /// A device and a committed scene: one per scene flags and build quality.
 struct EmbreeScene {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
+  DeviceHandle device;  // declared first: released last
+  SceneHandle handle;
+  RTCScene scene = nullptr;  ///< handle's, for the calls
   std::atomic<int64_t> bytes{0};
   double build_ms = 0;
 
-  EmbreeScene(const Mesh& mesh, bool robust, bool high_quality) {
-    device = rtcNewDevice(nullptr);
+  EmbreeScene(const Mesh& mesh, bool robust, bool high_quality) : device(rtcNewDevice(nullptr)) {
     if (!device) throw Error("Embree: cannot create a device");
     const auto t0 = std::chrono::steady_clock::now();  // the build, not the device's start
-    rtcSetDeviceMemoryMonitorFunction(device, count_bytes, &bytes);
-    scene = rtcNewScene(device);
+    rtcSetDeviceMemoryMonitorFunction(device.get(), count_bytes, &bytes);
+    handle.reset(rtcNewScene(device.get()));
+    scene = handle.get();
     rtcSetSceneFlags(scene, robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
     rtcSetSceneBuildQuality(scene, high_quality ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
-    RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertex_count()));
-    auto* i = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), mesh.triangle_count()));
+    const GeometryHandle geom(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertex_count()));
+    auto* i = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), mesh.triangle_count()));
     if (!v || !i) throw Error("Embree: cannot allocate geometry buffers");
     std::copy(mesh.positions.begin(), mesh.positions.end(), v);
     std::copy(mesh.indices.begin(), mesh.indices.end(), i);
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(scene, geom);
-    rtcReleaseGeometry(geom);
+    rtcCommitGeometry(geom.get());
+    rtcAttachGeometry(scene, geom.get());
     rtcCommitScene(scene);
-    if (rtcGetDeviceError(device) != RTC_ERROR_NONE) throw Error("Embree: scene build failed");
+    if (rtcGetDeviceError(device.get()) != RTC_ERROR_NONE) throw Error("Embree: scene build failed");
     build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  }
-  ~EmbreeScene() {
-    rtcReleaseScene(scene);
-    rtcReleaseDevice(device);
   }
 };
 

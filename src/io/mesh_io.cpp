@@ -1,5 +1,6 @@
 // Format dispatch by extension, and the PLY writer.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -95,6 +96,17 @@ uint32_t Mesh::append_geometry(const Mesh& other) {
     for (size_t i = 0; i < other.triangle_count(); ++i) faces.push_back(other.face_of(static_cast<uint32_t>(i)));
   }
   return id;
+}
+
+std::vector<Vec3> face_normals(const Mesh& mesh) {
+  std::vector<Vec3> normals(mesh.triangle_count(), Vec3{0, 0, 0});
+  for (uint32_t i = 0; i < normals.size(); ++i) {
+    const Triangle t = mesh.triangle(i);
+    const Vec3 n = cross(t.v1 - t.v0, t.v2 - t.v0);
+    const float len = std::sqrt(dot(n, n));
+    if (len > 0.0f && is_finite_f(len)) normals[i] = n * (1.0f / len);
+  }
+  return normals;
 }
 
 bool Mesh::bounds(Vec3& lo, Vec3& hi) const {

@@ -5,7 +5,6 @@
 #include <cmath>
 
 #include "../cpu/parallel.h"
-#include "../render/shade.h"
 #include "octrace/error.h"
 #include "octrace/trace.h"
 

@@ -3,7 +3,7 @@
 #pragma once
 #include <string>
 
-#include "../io/image.h"
+#include "image.h"
 
 namespace octrace {
 

@@ -4,14 +4,11 @@
 #include <string>
 #include <vector>
 
-#include "../io/image.h"
+#include "image.h"
 #include "octrace/device/query.h"
 #include "octrace/octree.h"
 
 namespace octrace {
-
-/// Unit face normals by triangle index (zero for degenerate or non-finite triangles).
-std::vector<Vec3> face_normals(const Mesh& mesh);
 
 io::Image shade_flat(const std::vector<Ray>& rays, const std::vector<Hit>& hits, const std::vector<Vec3>& normals,
                      uint32_t width, uint32_t height);

@@ -7,17 +7,6 @@
 
 namespace octrace {
 
-std::vector<Vec3> face_normals(const Mesh& mesh) {
-  std::vector<Vec3> normals(mesh.triangle_count(), Vec3{0, 0, 0});
-  for (uint32_t i = 0; i < normals.size(); ++i) {
-    const Triangle t = mesh.triangle(i);
-    const Vec3 n = cross(t.v1 - t.v0, t.v2 - t.v0);
-    const float len = std::sqrt(dot(n, n));
-    if (len > 0.0f && is_finite_f(len)) normals[i] = n * (1.0f / len);
-  }
-  return normals;
-}
-
 io::Image shade_flat(const std::vector<Ray>& rays, const std::vector<Hit>& hits, const std::vector<Vec3>& normals,
                      uint32_t width, uint32_t height) {
   io::Image img(width, height);

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "file_bytes.h"
+#include "io/file_bytes.h"
 #include "octrace/error.h"
 
 namespace octrace::io {
