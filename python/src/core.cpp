@@ -38,6 +38,16 @@ nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, size_t columns = 1) {
   return nb::ndarray<nb::numpy, T>(owned->data(), columns == 1 ? 1 : 2, shape, free_it);
 }
 
+/// A query that writes one value per ray, as a binding run without the GIL.
+template <class T>
+auto per_ray(void (Scene::*query)(const Ray*, size_t, T*, unsigned), const char* name) {
+  return [query, name](Scene& s, In<float, -1, 8> rays, Out<T, -1> out, unsigned threads) {
+    expect_rows(out, rays.shape(0), name);
+    nb::gil_scoped_release unlocked;
+    (s.*query)(ray_data(rays), rays.shape(0), out.data(), threads);
+  };
+}
+
 SceneOptions scene_options(const std::string& backend, uint32_t leaf_size, uint32_t max_depth, uint32_t map_level, unsigned threads) {
   SceneOptions o;
   o.backend = backend;
@@ -130,20 +140,8 @@ NB_MODULE(_core, m) {
              s.cast_rays(ray_data(rays), n, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
            },
            "rays"_a, "t_hit"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a, "threads"_a = 0)
-      .def("test_occlusions",
-           [](Scene& s, In<float, -1, 8> rays, Out<bool, -1> occluded, unsigned threads) {
-             expect_rows(occluded, rays.shape(0), "occluded");
-             nb::gil_scoped_release unlocked;
-             s.test_occlusions(ray_data(rays), rays.shape(0), occluded.data(), threads);
-           },
-           "rays"_a, "occluded"_a, "threads"_a = 0)
-      .def("count_intersections",
-           [](Scene& s, In<float, -1, 8> rays, Out<int32_t, -1> counts, unsigned threads) {
-             expect_rows(counts, rays.shape(0), "counts");
-             nb::gil_scoped_release unlocked;
-             s.count_intersections(ray_data(rays), rays.shape(0), counts.data(), threads);
-           },
-           "rays"_a, "counts"_a, "threads"_a = 0)
+      .def("test_occlusions", per_ray<bool>(&Scene::test_occlusions, "occluded"), "rays"_a, "occluded"_a, "threads"_a = 0)
+      .def("count_intersections", per_ray<int32_t>(&Scene::count_intersections, "counts"), "rays"_a, "counts"_a, "threads"_a = 0)
       .def("list_intersections",
            [](Scene& s, In<float, -1, 8> rays, unsigned threads) {
              IntersectionList list;
