@@ -9,7 +9,6 @@
 #include "commands.h"
 #include "common.h"
 #include "render/image.h"
-#include "octrace/trace.h"
 #include "render/camera.h"
 #include "render/ray_order.h"
 #include "render/shade.h"

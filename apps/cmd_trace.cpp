@@ -8,7 +8,6 @@
 #include "io/npy.h"
 #include "commands.h"
 #include "common.h"
-#include "octrace/trace.h"
 #include "render/shade.h"
 
 namespace octrace::cli {

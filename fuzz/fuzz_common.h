@@ -7,7 +7,7 @@
 
 #include "octrace/error.h"
 #include "octrace/octree.h"
-#include "octrace/trace.h"
+#include "../src/cpu/trace.h"
 
 namespace octrace::fuzz {
 

@@ -14,7 +14,7 @@
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 #include "octrace/octree.h"
-#include "octrace/trace.h"
+#include "cpu/trace.h"
 #include "cpu/parallel.h"
 
 namespace octrace::test {

@@ -7,9 +7,21 @@
 #include <vector>
 
 #include "octree.h"
-#include "trace.h"
+#include "device/query.h"
+#include "device/ray.h"
 
 namespace octrace {
+
+struct TraceOptions {
+  Query query = Query::Closest;
+  unsigned threads = 0;  ///< 0: every core
+  /// Sort the rays by origin and direction before tracing them (the answers come back in the
+  /// caller's order): for large batches in no coherent order, which then run up to 1.9x as
+  /// fast, the sort included (docs/results.md). Rays already in a coherent order (a camera's,
+  /// or secondary rays in their pixels' order) gain nothing and pay for the sort (20-40 ms a
+  /// million rays). Batches under 4096 rays are traced as given.
+  bool reorder = false;
+};
 
 enum class Backend {
   Octree,   ///< the paper's leaf-linked octree

@@ -4,6 +4,7 @@
 
 #include "../cpu/parallel.h"
 #include "../cpu/ray_sort.h"
+#include "../cpu/trace.h"
 #include "accelerator_reports.h"
 #include "cuda_backend.h"
 #include "embree_backend.h"

@@ -4,7 +4,7 @@
 #include <algorithm>
 
 #include "host_leaf.h"
-#include "octrace/trace.h"
+#include "trace.h"
 #include "parallel.h"
 
 namespace octrace {

@@ -12,9 +12,9 @@
 #include <functional>
 #include <vector>
 
+#include "octrace/backend.h"
 #include "octrace/device/query.h"
 #include "octrace/device/ray.h"
-#include "octrace/trace.h"
 
 namespace octrace {
 

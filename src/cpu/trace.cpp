@@ -1,5 +1,5 @@
 // CPU drivers: the same trace_octree() the GPU will call, over chunks of rays per thread.
-#include "octrace/trace.h"
+#include "trace.h"
 
 #include "octrace/device/brute_force.h"
 #include "host_leaf.h"

@@ -6,7 +6,7 @@
 
 #include "../cpu/parallel.h"
 #include "octrace/error.h"
-#include "octrace/trace.h"
+#include "../cpu/trace.h"
 
 namespace octrace {
 

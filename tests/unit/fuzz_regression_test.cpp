@@ -9,7 +9,7 @@
 #include "io/npy.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
-#include "octrace/trace.h"
+#include "cpu/trace.h"
 
 namespace octrace {
 namespace {

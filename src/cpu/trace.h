@@ -1,25 +1,17 @@
-// Tracing batches of rays on the CPU, over every core.
+// Tracing batches of rays on the CPU, over every core: what the octree backend runs
+// (Accelerator::trace and Scene are the public ways to trace; the tests call these to see the
+// walk's own answers).
 #pragma once
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
-#include "device/query.h"
-#include "device/ray.h"
-#include "octree.h"
+#include "octrace/backend.h"
+#include "octrace/device/query.h"
+#include "octrace/device/ray.h"
+#include "octrace/octree.h"
 
 namespace octrace {
-
-struct TraceOptions {
-  Query query = Query::Closest;
-  unsigned threads = 0;  ///< 0: every core
-  /// Sort the rays by origin and direction before tracing them (the answers come back in the
-  /// caller's order): for large batches in no coherent order, which then run up to 1.9x as
-  /// fast, the sort included (docs/results.md). Rays already in a coherent order (a camera's,
-  /// or secondary rays in their pixels' order) gain nothing and pay for the sort (20-40 ms a
-  /// million rays). Batches under 4096 rays are traced as given.
-  bool reorder = false;
-};
 
 /// hits[i] = the answer for rays[i]. When `stats` is not null, stats[i] receives the leaves
 /// visited and triangles tested by ray i. Arrays are the caller's (a binding can pass NumPy
