@@ -15,7 +15,7 @@ int main(int argc, char** argv) try {
     rays.push_back({{lo.x + (hi.x - lo.x) * (i + 0.5f) / 8, (lo.y + hi.y) / 2, hi.z + 1}, 0, {0, 0, -1}, octrace::kInf});
   std::vector<float> t(rays.size());
   std::vector<uint32_t> face(rays.size());
-  scene.cast_rays(rays.data(), rays.size(), {t.data(), nullptr, face.data()});
+  scene.cast_rays({rays.data(), rays.size()}, {t.data(), nullptr, face.data()});
   for (size_t i = 0; i < rays.size(); ++i)
     if (face[i] == octrace::kInvalidId) std::printf("ray %zu: miss\n", i);
     else std::printf("ray %zu: face %u at t = %g\n", i, face[i], t[i]);

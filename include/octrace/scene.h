@@ -23,6 +23,26 @@ struct SceneOptions {
   OctreeOptions octree;            ///< the octree's build (also built for intersection lists on any backend)
 };
 
+/// Rays as the caller holds them, read in place: `count` rows of `columns` floats, 8 (the Ray
+/// layout: ox oy oz tmin dx dy dz tmax) or 6 (ox oy oz dx dy dz, Open3D's, with the window
+/// [0, inf)). `tnear` and `tfar`, when not NaN, replace every row's window.
+struct RayRows {
+  const float* data = nullptr;
+  size_t count = 0;
+  int columns = 8;
+  float tnear = __builtin_nanf(""), tfar = __builtin_nanf("");
+  RayRows() = default;
+  RayRows(const Ray* rays, size_t n) : data(&rays->org.x), count(n) {}
+  RayRows(const float* rows, size_t n, int row_floats) : data(rows), count(n), columns(row_floats) {}
+  Ray operator[](size_t i) const {
+    const float* r = data + i * static_cast<size_t>(columns);
+    Ray ray = columns == 8 ? Ray{{r[0], r[1], r[2]}, r[3], {r[4], r[5], r[6]}, r[7]} : Ray{{r[0], r[1], r[2]}, 0.0f, {r[3], r[4], r[5]}, kInf};
+    if (tnear == tnear) ray.tmin = tnear;
+    if (tfar == tfar) ray.tmax = tfar;
+    return ray;
+  }
+};
+
 /// Where cast_rays() writes, per ray; any pointer may be null (not asked).
 struct CastResult {
   float* t_hit = nullptr;              ///< inf on a miss
@@ -67,13 +87,14 @@ class Scene {
   /// The built backend (commit() first).
   const Accelerator& accelerator();
 
-  /// The nearest hit of each ray (Ray: tmin <= t <= tmax; invalid rays miss).
-  void cast_rays(const Ray* rays, size_t count, const CastResult& out, unsigned threads = 0);
+  /// The nearest hit of each ray (tmin <= t <= tmax; invalid rays miss). The rays are read and
+  /// the answers written a few thousand at a time on each core, with no copy of the batch.
+  void cast_rays(const RayRows& rays, const CastResult& out, unsigned threads = 0);
   /// True where a ray hits anything in [tmin, tmax].
-  void test_occlusions(const Ray* rays, size_t count, bool* occluded, unsigned threads = 0);
+  void test_occlusions(const RayRows& rays, bool* occluded, unsigned threads = 0);
   /// Triangles each ray meets in [tmin, tmax], each once (a polygon's triangles apart).
-  void count_intersections(const Ray* rays, size_t count, int32_t* counts, unsigned threads = 0);
-  IntersectionList list_intersections(const Ray* rays, size_t count, unsigned threads = 0);
+  void count_intersections(const RayRows& rays, int32_t* counts, unsigned threads = 0);
+  IntersectionList list_intersections(const RayRows& rays, unsigned threads = 0);
 
   /// The octree (built if the backend is another) with the geometry table, as an .oct file.
   void save(const std::string& path);
@@ -81,6 +102,10 @@ class Scene {
 
  private:
   static Scene from_octree(Octree octree, SceneOptions options);
+  /// Calls answer(first ray's index, rays, hits, n) on slices of the batch traced for `query`,
+  /// every core taking slices in turn.
+  template <class Answer>
+  void trace_in_slices(const RayRows& rays, Query query, unsigned threads, const Answer& answer);
   const Octree& octree_for_lists();
 
   SceneOptions options_;

@@ -37,32 +37,21 @@ INVALID_ID: int = _core.INVALID_ID
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-def _as_rays(rays: Any, tnear: Optional[float] = None, tfar: Optional[float] = None) -> Tuple[np.ndarray, Tuple[int, ...]]:
-    """Rays as the core takes them, a C-ordered float32 (N, 8) array, and the caller's leading
-    shape. Converted once, and not at all when they are already in that form (without window
-    overrides)."""
+def _as_rays(rays: Any) -> Tuple[np.ndarray, Tuple[int, ...]]:
+    """Rays as the core reads them in place, C-ordered float32 (N, 6) or (N, 8), and the
+    caller's leading shape. An array already in that form is not copied; any other is converted
+    once (dtype and order; the columns stay as given)."""
     a = np.asarray(rays)
     if a.ndim < 1 or a.shape[-1] not in (6, 8):
         raise ValueError(f"rays: expected shape (..., 6) (origin, direction) or (..., 8) (ox oy oz tmin dx dy dz tmax), got {a.shape}")
     if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
         raise ValueError(f"rays: expected a numeric array, got dtype {a.dtype}")
     lead = a.shape[:-1]
-    flat = a.reshape(-1, a.shape[-1])
-    if a.shape[-1] == 8 and tnear is None and tfar is None and flat.dtype == np.float32 and flat.flags.c_contiguous:
-        return flat, lead
-    out = np.empty((flat.shape[0], 8), np.float32)
-    if a.shape[-1] == 6:
-        out[:, 0:3] = flat[:, 0:3]
-        out[:, 4:7] = flat[:, 3:6]
-        out[:, 3] = 0.0
-        out[:, 7] = np.inf
-    else:
-        out[:] = flat
-    if tnear is not None:
-        out[:, 3] = tnear
-    if tfar is not None:
-        out[:, 7] = tfar
-    return out, lead
+    return np.ascontiguousarray(a.reshape(-1, a.shape[-1]), dtype=np.float32), lead
+
+
+def _window(value: Optional[float]) -> float:
+    return float("nan") if value is None else float(value)
 
 
 def _as_mesh_arrays(vertices: Any, triangles: Any) -> Tuple[np.ndarray, np.ndarray]:
@@ -207,9 +196,9 @@ class RaycastingScene:
     def test_occlusions(self, rays: Any, tnear: Optional[float] = None, tfar: Optional[float] = None, nthreads: int = 0) -> np.ndarray:
         """True where a ray hits anything with ``tnear <= t <= tfar`` (bool, ...). The window
         defaults to [0, inf) for (..., 6) rays and to their own tmin and tmax for (..., 8)."""
-        r, lead = _as_rays(rays, tnear, tfar)
+        r, lead = _as_rays(rays)
         out = np.empty(r.shape[0], np.bool_)
-        self._scene.test_occlusions(r, out, self._threads_for(nthreads))
+        self._scene.test_occlusions(r, out, self._threads_for(nthreads), _window(tnear), _window(tfar))
         return out.reshape(lead)
 
     def count_intersections(self, rays: Any, nthreads: int = 0) -> np.ndarray:

@@ -1,6 +1,8 @@
 // octrace._core: the library's Scene (scene.h) for Python, over NumPy buffers the caller
 // (octrace/__init__.py) has already shaped and typed, so that nothing here copies an array
 // and every long call runs without the GIL.
+#include <cmath>
+
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
@@ -21,7 +23,17 @@ using In = nb::ndarray<const T, nb::shape<Shape...>, nb::c_contig, nb::device::c
 template <class T, int... Shape>
 using Out = nb::ndarray<T, nb::shape<Shape...>, nb::c_contig, nb::device::cpu>;
 
-const Ray* ray_data(const In<float, -1, 8>& rays) { return reinterpret_cast<const Ray*>(rays.data()); }
+using Rays = nb::ndarray<const float, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+/// The caller's (N, 6) or (N, 8) float32 rows, read in place (RayRows).
+RayRows rows_of(const Rays& rays, float tnear = __builtin_nanf(""), float tfar = __builtin_nanf("")) {
+  if (rays.shape(1) != 6 && rays.shape(1) != 8)
+    throw ArgumentError("rays: expected 6 or 8 columns, got " + std::to_string(rays.shape(1)));
+  RayRows rows(rays.data(), rays.shape(0), static_cast<int>(rays.shape(1)));
+  rows.tnear = tnear;
+  rows.tfar = tfar;
+  return rows;
+}
 
 /// Checks that an output array has one entry per ray (the Python layer makes them so).
 template <class A>
@@ -40,11 +52,12 @@ nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, size_t columns = 1) {
 
 /// A query that writes one value per ray, as a binding run without the GIL.
 template <class T>
-auto per_ray(void (Scene::*query)(const Ray*, size_t, T*, unsigned), const char* name) {
-  return [query, name](Scene& s, In<float, -1, 8> rays, Out<T, -1> out, unsigned threads) {
-    expect_rows(out, rays.shape(0), name);
+auto per_ray(void (Scene::*query)(const RayRows&, T*, unsigned), const char* name) {
+  return [query, name](Scene& s, Rays rays, Out<T, -1> out, unsigned threads, float tnear, float tfar) {
+    const RayRows rows = rows_of(rays, tnear, tfar);
+    expect_rows(out, rows.count, name);
     nb::gil_scoped_release unlocked;
-    (s.*query)(ray_data(rays), rays.shape(0), out.data(), threads);
+    (s.*query)(rows, out.data(), threads);
   };
 }
 
@@ -128,26 +141,30 @@ NB_MODULE(_core, m) {
         return s.accelerator().build_ms();
       })
       .def("cast_rays",
-           [](Scene& s, In<float, -1, 8> rays, Out<float, -1> t, Out<uint32_t, -1> geometry, Out<uint32_t, -1> primitive,
+           [](Scene& s, Rays rays, Out<float, -1> t, Out<uint32_t, -1> geometry, Out<uint32_t, -1> primitive,
               Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads) {
-             const size_t n = rays.shape(0);
+             const RayRows rows = rows_of(rays);
+             const size_t n = rows.count;
              expect_rows(t, n, "t_hit");
              expect_rows(geometry, n, "geometry_ids");
              expect_rows(primitive, n, "primitive_ids");
              expect_rows(uv, n, "primitive_uvs");
              expect_rows(normal, n, "primitive_normals");
              nb::gil_scoped_release unlocked;
-             s.cast_rays(ray_data(rays), n, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
+             s.cast_rays(rows, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
            },
            "rays"_a, "t_hit"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a, "threads"_a = 0)
-      .def("test_occlusions", per_ray<bool>(&Scene::test_occlusions, "occluded"), "rays"_a, "occluded"_a, "threads"_a = 0)
-      .def("count_intersections", per_ray<int32_t>(&Scene::count_intersections, "counts"), "rays"_a, "counts"_a, "threads"_a = 0)
+      .def("test_occlusions", per_ray<bool>(&Scene::test_occlusions, "occluded"), "rays"_a, "occluded"_a, "threads"_a = 0,
+           "tnear"_a = NAN, "tfar"_a = NAN)
+      .def("count_intersections", per_ray<int32_t>(&Scene::count_intersections, "counts"), "rays"_a, "counts"_a, "threads"_a = 0,
+           "tnear"_a = NAN, "tfar"_a = NAN)
       .def("list_intersections",
-           [](Scene& s, In<float, -1, 8> rays, unsigned threads) {
+           [](Scene& s, Rays rays, unsigned threads) {
+             const RayRows rows = rows_of(rays);
              IntersectionList list;
              {
                nb::gil_scoped_release unlocked;
-               list = s.list_intersections(ray_data(rays), rays.shape(0), threads);
+               list = s.list_intersections(rows, threads);
              }
              nb::dict out;
              out["ray_splits"] = to_numpy(std::move(list.ray_splits));

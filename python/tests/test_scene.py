@@ -51,10 +51,13 @@ def test_occlusion_counts_and_lists(soup):
     occluded = scene.test_occlusions(rays)
     assert occluded.dtype == np.bool_
     np.testing.assert_array_equal(occluded[sure], np.isfinite(t)[sure])
-    # A window that ends before the nearest hit sees nothing.
+    # A window that ends before the nearest hit sees nothing: per ray as (N, 8) rays, or for all
+    # rays by tfar (which replaces the rays' own window).
     near = np.where(np.isfinite(t), t, 1.0)
-    short = scene.test_occlusions(rays[sure], tfar=0.999 * near[sure])
-    assert not short.any()
+    eight = np.hstack([rays[:, :3], np.zeros((len(rays), 1)), rays[:, 3:], 0.999 * near[:, None]]).astype(np.float32)
+    assert not scene.test_occlusions(eight[sure]).any()
+    assert not scene.test_occlusions(eight[sure], tfar=0.999 * near[sure].min()).any()
+    np.testing.assert_array_equal(scene.test_occlusions(eight, tfar=np.inf)[sure], np.isfinite(t)[sure])
     counts = scene.count_intersections(rays)
     listed = scene.list_intersections(rays)
     splits = listed["ray_splits"]

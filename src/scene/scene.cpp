@@ -2,6 +2,7 @@
 // accelerator answers for all of them and a hit's triangle tells its geometry and face.
 #include "octrace/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "../cpu/parallel.h"
@@ -94,13 +95,27 @@ const Accelerator& Scene::accelerator() {
   return *accel_;
 }
 
-void Scene::cast_rays(const Ray* rays, size_t count, const CastResult& out, unsigned threads) {
+template <class Answer>
+void Scene::trace_in_slices(const RayRows& rays, Query query, unsigned threads, const Answer& answer) {
   commit();
-  std::vector<Hit> hits(count);
-  accel_->trace(rays, hits.data(), count, TraceOptions{Query::Closest, threads});
-  parallel_for(count, 4096, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const Hit& h = hits[i];
+  // Slices small enough to stay in the cache between reading the rays, tracing them and
+  // writing the answers; a GPU backend takes the batch whole (one upload, one launch).
+  const bool device = accel_->backend() == Backend::CudaOctree || accel_->backend() == Backend::CudaBvh;
+  const size_t slice = device ? std::max<size_t>(rays.count, 1) : 4096;
+  parallel_for(rays.count, slice, [&](size_t begin, size_t end) {
+    std::vector<Ray> r(end - begin);
+    std::vector<Hit> h(end - begin);
+    for (size_t i = begin; i < end; ++i) r[i - begin] = rays[i];
+    accel_->trace(r.data(), h.data(), r.size(), TraceOptions{query, device ? threads : 1});
+    answer(begin, r.data(), h.data(), r.size());
+  }, device ? 1 : threads);
+}
+
+void Scene::cast_rays(const RayRows& rays, const CastResult& out, unsigned threads) {
+  trace_in_slices(rays, Query::Closest, threads, [&](size_t first, const Ray*, const Hit* hits, size_t n) {
+    for (size_t k = 0; k < n; ++k) {
+      const Hit& h = hits[k];
+      const size_t i = first + k;
       const bool hit = h.hit();
       const auto prim = static_cast<uint32_t>(h.prim);
       if (out.t_hit) out.t_hit[i] = h.t;
@@ -111,18 +126,17 @@ void Scene::cast_rays(const Ray* rays, size_t count, const CastResult& out, unsi
         out.primitive_uvs[2 * i + 1] = hit ? h.v : 0.0f;
       }
       if (out.primitive_normals) {
-        const Vec3 n = hit ? normals_[prim] : Vec3{0, 0, 0};
-        for (int a = 0; a < 3; ++a) out.primitive_normals[3 * i + a] = n[a];
+        const Vec3 normal = hit ? normals_[prim] : Vec3{0, 0, 0};
+        for (int a = 0; a < 3; ++a) out.primitive_normals[3 * i + a] = normal[a];
       }
     }
-  }, threads);
+  });
 }
 
-void Scene::test_occlusions(const Ray* rays, size_t count, bool* occluded, unsigned threads) {
-  commit();
-  std::vector<Hit> hits(count);
-  accel_->trace(rays, hits.data(), count, TraceOptions{Query::Any, threads});
-  for (size_t i = 0; i < count; ++i) occluded[i] = hits[i].hit();
+void Scene::test_occlusions(const RayRows& rays, bool* occluded, unsigned threads) {
+  trace_in_slices(rays, Query::Any, threads, [&](size_t first, const Ray*, const Hit* hits, size_t n) {
+    for (size_t k = 0; k < n; ++k) occluded[first + k] = hits[k].hit();
+  });
 }
 
 const Octree& Scene::octree_for_lists() {
@@ -133,13 +147,24 @@ const Octree& Scene::octree_for_lists() {
   return *own_octree_;
 }
 
-void Scene::count_intersections(const Ray* rays, size_t count, int32_t* counts, unsigned threads) {
-  const AllHits all = trace_all_hits(octree_for_lists(), rays, count, TraceOptions{Query::Closest, threads});
-  for (size_t i = 0; i < count; ++i) counts[i] = static_cast<int32_t>(all.first[i + 1] - all.first[i]);
+namespace {
+std::vector<Ray> rays_of(const RayRows& rows) {
+  std::vector<Ray> rays(rows.count);
+  for (size_t i = 0; i < rows.count; ++i) rays[i] = rows[i];
+  return rays;
+}
+}  // namespace
+
+void Scene::count_intersections(const RayRows& rows, int32_t* counts, unsigned threads) {
+  const std::vector<Ray> rays = rays_of(rows);
+  const AllHits all = trace_all_hits(octree_for_lists(), rays.data(), rays.size(), TraceOptions{Query::Closest, threads});
+  for (size_t i = 0; i < rays.size(); ++i) counts[i] = static_cast<int32_t>(all.first[i + 1] - all.first[i]);
 }
 
-IntersectionList Scene::list_intersections(const Ray* rays, size_t count, unsigned threads) {
-  const AllHits all = trace_all_hits(octree_for_lists(), rays, count, TraceOptions{Query::Closest, threads});
+IntersectionList Scene::list_intersections(const RayRows& rows, unsigned threads) {
+  const std::vector<Ray> rays = rays_of(rows);
+  const size_t count = rays.size();
+  const AllHits all = trace_all_hits(octree_for_lists(), rays.data(), count, TraceOptions{Query::Closest, threads});
   IntersectionList list;
   list.ray_splits = all.first;
   const size_t n = all.hits.size();

@@ -92,7 +92,7 @@ TEST(Scene, NamesGeometriesAndFaces) {
                                  {{9, 9, 1}, 0.0f, {0, 0, -1}, kInf}, {{5.2f, 5.2f, 1}, 0.0f, {0, 0, -1}, kInf}};
   float t[4], uv[8], normal[12];
   uint32_t geometry[4], primitive[4];
-  scene.cast_rays(rays.data(), rays.size(), CastResult{t, geometry, primitive, uv, normal});
+  scene.cast_rays({rays.data(), rays.size()}, CastResult{t, geometry, primitive, uv, normal});
   EXPECT_EQ(t[0], 1.0f);
   EXPECT_EQ(geometry[0], 0u);
   EXPECT_EQ(primitive[0], 1u);
@@ -105,30 +105,67 @@ TEST(Scene, NamesGeometriesAndFaces) {
   EXPECT_EQ(primitive[3], 0u);
   EXPECT_NEAR(std::fabs(normal[2]), 1.0f, 1e-6f);
   int32_t counts[4];
-  scene.count_intersections(rays.data(), rays.size(), counts);
+  scene.count_intersections({rays.data(), rays.size()}, counts);
   EXPECT_EQ(counts[0], 2);
   EXPECT_EQ(counts[1], 1);
   EXPECT_EQ(counts[2], 0);
-  const IntersectionList list = scene.list_intersections(rays.data(), rays.size());
+  const IntersectionList list = scene.list_intersections({rays.data(), rays.size()});
   ASSERT_EQ(list.ray_splits, (std::vector<uint64_t>{0, 2, 3, 3, 4}));
   EXPECT_EQ(list.geometry_ids, (std::vector<uint32_t>{0, 1, 1, 0}));
   EXPECT_EQ(list.t_hit[0], 1.0f);
   EXPECT_EQ(list.t_hit[1], 3.0f);
   bool occluded[4];
-  scene.test_occlusions(rays.data(), rays.size(), occluded);
+  scene.test_occlusions({rays.data(), rays.size()}, occluded);
   EXPECT_TRUE(occluded[0] && occluded[1] && !occluded[2] && occluded[3]);
 
   // The .oct bytes keep both geometries and the hexagon's face.
   Scene back = Scene::from_octree_bytes("scene bytes", scene.octree_bytes());
   uint32_t geometry2[4], primitive2[4];
-  back.cast_rays(rays.data(), rays.size(), CastResult{nullptr, geometry2, primitive2});
+  back.cast_rays({rays.data(), rays.size()}, CastResult{nullptr, geometry2, primitive2});
   EXPECT_TRUE(std::equal(geometry, geometry + 4, geometry2));
   EXPECT_TRUE(std::equal(primitive, primitive + 4, primitive2));
   SceneOptions bvh;
   bvh.backend = "bvh";
   Scene other = Scene::from_octree_bytes("scene bytes", scene.octree_bytes(), bvh);
-  other.cast_rays(rays.data(), rays.size(), CastResult{nullptr, geometry2, primitive2});
+  other.cast_rays({rays.data(), rays.size()}, CastResult{nullptr, geometry2, primitive2});
   EXPECT_TRUE(std::equal(primitive, primitive + 4, primitive2));
+}
+
+// Rays read in place as six or eight columns, the window replaced or not, on more rays than
+// one slice: the answers of the Ray array traced as it is.
+TEST(Scene, ReadsRaysInPlace) {
+  const Mesh m = random_soup(2000, 26);
+  Scene scene;
+  scene.add_mesh(m);
+  std::vector<Ray> rays = random_rays(m, 20000, 27);
+  for (Ray& r : rays) r.tmin = 0, r.tmax = kInf;
+  std::vector<float> six;
+  for (const Ray& r : rays) six.insert(six.end(), {r.org.x, r.org.y, r.org.z, r.dir.x, r.dir.y, r.dir.z});
+  std::vector<Hit> want(rays.size());
+  scene.accelerator().trace(rays.data(), want.data(), rays.size(), {});
+  std::vector<float> t(rays.size());
+  std::vector<uint32_t> prim(rays.size());
+  scene.cast_rays(RayRows(six.data(), rays.size(), 6), CastResult{t.data(), nullptr, prim.data()});
+  size_t wrong = 0, hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    hits += want[i].hit();
+    wrong += t[i] != want[i].t || prim[i] != (want[i].hit() ? static_cast<uint32_t>(want[i].prim) : kInvalidId);
+  }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_GT(hits, rays.size() / 4);
+  // A window that ends before every hit sees nothing; the rows' own window sees the hits.
+  RayRows early(six.data(), rays.size(), 6);
+  early.tfar = 0.0f;
+  early.tnear = 0.0f;
+  std::vector<char> occluded(rays.size());
+  scene.test_occlusions(early, reinterpret_cast<bool*>(occluded.data()));
+  size_t at_zero = 0;
+  for (size_t i = 0; i < rays.size(); ++i) at_zero += occluded[i] != 0;
+  EXPECT_EQ(at_zero, 0u);
+  scene.test_occlusions({rays.data(), rays.size()}, reinterpret_cast<bool*>(occluded.data()));
+  size_t seen = 0;
+  for (size_t i = 0; i < rays.size(); ++i) seen += (occluded[i] != 0) == want[i].hit();
+  EXPECT_EQ(seen, rays.size());
 }
 
 TEST(Scene, RefusesBadArgumentsByName) {
@@ -150,10 +187,10 @@ TEST(Scene, RefusesBadArgumentsByName) {
   expect_refused([&] { scene.add_triangles(v, 3, far, 1); }, "triangles: row 0 names vertex 3 of 3");
   const Ray ray{{0.2f, 0.2f, 1}, 0, {0, 0, -1}, kInf};
   bool occluded = false;
-  expect_refused([&] { scene.test_occlusions(&ray, 1, &occluded); }, "no geometry");
+  expect_refused([&] { scene.test_occlusions({&ray, 1}, &occluded); }, "no geometry");
   EXPECT_THROW(Scene(SceneOptions{"octopus", {}}), Error);
   scene.add_triangles(v, 3, t, 1);
-  scene.test_occlusions(&ray, 1, &occluded);
+  scene.test_occlusions({&ray, 1}, &occluded);
   EXPECT_TRUE(occluded);
 }
 
