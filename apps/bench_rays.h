@@ -33,6 +33,21 @@ class BenchRays {
     batch->run();
     return clock.ms();
   }
+  struct Timing {
+    double ms;             ///< the traversal alone: run()
+    double device_ms;      ///< of it, the kernel by the device's clock (0 on the host)
+    double end_to_end_ms;  ///< prepare, run and hits: with the rays' conversion or upload and the answers' download
+  };
+  /// time_ms(), with the whole round trip timed too and the device's own time of the kernel.
+  Timing time(const Accelerator& a, bool morton, const TraceOptions& options, Hit* scratch) const {
+    Stopwatch whole;
+    const auto batch = a.prepare(rays(morton).data(), size(), options);
+    Stopwatch clock;
+    batch->run();
+    const double ms = clock.ms();
+    batch->hits(scratch);
+    return {ms, batch->device_ms(), whole.ms()};
+  }
 
  private:
   const std::vector<Ray>& rays(bool morton) const { return morton ? morton_ : workload_.rays; }

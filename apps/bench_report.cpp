@@ -218,10 +218,12 @@ void write_json(const std::string& path, const std::vector<BenchRecord>& records
     for (const auto& m : r.memory) memory += fmt::format("{}{}: {}", memory.empty() ? "" : ", ", json_string(m.array), m.bytes);
     out += fmt::format(
         R"(  {{"mesh": {}, "triangles": {}, "backend": {}, "workload": {}, "rays": {}, "hits": {}, "build_ms": {}, "build_stages_ms": {{{}}}, )"
-        R"("trace_ms": {}, "trace_ms_min": {}, "trace_ms_max": {}, "mrays_per_s": {}, "memory_bytes": {{{}}}, "memory_total_bytes": {}, )"
+        R"("trace_ms": {}, "trace_ms_min": {}, "trace_ms_max": {}, "mrays_per_s": {}, "kernel_ms": {}, "end_to_end_ms": {}, )"
+        R"("memory_bytes": {{{}}}, "memory_total_bytes": {}, )"
         R"("cells_per_ray": {}, "tris_per_ray": {}, "exact_tris_per_ray": {}, "disagreements": {}, "config": {}, "searched": [{}], "machine": {}}}{})",
         json_string(r.mesh), r.triangles, json_string(r.backend), json_string(r.workload), r.rays, r.hits, json_number(r.build_ms), stages,
-        json_number(r.trace_ms), json_number(r.trace_ms_min), json_number(r.trace_ms_max), json_number(r.mrays_per_s), memory, memory_total(r),
+        json_number(r.trace_ms), json_number(r.trace_ms_min), json_number(r.trace_ms_max), json_number(r.mrays_per_s),
+        r.kernel_ms > 0 ? json_number(r.kernel_ms) : "null", json_number(r.end_to_end_ms), memory, memory_total(r),
         r.counted ? json_number(r.cells_per_ray) : "null", r.counted ? json_number(r.tris_per_ray) : "null",
         r.counted ? json_number(r.exact_tris_per_ray) : "null", r.disagreements,
         r.config.empty() ? "null" : json_string(r.config), searched, machine_json,

@@ -27,6 +27,8 @@ struct BenchRecord {
   std::vector<std::pair<std::string, double>> build_stages;
   double trace_ms = 0, trace_ms_min = 0, trace_ms_max = 0;  ///< median, min, max over repetitions
   double mrays_per_s = 0;
+  double kernel_ms = 0;      ///< median kernel time by the device's clock (CUDA events); 0 on the host
+  double end_to_end_ms = 0;  ///< median of the round trip: the rays' conversion or upload, the traversal, the answers back
   std::vector<MemoryUse> memory;
   bool counted = false;  ///< cells_per_ray and tris_per_ray are known
   double cells_per_ray = 0, tris_per_ray = 0;

@@ -25,6 +25,12 @@ namespace octrace::cli {
 
 namespace {
 
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream in(s);
@@ -178,13 +184,16 @@ void run_bench(const Args& args) {
         if (best.best_robust >= 0) entries.insert(entries.begin() + 2, chosen(kEmbreeRobustBest, best.candidates[best.best_robust]));
       }
       // Repetitions, alternating backends (a different one first each round), medians.
-      std::vector<std::vector<double>> times(entries.size());
+      std::vector<std::vector<double>> times(entries.size()), device_times(entries.size()), round_trips(entries.size());
       std::vector<Hit> scratch(n);
       note(fmt::format("{}: {} ({} rays): timing {} backends x {} repetitions...", label, wname, n, entries.size(), args.repeat));
       for (uint32_t r = 0; r < args.repeat; ++r)
         for (size_t j = 0; j < entries.size(); ++j) {
           const size_t k = (j + r) % entries.size();
-          times[k].push_back(rays.time_ms(*entries[k].accel, entries[k].morton, options));
+          const BenchRays::Timing t = rays.time(*entries[k].accel, entries[k].morton, options, scratch.data());
+          times[k].push_back(t.ms);
+          device_times[k].push_back(t.device_ms);
+          round_trips[k].push_back(t.end_to_end_ms);
         }
       for (size_t k = 0; k < entries.size(); ++k) {
         const Entry& e = entries[k];
@@ -203,6 +212,8 @@ void run_bench(const Args& args) {
         rec.trace_ms_min = times[k].front();
         rec.trace_ms_max = times[k].back();
         rec.mrays_per_s = rec.trace_ms > 0 ? n / (rec.trace_ms * 1e3) : 0;
+        rec.kernel_ms = median(device_times[k]);
+        rec.end_to_end_ms = median(round_trips[k]);
         rec.memory = e.accel->memory();
         rec.disagreements = e.disagreements;
         if (e.name == kEmbreeBest)

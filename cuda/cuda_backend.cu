@@ -137,6 +137,19 @@ const Ray* checked_count(const Ray* rays, size_t n) {
   return rays;
 }
 
+/// A CUDA event, destroyed with its owner: the kernel's time by the device's clock.
+class Event {
+ public:
+  Event() { check(cudaEventCreate(&event_), "cudaEventCreate"); }
+  Event(const Event&) = delete;
+  Event& operator=(const Event&) = delete;
+  ~Event() { cudaEventDestroy(event_); }
+  cudaEvent_t get() const { return event_; }
+
+ private:
+  cudaEvent_t event_ = nullptr;
+};
+
 /// Rays on the device, ready for a kernel (prepare: the upload is not the kernel's time).
 class DeviceTrace final : public PreparedTrace {
  public:
@@ -147,10 +160,16 @@ class DeviceTrace final : public PreparedTrace {
   /// hits'), so its figure is the device's; `trace` and trace() time the whole round trip.
   void run() override {
     if (rays_.size() == 0) return;
+    check(cudaEventRecord(start_.get()), "cudaEventRecord");
     run_(scene_, launch_, query_, rays_.get(), hits_.get(), static_cast<uint32_t>(rays_.size()));
     check(cudaGetLastError(), "kernel launch");
+    check(cudaEventRecord(stop_.get()), "cudaEventRecord");
     check(cudaDeviceSynchronize(), "kernel run");
+    float ms = 0.0f;
+    check(cudaEventElapsedTime(&ms, start_.get(), stop_.get()), "cudaEventElapsedTime");
+    device_ms_ = ms;
   }
+  double device_ms() const override { return device_ms_; }
   void hits(Hit* out) const override {
     hits_.download(out);
     if (query_ == Query::Any)
@@ -164,6 +183,8 @@ class DeviceTrace final : public PreparedTrace {
   Query query_;
   const Ray* host_rays_;  ///< the caller's, for the any-hit answers
   DeviceBuffer<Ray> rays_;
+  Event start_, stop_;
+  double device_ms_ = 0.0;
   DeviceBuffer<Hit> hits_;
 };
 

@@ -82,6 +82,9 @@ class PreparedTrace {
   virtual ~PreparedTrace() = default;
   virtual void run() = 0;
   virtual void hits(Hit* out) const = 0;
+  /// The last run()'s kernel time by the device's own clock (CUDA events), in milliseconds; 0
+  /// for a backend that runs on the host.
+  virtual double device_ms() const { return 0.0; }
 };
 
 /// The any-hit (occlusion) answer of every backend: an occluded ray gets prim = kOccludedPrim,

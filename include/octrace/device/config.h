@@ -14,3 +14,15 @@
 #else
 #define OCTRACE_DCHECK(cond) ((void)0)
 #endif
+
+/// A load from the structure, which no kernel writes: on the device through the read-only data
+/// cache (__ldg; paper §5 reads cells, triangles and boxes through the texture path), on the
+/// host a plain load.
+template <class T>
+OCTRACE_HD inline T read_only(const T* p) {
+#if defined(__CUDA_ARCH__)
+  return __ldg(p);
+#else
+  return *p;
+#endif
+}

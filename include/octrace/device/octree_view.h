@@ -47,6 +47,16 @@ struct LeafBox {
 };
 static_assert(sizeof(LeafBox) == 16, "serialized box record");
 
+/// A leaf's box, in one 16-byte read-only load on the device (read_only, config.h).
+OCTRACE_HD inline LeafBox load_box(const LeafBox* p) {
+#if defined(__CUDA_ARCH__)
+  const float4 b = __ldg(reinterpret_cast<const float4*>(p));
+  return {{b.x, b.y, b.z}, b.w};
+#else
+  return *p;
+#endif
+}
+
 /// The slab that holds a leaf's triangles, in the local frame: every vertex of every triangle
 /// the leaf references has lo <= n . p <= hi (n of unit length, the bounds padded for the
 /// walk's rounding; leaf_misses_slab in traverse_octree.h). A ray whose stretch through the
@@ -56,6 +66,11 @@ struct LeafSlab {
   float n[3];
   float lo, hi;
 };
+
+OCTRACE_HD inline LeafSlab load_slab(const LeafSlab* p) {
+  const float* f = &p->n[0];
+  return {{read_only(f), read_only(f + 1), read_only(f + 2)}, read_only(f + 3), read_only(f + 4)};
+}
 
 constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 
@@ -130,7 +145,7 @@ struct OctreeView {
 
   /// The triangles of the leaf whose record is `rec`.
   OCTRACE_HD TriangleRun leaf_triangles(const uint32_t* rec) const {
-    return triangle_run(tri_coords, tri_prims, rec[cell::kTriOffset], rec[cell::kTriCount]);
+    return triangle_run(tri_coords, tri_prims, read_only(rec + cell::kTriOffset), read_only(rec + cell::kTriCount));
   }
 };
 

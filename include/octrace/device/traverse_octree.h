@@ -321,12 +321,12 @@ OCTRACE_HD inline int exit_sub_quadrant(const WalkRay& w, const LeafBox& box, in
 /// for one neighbor, 1 for four and 4 for sixteen, n/16 is 1 for sixteen only, so the three
 /// cases share one line: entry (n/4) q + (n/16) s of the face's list.
 OCTRACE_HD inline uint32_t next_leaf(const uint32_t* rec, const LeafExit& e, const WalkRay& w, const LeafBox& box) {
-  const uint32_t counts = rec[cell::kNeighborCounts];
+  const uint32_t counts = read_only(rec + cell::kNeighborCounts);
   const uint32_t n = cell::neighbor_count(counts, e.face);
   if (n == 0) return kNoCell;
   const int q = tables::exit_quadrant(e.face, (e.median_bits >> (e.face & ~1)) & 3u);
   const int sub = n == 16 ? exit_sub_quadrant(w, box, e.face, q) : 0;
-  return rec[cell::kHeaderWords + cell::neighbor_offset(counts, e.face) + (n >> 2) * q + (n >> 4) * sub];
+  return read_only(rec + cell::kHeaderWords + cell::neighbor_offset(counts, e.face) + (n >> 2) * q + (n >> 4) * sub);
 }
 
 /// The walk's per-leaf operations as the device runs them: leaf_exit() and the filtered
@@ -351,9 +351,9 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
   for (uint32_t step = 0; step < v.leaf_count; ++step) {
     const uint32_t* rec = v.cells + address;
     stats.cell();
-    const uint32_t leaf = rec[cell::kLeafIndex];
-    const LeafBox& box = v.boxes[leaf];
-    if (rec[cell::kTriCount] && !leaf_misses_slab(w.org, w.dir, w.inv, box, v.slabs[leaf]) &&
+    const uint32_t leaf = read_only(rec + cell::kLeafIndex);
+    const LeafBox box = load_box(v.boxes + leaf);
+    if (read_only(rec + cell::kTriCount) && !leaf_misses_slab(w.org, w.dir, w.inv, box, load_slab(v.slabs + leaf)) &&
         Leaf::template triangles<Q>(shear, v.leaf_triangles(rec), ray, best, stats)) {
       if (Q == Query::Any) return best.hit;
       tau_stop = stop_tau(best.t, w.t_start, w.scale, w.tau_end);

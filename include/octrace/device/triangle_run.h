@@ -19,12 +19,12 @@ struct TriangleRun {
   const uint32_t* prims = nullptr;  ///< n mesh indices
   uint32_t n = 0;
 
-  OCTRACE_HD float coordinate(int c, uint32_t i) const { return coords[c * n + i]; }
+  OCTRACE_HD float coordinate(int c, uint32_t i) const { return read_only(coords + c * n + i); }
   OCTRACE_HD Triangle operator[](uint32_t i) const {
     Triangle t;
     Vec3* v[3] = {&t.v0, &t.v1, &t.v2};
     for (int c = 0; c < 9; ++c) (*v[c / 3])[c % 3] = coordinate(c, i);
-    t.prim = prims[i];
+    t.prim = read_only(prims + i);
     return t;
   }
 };
