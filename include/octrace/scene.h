@@ -32,7 +32,7 @@ struct RayRows {
   int columns = 8;
   float tnear = __builtin_nanf(""), tfar = __builtin_nanf("");
   RayRows() = default;
-  RayRows(const Ray* rays, size_t n) : data(&rays->org.x), count(n) {}
+  RayRows(const Ray* rays, size_t n) : data(reinterpret_cast<const float*>(rays)), count(n) {}
   RayRows(const float* rows, size_t n, int row_floats) : data(rows), count(n), columns(row_floats) {}
   Ray operator[](size_t i) const {
     const float* r = data + i * static_cast<size_t>(columns);
@@ -102,18 +102,18 @@ class Scene {
 
  private:
   static Scene from_octree(Octree octree, SceneOptions options);
-  /// Calls answer(first ray's index, rays, hits, n) on slices of the batch traced for `query`,
-  /// every core taking slices in turn.
+  /// Calls answer(first ray's index, hits, n) on slices of the batch traced for `query`, every
+  /// core taking slices in turn.
   template <class Answer>
   void trace_in_slices(const RayRows& rays, Query query, unsigned threads, const Answer& answer);
   const Octree& octree_for_lists();
 
   SceneOptions options_;
+  Backend backend_;  ///< options_.backend, parsed
   Mesh mesh_;
-  std::vector<Vec3> normals_;
-  std::unique_ptr<Accelerator> accel_;
+  std::vector<Vec3> normals_;           ///< face_normals(mesh_), grown with each geometry
+  std::unique_ptr<Accelerator> accel_;  ///< null until built, and again after a geometry is added
   std::unique_ptr<Octree> own_octree_;  ///< for lists and files when the backend is not the octree
-  bool built_ = false;
   std::unique_ptr<std::mutex> lock_ = std::make_unique<std::mutex>();
 };
 

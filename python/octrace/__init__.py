@@ -111,7 +111,6 @@ class RaycastingScene:
             value = locals()[name]
             if not isinstance(value, (int, np.integer)) or value < 0:
                 raise ValueError(f"{name}: expected a non-negative integer, got {value!r}")
-        self._threads = nthreads
         self._scene = _core_scene if _core_scene is not None else _core.Scene(**self._options)
         if vertices is not None:
             self.add_triangles(vertices, triangles)
@@ -172,7 +171,7 @@ class RaycastingScene:
         return dict(self._scene.build_ms())
 
     def _threads_for(self, nthreads: int) -> int:
-        return nthreads if nthreads else self._threads
+        return nthreads if nthreads else self._options["threads"]
 
     def cast_rays(self, rays: Any, nthreads: int = 0) -> Dict[str, np.ndarray]:
         """The nearest hit of each ray: a dict of ``t_hit`` (..., float32, inf on a miss),

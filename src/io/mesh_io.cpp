@@ -85,16 +85,18 @@ uint32_t Mesh::append_geometry(const Mesh& other) {
     return 0;
   }
   if (geometry_first.empty()) geometry_first.push_back(0);
+  if (!faces.empty() || !other.faces.empty()) {
+    // Faces count within their geometry (face_of): the identity where a geometry kept none.
+    std::vector<uint32_t> all(first_triangle + other.triangle_count());
+    for (size_t i = 0; i < first_triangle; ++i) all[i] = face_of(static_cast<uint32_t>(i));
+    for (size_t i = 0; i < other.triangle_count(); ++i) all[first_triangle + i] = other.face_of(static_cast<uint32_t>(i));
+    faces = std::move(all);
+  }
   const auto id = static_cast<uint32_t>(geometry_first.size());
   geometry_first.push_back(static_cast<uint32_t>(first_triangle));
   positions.insert(positions.end(), other.positions.begin(), other.positions.end());
   indices.reserve(indices.size() + other.indices.size());
   for (const uint32_t i : other.indices) indices.push_back(i + static_cast<uint32_t>(first_vertex));
-  if (!faces.empty() || !other.faces.empty()) {
-    // Faces count within their geometry: the identity where a geometry kept none.
-    for (size_t i = faces.size(); i < first_triangle; ++i) faces.push_back(static_cast<uint32_t>(i - geometry_first[geometry_of(static_cast<uint32_t>(i))]));
-    for (size_t i = 0; i < other.triangle_count(); ++i) faces.push_back(other.face_of(static_cast<uint32_t>(i)));
-  }
   return id;
 }
 

@@ -15,11 +15,14 @@ namespace {
 
 bool is_octree_path(const std::string& path) { return path.size() >= 4 && path.compare(path.size() - 4, 4, ".oct") == 0; }
 
+void expect_geometry(const Mesh& mesh) {
+  if (mesh.triangle_count() == 0) throw ArgumentError("the scene has no geometry: add_triangles() first");
+}
+
 }  // namespace
 
-Scene::Scene(SceneOptions options) : options_(std::move(options)) {
-  parse_backend(options_.backend);  // an unknown or unavailable backend is refused now, not at the first query
-}
+// An unknown or unavailable backend is refused now, not at the first query.
+Scene::Scene(SceneOptions options) : options_(std::move(options)), backend_(parse_backend(options_.backend)) {}
 Scene::Scene(Scene&&) noexcept = default;
 Scene& Scene::operator=(Scene&&) noexcept = default;
 Scene::~Scene() = default;
@@ -29,13 +32,8 @@ Scene::~Scene() = default;
 Scene Scene::from_octree(Octree octree, SceneOptions options) {
   Scene scene(std::move(options));
   scene.add_mesh(mesh_from_octree(octree));
-  if (parse_backend(scene.options_.backend) == Backend::Octree) {
-    scene.accel_ = make_accelerator(std::move(octree));
-    scene.normals_ = face_normals(scene.mesh_);
-    scene.built_ = true;
-  } else {
-    scene.own_octree_ = std::make_unique<Octree>(std::move(octree));
-  }
+  if (scene.backend_ == Backend::Octree) scene.accel_ = make_accelerator(std::move(octree));
+  else scene.own_octree_ = std::make_unique<Octree>(std::move(octree));
   return scene;
 }
 
@@ -70,10 +68,12 @@ uint32_t Scene::add_triangles(const float* vertices, size_t vertex_count, const 
 uint32_t Scene::add_mesh(const Mesh& mesh) {
   std::lock_guard<std::mutex> hold(*lock_);
   if (mesh.triangle_count() == 0) throw ArgumentError(mesh.name + ": no triangles");
-  built_ = false;
+  accel_.reset();
   own_octree_.reset();
-  if (mesh_.name.empty()) mesh_.name = mesh.name;
-  return mesh_.append_geometry(mesh);
+  const uint32_t id = mesh_.append_geometry(mesh);
+  const std::vector<Vec3> normals = face_normals(mesh);
+  normals_.insert(normals_.end(), normals.begin(), normals.end());
+  return id;
 }
 
 uint32_t Scene::geometry_count() const {
@@ -83,11 +83,9 @@ uint32_t Scene::geometry_count() const {
 
 void Scene::commit() {
   std::lock_guard<std::mutex> hold(*lock_);
-  if (built_) return;
-  if (mesh_.triangle_count() == 0) throw ArgumentError("the scene has no geometry: add_triangles() first");
+  if (accel_) return;
+  expect_geometry(mesh_);
   accel_ = make_accelerator(options_.backend, mesh_, options_.octree);
-  normals_ = face_normals(mesh_);
-  built_ = true;
 }
 
 const Accelerator& Scene::accelerator() {
@@ -100,19 +98,19 @@ void Scene::trace_in_slices(const RayRows& rays, Query query, unsigned threads, 
   commit();
   // Slices small enough to stay in the cache between reading the rays, tracing them and
   // writing the answers; a GPU backend takes the batch whole (one upload, one launch).
-  const bool device = accel_->backend() == Backend::CudaOctree || accel_->backend() == Backend::CudaBvh;
+  const bool device = backend_ == Backend::CudaOctree || backend_ == Backend::CudaBvh;
   const size_t slice = device ? std::max<size_t>(rays.count, 1) : 4096;
   parallel_for(rays.count, slice, [&](size_t begin, size_t end) {
     std::vector<Ray> r(end - begin);
     std::vector<Hit> h(end - begin);
     for (size_t i = begin; i < end; ++i) r[i - begin] = rays[i];
     accel_->trace(r.data(), h.data(), r.size(), TraceOptions{query, device ? threads : 1});
-    answer(begin, r.data(), h.data(), r.size());
+    answer(begin, h.data(), h.size());
   }, device ? 1 : threads);
 }
 
 void Scene::cast_rays(const RayRows& rays, const CastResult& out, unsigned threads) {
-  trace_in_slices(rays, Query::Closest, threads, [&](size_t first, const Ray*, const Hit* hits, size_t n) {
+  trace_in_slices(rays, Query::Closest, threads, [&](size_t first, const Hit* hits, size_t n) {
     for (size_t k = 0; k < n; ++k) {
       const Hit& h = hits[k];
       const size_t i = first + k;
@@ -134,15 +132,17 @@ void Scene::cast_rays(const RayRows& rays, const CastResult& out, unsigned threa
 }
 
 void Scene::test_occlusions(const RayRows& rays, bool* occluded, unsigned threads) {
-  trace_in_slices(rays, Query::Any, threads, [&](size_t first, const Ray*, const Hit* hits, size_t n) {
+  trace_in_slices(rays, Query::Any, threads, [&](size_t first, const Hit* hits, size_t n) {
     for (size_t k = 0; k < n; ++k) occluded[first + k] = hits[k].hit();
   });
 }
 
+/// The octree backend's own octree, or one built beside another backend (not the backend itself,
+/// which lists and files do not need).
 const Octree& Scene::octree_for_lists() {
-  commit();
+  if (backend_ == Backend::Octree) return *accelerator().octree();
   std::lock_guard<std::mutex> hold(*lock_);
-  if (const Octree* o = accel_->octree()) return *o;
+  expect_geometry(mesh_);
   if (!own_octree_) own_octree_ = std::make_unique<Octree>(build_octree(mesh_, options_.octree));
   return *own_octree_;
 }
