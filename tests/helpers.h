@@ -11,6 +11,7 @@
 
 #include "octrace/backend.h"
 #include "octrace/device/brute_force.h"
+#include "reference.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 #include "octrace/octree.h"
@@ -99,11 +100,13 @@ inline std::vector<Ray> random_rays(const Mesh& m, size_t count, uint32_t seed) 
   return rays;
 }
 
-/// The reference: every triangle tested for every ray (in parallel).
+/// The reference: every triangle tested for every ray (reference.h: those whose box the line
+/// misses are skipped, which changes no answer), in parallel.
 inline std::vector<Hit> brute_force_answers(const std::vector<Triangle>& tris, const std::vector<Ray>& rays) {
+  const Reference reference(tris);
   std::vector<Hit> ref(rays.size());
   parallel_for(rays.size(), 64, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) ref[i] = trace_brute_force<Query::Closest>(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
+    for (size_t i = begin; i < end; ++i) ref[i] = reference.trace<Query::Closest>(rays[i]);
   });
   return ref;
 }

@@ -6,9 +6,7 @@
 
 namespace octrace {
 
-namespace {
 Vec3 normalized(Vec3 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
-}  // namespace
 
 Camera frame_box(Vec3 lo, Vec3 hi, float fov_degrees, uint32_t width, uint32_t height) {
   Camera c;

@@ -23,6 +23,9 @@ Camera frame_box(Vec3 lo, Vec3 hi, float fov_degrees, uint32_t width, uint32_t h
 /// finite.
 Vec3 usable_up(const Camera& camera);
 
+/// v scaled to unit length.
+Vec3 normalized(Vec3 v);
+
 /// One primary ray per pixel, row by row from the top, through pixel centers.
 std::vector<Ray> primary_rays(const Camera& camera);
 

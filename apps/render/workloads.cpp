@@ -3,14 +3,13 @@
 #include <cmath>
 #include <random>
 
+#include "camera.h"
 #include "octrace/error.h"
 #include "shade.h"
 
 namespace octrace {
 
 namespace {
-
-Vec3 normalized(Vec3 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
 
 float scene_size(const Mesh& mesh) {
   Vec3 lo, hi;

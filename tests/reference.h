@@ -1,0 +1,89 @@
+// The tests' reference answers: every triangle through the same watertight test and tie rule
+// as the structures (device/brute_force.h), but only the triangles whose padded box the ray's
+// line meets. The property suite spent 82% of its time in the reference; the cull takes most
+// of that away without changing an answer (tests/unit/reference_test.cpp checks it against
+// the plain brute force ray by ray).
+//
+// Why the cull changes nothing: the test accepts a triangle only where the ray's line passes
+// within its edge tolerance, 1e-7 of the triangle's size, plus the double rounding of the
+// sheared vertices, about 1e-15 of their distance to the origin. The boxes are padded by 1e-5
+// of the origin's and the scene's extent, a hundred times more than both, and the slab test
+// runs in double over the whole line (no window), so every triangle the test could accept
+// is kept. (A triangle with a NaN vertex may be kept or not: the test rejects it either way.)
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "octrace/device/brute_force.h"
+
+namespace octrace::test {
+
+class Reference {
+ public:
+  explicit Reference(const std::vector<Triangle>& tris) : tris_(tris) {
+    for (int a = 0; a < 3; ++a) lo_[a].resize(tris.size()), hi_[a].resize(tris.size());
+    float lo = kInf, hi = -kInf, largest = 0.0f;
+    for (size_t i = 0; i < tris.size(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        const Triangle& t = tris[i];
+        lo_[a][i] = std::min({t.v0[a], t.v1[a], t.v2[a]});
+        hi_[a][i] = std::max({t.v0[a], t.v1[a], t.v2[a]});
+        if (std::isfinite(lo_[a][i]) && std::isfinite(hi_[a][i]))
+          lo = std::min(lo, lo_[a][i]), hi = std::max(hi, hi_[a][i]), largest = std::max({largest, std::abs(lo_[a][i]), std::abs(hi_[a][i])});
+      }
+    reach_ = static_cast<double>(largest) + (hi > lo ? static_cast<double>(hi) - lo : 0.0);
+  }
+
+  /// trace_brute_force<Q>() over every triangle, bit for bit.
+  template <Query Q = Query::Closest>
+  Hit trace(const Ray& ray) const {
+    Nearest best;
+    if (!is_valid(ray)) return best.hit;
+    const RayShear shear = make_shear(ray);
+    double o[3], inv[3];
+    bool flat[3];
+    double far = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      o[a] = ray.org[a];
+      flat[a] = ray.dir[a] == 0.0f;
+      inv[a] = flat[a] ? 0.0 : 1.0 / static_cast<double>(ray.dir[a]);
+      far = std::max(far, std::abs(o[a]));
+    }
+    const double pad = 1e-5 * (far + reach_);
+    const size_t n = tris_.size();
+    constexpr size_t kBlock = 256;
+    for (size_t first = 0; first < n; first += kBlock) {
+      const size_t m = std::min(kBlock, n - first);
+      double near[kBlock], end[kBlock];
+      bool keep[kBlock];
+      for (size_t k = 0; k < m; ++k) near[k] = -kInfD, end[k] = kInfD, keep[k] = true;
+      for (int a = 0; a < 3; ++a) {
+        const float* lo = lo_[a].data() + first;
+        const float* hi = hi_[a].data() + first;
+        if (flat[a]) {  // the line lies in a plane of this axis: inside the slab or not at all
+          for (size_t k = 0; k < m; ++k) keep[k] &= lo[k] - pad <= o[a] && o[a] <= hi[k] + pad;
+          continue;
+        }
+        for (size_t k = 0; k < m; ++k) {
+          const double t0 = (lo[k] - pad - o[a]) * inv[a], t1 = (hi[k] + pad - o[a]) * inv[a];
+          near[k] = std::max(near[k], std::min(t0, t1));
+          end[k] = std::min(end[k], std::max(t0, t1));
+        }
+      }
+      for (size_t k = 0; k < m; ++k)
+        if (keep[k] && near[k] <= end[k] && intersect(shear, tris_[first + k], ray.tmin, ray.tmax, best) && Q == Query::Any)
+          return best.hit;
+    }
+    return best.hit;
+  }
+
+ private:
+  static constexpr double kInfD = __builtin_huge_val();
+  std::vector<Triangle> tris_;
+  std::vector<float> lo_[3], hi_[3];  ///< each triangle's box, axis by axis
+  double reach_ = 0.0;                ///< the largest finite coordinate plus the scene's extent
+};
+
+}  // namespace octrace::test

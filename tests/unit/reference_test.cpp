@@ -1,0 +1,81 @@
+// The tests' reference (reference.h) skips triangles whose padded box the ray's line misses:
+// it must give the plain brute force's answers, bit for bit, for both queries, on the rays
+// where a cull could go wrong: along the axes (zero and negative-zero components), grazing
+// faces, aimed exactly at vertices and edges from near and from far, with tiny and huge
+// directions, from points on the triangles, and on triangles that are degenerate, huge, tiny
+// or not finite.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "hard_rays.h"
+#include "helpers.h"
+
+namespace octrace::test {
+namespace {
+
+std::vector<Triangle> awkward_triangles(const Mesh& mesh) {
+  std::vector<Triangle> tris = mesh.triangles();
+  const float nan = std::nanf(""), inf = kInf;
+  auto n = static_cast<uint32_t>(tris.size());
+  tris.push_back({{nan, 0.5f, 0.5f}, {0.5f, 0.6f, 0.5f}, {0.5f, 0.5f, 0.6f}, n++});
+  tris.push_back({{inf, 0.5f, 0.5f}, {0.5f, 0.6f, 0.5f}, {0.5f, 0.5f, 0.6f}, n++});
+  tris.push_back({{0.5f, -inf, 0.5f}, {0.5f, 0.6f, inf}, {0.5f, 0.5f, 0.6f}, n++});
+  tris.push_back({{-1e4f, -1e4f, 0.3f}, {1e4f, -1e4f, 0.3f}, {0.0f, 1e4f, 0.3f}, n++});                // huge
+  tris.push_back({{0.4f, 0.4f, 0.4f}, {0.4f + 1e-6f, 0.4f, 0.4f}, {0.4f, 0.4f + 1e-6f, 0.4f}, n++});  // tiny
+  tris.push_back({{0.2f, 0.2f, 0.7f}, {0.8f, 0.2f, 0.7f}, {0.2f, 0.8f, 0.7f}, n++});                  // axis-aligned
+  return tris;
+}
+
+std::vector<Ray> awkward_rays(const Mesh& mesh, const std::vector<Triangle>& tris) {
+  const Octree octree = build_octree(mesh);
+  std::vector<Ray> rays = random_rays(mesh, 3000, 83);
+  const std::vector<Ray> hard = hard_rays(mesh, octree, 3000, 84);
+  rays.insert(rays.end(), hard.begin(), hard.end());
+  std::mt19937 rng(85);
+  std::normal_distribution<float> normal;
+  for (size_t i = 0; i < 3000; ++i) {
+    const Triangle& t = tris[rng() % (tris.size() - 6)];
+    const float w[3] = {i % 3 == 0 ? 1.0f : 0.0f, i % 3 == 1 ? 0.5f : 0.25f, i % 3 == 2 ? 0.5f : 0.0f};  // a vertex or an edge
+    const Vec3 target = i % 4 == 3 ? t.v1 : t.v0 * w[0] + t.v1 * w[1] + t.v2 * w[2] + t.v0 * (1.0f - w[0] - w[1] - w[2]);
+    Vec3 g{normal(rng), normal(rng), normal(rng)};
+    if (i % 5 == 0) g[static_cast<int>(i % 3)] = i % 2 ? 0.0f : -0.0f;
+    const float distance = i % 4 == 0 ? 1e4f : i % 4 == 1 ? 3.0f : 1e-3f;
+    const Vec3 org = target + g * (distance / std::sqrt(dot(g, g)));
+    Vec3 d = target - org;
+    if (i % 7 == 0) d = d * 1e-36f;
+    if (i % 7 == 1) d = d * 1e34f;
+    rays.push_back({org, 0.0f, d, kInf});
+    rays.push_back({target, 0.0f, g, kInf});  // from a point on the triangle
+  }
+  for (size_t i = 0; i < rays.size(); i += 9) rays[i].tmax = 0.3f;
+  return rays;
+}
+
+template <Query Q>
+void expect_reference_is_brute_force(const std::vector<Triangle>& tris, const std::vector<Ray>& rays) {
+  const Reference reference(tris);
+  size_t wrong = 0, hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Hit culled = reference.trace<Q>(rays[i]), every = trace_brute_force<Q>(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
+    hits += every.hit();
+    if (std::memcmp(&culled, &every, sizeof(Hit)) != 0 && ++wrong <= 5)
+      ADD_FAILURE() << "ray " << i << ": culled prim " << culled.prim << " t " << culled.t << ", every triangle prim " << every.prim << " t "
+                    << every.t;
+  }
+  EXPECT_EQ(wrong, 0u) << (Q == Query::Any ? "any" : "closest");
+  EXPECT_GT(hits, rays.size() / 4);
+}
+
+TEST(Reference, CullChangesNoAnswer) {
+  Mesh mesh = random_soup(3000, 81);
+  add_degenerates(mesh, 300, 82);
+  const std::vector<Triangle> tris = awkward_triangles(mesh);
+  const std::vector<Ray> rays = awkward_rays(mesh, tris);
+  expect_reference_is_brute_force<Query::Closest>(tris, rays);
+  expect_reference_is_brute_force<Query::Any>(tris, rays);
+}
+
+}  // namespace
+}  // namespace octrace::test
