@@ -40,7 +40,7 @@ endif()
 
 add_library(octrace STATIC
   src/error.cpp
-  src/io/file_bytes.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp
+  src/io/file_io.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp
   src/io/stl.cpp src/io/off.cpp src/io/text_lines.cpp src/io/gltf.cpp
   src/scene/procedural.cpp src/scene/scene.cpp
   src/octree/build_tree.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp

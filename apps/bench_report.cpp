@@ -11,7 +11,7 @@
 #include <set>
 #include <thread>
 
-#include "io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "render/image.h"
 #include "octrace/error.h"
 #include "render/text.h"

@@ -9,11 +9,10 @@
 #include <unistd.h>
 
 #include "answer_check.h"
-#include "backends/cuda_backend.h"
 #include "bench_rays.h"
 #include "bench_report.h"
 #include "embree_search.h"
-#include "io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "render/image.h"
 #include "commands.h"
 #include "common.h"
@@ -149,7 +148,7 @@ void run_bench(const Args& args) {
     std::vector<std::unique_ptr<Accelerator>> embree_all;
     if (choice.best) embree_all = timed_build("every Embree configuration (4 scenes)", [&] { return make_embree_accelerators(mesh, all_embree_configs()); }).first;
     const Octree& octree = *owned[0]->octree();
-    meshes.push_back({label, mesh.triangle_count(), octree.stats.leaves_unbalanced, count_leaves_2to1(mesh, scene.build), octree.leaf_count()});
+    meshes.push_back({label, mesh.triangle_count(), octree.stats().leaves_unbalanced, count_leaves_2to1(mesh, scene.build), octree.leaf_count()});
 
     Vec3 lo, hi;
     mesh.bounds(lo, hi);
@@ -278,7 +277,7 @@ void add_bench_command(CLI::App& app) {
     // The GPU backends join the default set where there is a device; otherwise bench says why not.
     if (cmd->count("--backends") == 0) {
       std::string why;
-      if (cuda_available(&why)) args->backends += ",cuda-octree,cuda-bvh,cuda-bvh-persistent";
+      if (backend_available(Backend::CudaOctree, &why)) args->backends += ",cuda-octree,cuda-bvh,cuda-bvh-persistent";
       else note("cuda-octree and cuda-bvh are not measured: " + why);
     }
     run_bench(*args);

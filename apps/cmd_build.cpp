@@ -2,7 +2,7 @@
 #include <fmt/core.h>
 
 #include "commands.h"
-#include "io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "common.h"
 #include "octrace/error.h"
 
@@ -28,7 +28,7 @@ void add_build_command(CLI::App& app) {
     if (args->no_balance) {
       const Mesh mesh = load_mesh_or_scene(args->scene);
       const Octree o = build_octree(mesh, args->scene.build);  // counts before and after its balance
-      const uint64_t free_leaves = o.stats.leaves_unbalanced, paper = count_leaves_2to1(mesh, args->scene.build);
+      const uint64_t free_leaves = o.stats().leaves_unbalanced, paper = count_leaves_2to1(mesh, args->scene.build);
       auto ratio = [&](uint64_t n) { return 100.0 * static_cast<double>(n) / static_cast<double>(free_leaves); };
       fmt::print("leaves without balance: {}\nleaves with 2:1 (paper): {} ({:.0f}%)\nleaves with 4:1:         {} ({:.0f}%)\n", free_leaves,
                  paper, ratio(paper), o.leaf_count(), ratio(o.leaf_count()));
@@ -41,7 +41,7 @@ void add_build_command(CLI::App& app) {
     const Octree o = load_octree_scene(args->scene);
     save_octree(o, args->output);
     fmt::print("wrote {} ({} leaves, {:.1f} MB)\n", args->output, o.leaf_count(),
-               (o.cells.size() * 4 + o.tri_coords.size() * 4 + o.tri_prims.size() * 4 + o.boxes.size() * sizeof(LeafBox) + o.cube_map.size() * 4) / 1e6);
+               (o.cells().size() * 4 + o.tri_coords().size() * 4 + o.tri_prims().size() * 4 + o.boxes().size() * sizeof(LeafBox) + o.cube_map().size() * 4) / 1e6);
   });
 }
 

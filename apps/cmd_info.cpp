@@ -29,13 +29,13 @@ void add_info_command(CLI::App& app) {
     const Octree o = load_octree_scene(*args);
     const OctreeStatistics s = compute_statistics(o);
     const auto mb = [](uint64_t b) { return b / 1e6; };
-    fmt::print("triangles:            {} ({} skipped: NaN/inf vertices)\n", o.source_triangles, o.stats.skipped_triangles);
-    fmt::print("options:              max depth {}, leaf size {}, cube map 2^{} per face\n", o.stats.max_depth, o.stats.leaf_size, o.map_level);
-    if (!o.bounds_map.empty()) fmt::print("bounds map (derived):  2^{} per root side, {} texels\n", o.bounds_level, o.bounds_map.size());
-    fmt::print("root cube:            lo ({:g}, {:g}, {:g}), size {:g}\n", o.root_lo.x, o.root_lo.y, o.root_lo.z, o.root_size);
+    fmt::print("triangles:            {} ({} skipped: NaN/inf vertices)\n", o.source_triangles(), o.stats().skipped_triangles);
+    fmt::print("options:              max depth {}, leaf size {}, cube map 2^{} per face\n", o.stats().max_depth, o.stats().leaf_size, o.map_level());
+    if (!o.bounds_map().empty()) fmt::print("bounds map (derived):  2^{} per root side, {} texels\n", o.bounds_level(), o.bounds_map().size());
+    fmt::print("root cube:            lo ({:g}, {:g}, {:g}), size {:g}\n", o.root_lo().x, o.root_lo().y, o.root_lo().z, o.root_size());
     fmt::print("leaves:               {} ({} empty, {} with triangles)\n", s.leaves, s.empty_leaves, s.leaves - s.empty_leaves);
-    fmt::print("leaves without 4:1:   {} (the 4:1 balance adds {:.0f}%)\n", o.stats.leaves_unbalanced,
-               o.stats.leaves_unbalanced ? 100.0 * (static_cast<double>(s.leaves) / o.stats.leaves_unbalanced - 1.0) : 0.0);
+    fmt::print("leaves without 4:1:   {} (the 4:1 balance adds {:.0f}%)\n", o.stats().leaves_unbalanced,
+               o.stats().leaves_unbalanced ? 100.0 * (static_cast<double>(s.leaves) / o.stats().leaves_unbalanced - 1.0) : 0.0);
     fmt::print("leaves per depth:    ");
     for (size_t d = 0; d < s.leaves_per_depth.size(); ++d)
       if (s.leaves_per_depth[d]) fmt::print(" {}:{}", d, s.leaves_per_depth[d]);
@@ -51,13 +51,13 @@ void add_info_command(CLI::App& app) {
                "(+ {:.2f} derived locator, {:.2f} derived slabs), {:.1f} bytes/triangle\n",
                mb(s.cube_map_bytes), mb(s.cells_bytes), mb(s.tris_bytes), mb(s.boxes_bytes),
                mb(s.cube_map_bytes + s.cells_bytes + s.tris_bytes + s.boxes_bytes), mb(s.locator_bytes), mb(s.slabs_bytes),
-               o.source_triangles ? static_cast<double>(s.total_bytes()) / o.source_triangles : 0.0);
-    fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats.subdivide_ms,
-               o.stats.balance_ms, o.stats.link_ms, o.stats.pack_ms);
+               o.source_triangles() ? static_cast<double>(s.total_bytes()) / o.source_triangles() : 0.0);
+    fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats().subdivide_ms,
+               o.stats().balance_ms, o.stats().link_ms, o.stats().pack_ms);
     const auto mib = [](uint64_t b) { return b / double(1 << 20); };
-    if (o.stats.peak_pack)
+    if (o.stats().peak_pack)
       fmt::print("peak memory (MiB):    {:.0f} before the build (the mesh read), after subdivide {:.0f}, balance {:.0f}, link and pack {:.0f}\n",
-                 mib(o.stats.peak_start), mib(o.stats.peak_subdivide), mib(o.stats.peak_balance), mib(o.stats.peak_pack));
+                 mib(o.stats().peak_start), mib(o.stats().peak_subdivide), mib(o.stats().peak_balance), mib(o.stats().peak_pack));
     else
       fmt::print("peak memory (MiB):    not recorded (an .oct file keeps no build memory)\n");
   });

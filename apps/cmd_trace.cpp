@@ -4,8 +4,8 @@
 
 #include <algorithm>
 
-#include "io/file_bytes.h"
-#include "io/npy.h"
+#include "octrace/file_io.h"
+#include "octrace/npy.h"
 #include "commands.h"
 #include "common.h"
 #include "render/shade.h"

@@ -64,7 +64,7 @@ Octree build_octree_noted(const Mesh& mesh, OctreeOptions options) {
   note("building the octree...");
   options.progress = true;
   Octree o = build_octree(mesh, options);
-  note(fmt::format("  {} leaves (depth {}, leaf size {}) in {:.0f} ms", o.leaf_count(), o.stats.max_depth, o.stats.leaf_size, clock.ms()));
+  note(fmt::format("  {} leaves (depth {}, leaf size {}) in {:.0f} ms", o.leaf_count(), o.stats().max_depth, o.stats().leaf_size, clock.ms()));
   return o;
 }
 
@@ -73,7 +73,7 @@ Octree load_octree_scene(const SceneArgs& args) {
     Stopwatch clock;
     note(fmt::format("loading {}...", args.input));
     Octree o = load_octree(args.input);
-    note(fmt::format("  {} leaves, {} triangles in {:.0f} ms", o.leaf_count(), o.source_triangles, clock.ms()));
+    note(fmt::format("  {} leaves, {} triangles in {:.0f} ms", o.leaf_count(), o.source_triangles(), clock.ms()));
     return o;
   }
   return build_octree_noted(load_mesh_or_scene(args), args.build);

@@ -77,8 +77,8 @@ void BM_ExitFaceStep(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     const StepCase& c = cases[i];
-    const uint32_t* rec = f.octree.cells.data() + c.address;
-    benchmark::DoNotOptimize(HostLeaf::exit(c.w, f.octree.boxes[rec[cell::kLeafIndex]], kInf));
+    const uint32_t* rec = f.octree.cells().data() + c.address;
+    benchmark::DoNotOptimize(HostLeaf::exit(c.w, f.octree.boxes()[rec[cell::kLeafIndex]], kInf));
     i = i + 1 == cases.size() ? 0 : i + 1;
   }
   state.SetItemsProcessed(state.iterations());
@@ -88,11 +88,11 @@ void BM_NeighborStep(benchmark::State& state) {
   const Fixture& f = fixture();
   const auto cases = step_cases(f);
   std::vector<LeafExit> exits;
-  auto box_of = [&](const StepCase& c) -> const LeafBox& { return f.octree.boxes[f.octree.cells[c.address + cell::kLeafIndex]]; };
+  auto box_of = [&](const StepCase& c) -> const LeafBox& { return f.octree.boxes()[f.octree.cells()[c.address + cell::kLeafIndex]]; };
   for (const auto& c : cases) exits.push_back(HostLeaf::exit(c.w, box_of(c), kInf));
   size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(next_leaf(f.octree.cells.data() + cases[i].address, exits[i], cases[i].w, box_of(cases[i])));
+    benchmark::DoNotOptimize(next_leaf(f.octree.cells().data() + cases[i].address, exits[i], cases[i].w, box_of(cases[i])));
     i = i + 1 == cases.size() ? 0 : i + 1;
   }
   state.SetItemsProcessed(state.iterations());
@@ -127,7 +127,7 @@ void BM_LeafTriangles(benchmark::State& state) {
   const Fixture& f = fixture();
   const OctreeView v = f.octree.view();
   std::vector<uint32_t> leaves;
-  for (uint32_t address : f.octree.leaf_cells)
+  for (uint32_t address : f.octree.leaf_cells())
     if (v.cells[address + cell::kTriCount] > 0) leaves.push_back(address);
   const RayShear shear = make_shear(f.rays[f.rays.size() / 2]);
   size_t i = 0, tris = 0;

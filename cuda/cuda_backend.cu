@@ -96,16 +96,16 @@ struct DeviceOctree {
   OctreeView view;
 
   explicit DeviceOctree(const Octree& o) : view(o.view()) {  // the scalars; each pointer then names the device's copy
-    upload(cells, o.cells, view.cells);
-    upload(tri_coords, o.tri_coords, view.tri_coords);
-    upload(tri_prims, o.tri_prims, view.tri_prims);
-    upload(boxes, o.boxes, view.boxes);
-    upload(cube_map, o.cube_map, view.cube_map);
-    upload(leaf_keys, o.leaf_keys, view.leaf_keys);
-    upload(leaf_cells, o.leaf_cells, view.leaf_cells);
-    upload(locate_table, o.locate_table, view.locate_table);
-    upload(slabs, o.leaf_slabs, view.slabs);
-    upload(bounds_map, o.bounds_map, view.bounds_map);
+    upload(cells, o.cells(), view.cells);
+    upload(tri_coords, o.tri_coords(), view.tri_coords);
+    upload(tri_prims, o.tri_prims(), view.tri_prims);
+    upload(boxes, o.boxes(), view.boxes);
+    upload(cube_map, o.cube_map(), view.cube_map);
+    upload(leaf_keys, o.leaf_keys(), view.leaf_keys);
+    upload(leaf_cells, o.leaf_cells(), view.leaf_cells);
+    upload(locate_table, o.locate_table(), view.locate_table);
+    upload(slabs, o.leaf_slabs(), view.slabs);
+    upload(bounds_map, o.bounds_map(), view.bounds_map);
   }
 
  private:

@@ -1,6 +1,6 @@
 // libFuzzer target: the .npy ray reader.
 #include "fuzz_common.h"
-#include "io/npy.h"
+#include "octrace/npy.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

@@ -10,7 +10,7 @@
 namespace octrace::test {
 
 inline Vec3 to_world(const Octree& o, float x, float y, float z) {
-  return {o.root_lo.x + x * o.root_size, o.root_lo.y + y * o.root_size, o.root_lo.z + z * o.root_size};
+  return {o.root_lo().x + x * o.root_size(), o.root_lo().y + y * o.root_size(), o.root_lo().z + z * o.root_size()};
 }
 
 /// Points on leaf boundaries: face centers, edge midpoints and corners of random leaves.
@@ -18,7 +18,7 @@ inline std::vector<Vec3> boundary_points(const Octree& o, size_t count, std::mt1
   std::vector<Vec3> pts;
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   for (size_t i = 0; i < count; ++i) {
-    const LeafBox& b = o.boxes[rng() % o.boxes.size()];
+    const LeafBox& b = o.boxes()[rng() % o.boxes().size()];
     float p[3];
     const int kind = static_cast<int>(i % 3);  // 0: on a face, 1: on an edge, 2: a corner
     for (int a = 0; a < 3; ++a) {
@@ -49,7 +49,7 @@ inline std::vector<Ray> hard_rays(const Mesh& mesh, const Octree& o, size_t coun
       case 1: {
         d[a] = (i % 2 ? 1.0f : -1.0f);
         Vec3 org = p;
-        org[a] = d[a] > 0 ? o.root_lo[a] - 0.25f * o.root_size : o.root_lo[a] + 1.25f * o.root_size;
+        org[a] = d[a] > 0 ? o.root_lo()[a] - 0.25f * o.root_size() : o.root_lo()[a] + 1.25f * o.root_size();
         rays.push_back({org, 0.0f, d, kInf});
         break;
       }
@@ -66,14 +66,14 @@ inline std::vector<Ray> hard_rays(const Mesh& mesh, const Octree& o, size_t coun
       }
       case 4: {  // from far away exactly toward p (through a face, an edge or a corner)
         Vec3 g{normal(rng), normal(rng), normal(rng)};
-        const Vec3 org = center + g * (o.root_size / std::sqrt(dot(g, g)));
+        const Vec3 org = center + g * (o.root_size() / std::sqrt(dot(g, g)));
         rays.push_back({org, 0.0f, p - org, kInf});
         break;
       }
       default: {  // grazing: almost parallel to a face, with a tiny or a denormal component
         d = {normal(rng), normal(rng), normal(rng)};
         d[a] = (rng() % 2 ? 1e-7f : 1e-40f) * (rng() % 2 ? 1.0f : -1.0f);
-        rays.push_back({p - d * (0.5f * o.root_size), 0.0f, d, kInf});
+        rays.push_back({p - d * (0.5f * o.root_size()), 0.0f, d, kInf});
       }
     }
   }

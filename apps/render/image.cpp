@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 
 namespace octrace::io {

@@ -63,8 +63,8 @@ std::string backend_name(Backend b);
 /// choices, or saying what a backend is missing (Embree, CUDA, a device).
 Backend parse_backend(const std::string& name);
 /// False for Embree when octrace was built without it, for the CUDA backends without CUDA or a
-/// device.
-bool backend_available(Backend b);
+/// device; then `why`, when given, says what is missing.
+bool backend_available(Backend b, std::string* why = nullptr);
 std::vector<Backend> available_backends();
 
 struct MemoryUse {

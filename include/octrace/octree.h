@@ -55,9 +55,10 @@ struct BuildStats {
 /// The process's peak resident memory so far (VmHWM), in bytes; 0 where unknown.
 uint64_t peak_resident_bytes();
 
-/// The four arrays of §3 and the frame they live in, plus arrays derived from them. Owns its
-/// memory; `view()` is what the traversal (CPU or GPU) reads.
-struct Octree {
+/// What an octree holds: the four arrays of §3 and the frame they live in, plus arrays derived
+/// from them. Only the build and the loader write one (src/octree/octree_access.h); everyone
+/// else reads it through Octree.
+struct OctreeData {
   LargeArray<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
   LargeArray<float> tri_coords;   ///< triangle references in leaf order, 9 coordinates each, transposed per leaf (triangle_run.h)
   LargeArray<uint32_t> tri_prims; ///< their indices in the mesh
@@ -83,17 +84,57 @@ struct Octree {
   LargeArray<uint32_t> geometry_first, faces;
   BuildStats stats;
 
-  uint32_t leaf_count() const { return static_cast<uint32_t>(boxes.size()); }
-  size_t references() const { return tri_prims.size(); }
-  OctreeView view() const;
-  /// Recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the leaves'
-  /// slabs, the bounds map) and the scene bounds and k-DOP from cells, boxes and tris.
+  /// The build's: recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the
+  /// leaves' slabs, the bounds map) and the scene bounds and k-DOP from cells, boxes and tris.
   void derive_arrays();
-  /// The same from leaf_keys and leaf_cells already set (the loader's validation finds them
-  /// as it checks the records and the boxes). Returns false, and derives no bounds map, when a
+  /// The loader's: the same from leaf_keys and leaf_cells already set (its checks find them as
+  /// they check the records and the boxes). Returns false, and derives no bounds map, when a
   /// triangle vertex lies outside the root or is not finite (a corrupt file: the loader then
   /// looks for it to name it).
   bool derive_from_index();
+};
+
+/// A built or loaded octree, sealed: made only by build_octree() or a load (load_octree,
+/// parse_octree), which validate it and derive what the walk reads beside the paper's arrays,
+/// so that an Octree is always one the walk can trust. Owns its memory; `view()` is what the
+/// traversal (CPU or GPU) reads. The members are OctreeData's, read only.
+class Octree {
+ public:
+  Octree() = default;  ///< empty: no leaves, every ray misses
+
+  const LargeArray<uint32_t>& cells() const { return d_.cells; }
+  const LargeArray<float>& tri_coords() const { return d_.tri_coords; }
+  const LargeArray<uint32_t>& tri_prims() const { return d_.tri_prims; }
+  const LargeArray<LeafBox>& boxes() const { return d_.boxes; }
+  const LargeArray<uint32_t>& cube_map() const { return d_.cube_map; }
+  const LargeArray<uint64_t>& leaf_keys() const { return d_.leaf_keys; }
+  const LargeArray<uint32_t>& leaf_cells() const { return d_.leaf_cells; }
+  const LargeArray<uint32_t>& locate_table() const { return d_.locate_table; }
+  uint32_t locate_level() const { return d_.locate_level; }
+  const LargeArray<LeafSlab>& leaf_slabs() const { return d_.leaf_slabs; }
+  const LargeArray<uint32_t>& bounds_map() const { return d_.bounds_map; }
+  const auto& bounds_faces() const { return d_.bounds_faces; }
+  uint32_t bounds_level() const { return d_.bounds_level; }
+  const auto& scene_lo() const { return d_.scene_lo; }
+  const auto& scene_hi() const { return d_.scene_hi; }
+  const auto& dop_lo() const { return d_.dop_lo; }
+  const auto& dop_hi() const { return d_.dop_hi; }
+  Vec3 root_lo() const { return d_.root_lo; }
+  float root_size() const { return d_.root_size; }
+  uint32_t map_level() const { return d_.map_level; }
+  uint32_t key_level() const { return d_.key_level; }
+  uint32_t source_triangles() const { return d_.source_triangles; }
+  const LargeArray<uint32_t>& geometry_first() const { return d_.geometry_first; }
+  const LargeArray<uint32_t>& faces() const { return d_.faces; }
+  const BuildStats& stats() const { return d_.stats; }
+
+  uint32_t leaf_count() const { return static_cast<uint32_t>(d_.boxes.size()); }
+  size_t references() const { return d_.tri_prims.size(); }
+  OctreeView view() const;
+
+ private:
+  friend struct OctreeAccess;
+  OctreeData d_;
 };
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options = {});

@@ -27,7 +27,7 @@ std::vector<MemoryUse> memory_use(const Bvh& bvh) {
 }
 
 std::vector<std::pair<std::string, double>> build_stages(const Octree& octree) {
-  const BuildStats& s = octree.stats;
+  const BuildStats& s = octree.stats();
   return {{"subdivide", s.subdivide_ms}, {"balance", s.balance_ms}, {"link", s.link_ms}, {"pack", s.pack_ms}};
 }
 
@@ -179,9 +179,8 @@ Backend parse_backend(const std::string& name) {
   const bool configured = parse_embree_config(name, unused);
   for (Backend b : kBackends)
     if (name == backend_name(b) || (configured && b == Backend::Embree) || (name == kPersistent && b == Backend::CudaBvh)) {
-      if (backend_available(b)) return b;
-      std::string why = "octrace was built without Embree (install libembree-dev and rebuild)";
-      if (is_cuda(b)) cuda_available(&why);
+      std::string why;
+      if (backend_available(b, &why)) return b;
       throw Error("backend '" + name + "' is not available: " + why);
     }
   throw Error("unknown backend '" + name +
@@ -189,9 +188,13 @@ Backend parse_backend(const std::string& name) {
               "embree-default-high-Npx4096-coherent)");
 }
 
-bool backend_available(Backend b) {
-  if (b == Backend::Embree || b == Backend::Embree8) return embree_available();
-  if (is_cuda(b)) return cuda_available();
+bool backend_available(Backend b, std::string* why) {
+  if (b == Backend::Embree || b == Backend::Embree8) {
+    if (embree_available()) return true;
+    if (why) *why = "octrace was built without Embree (install libembree-dev and rebuild)";
+    return false;
+  }
+  if (is_cuda(b)) return cuda_available(why);
   return true;
 }
 
@@ -239,13 +242,13 @@ std::unique_ptr<Accelerator> make_accelerator(const std::string& name, const Mes
 Mesh mesh_from_octree(const Octree& o) {
   Mesh m;
   m.name = "octree";
-  m.positions.assign(static_cast<size_t>(o.source_triangles) * 9, std::nanf(""));
-  m.indices.resize(static_cast<size_t>(o.source_triangles) * 3);
+  m.positions.assign(static_cast<size_t>(o.source_triangles()) * 9, std::nanf(""));
+  m.indices.resize(static_cast<size_t>(o.source_triangles()) * 3);
   for (uint32_t i = 0; i < m.indices.size(); ++i) m.indices[i] = i;
-  m.geometry_first.assign(o.geometry_first.begin(), o.geometry_first.end());
-  m.faces.assign(o.faces.begin(), o.faces.end());
+  m.geometry_first.assign(o.geometry_first().begin(), o.geometry_first().end());
+  m.faces.assign(o.faces().begin(), o.faces().end());
   const OctreeView v = o.view();
-  for (uint32_t address : o.leaf_cells) {
+  for (uint32_t address : o.leaf_cells()) {
     const TriangleRun run = v.leaf_triangles(v.cells + address);
     for (uint32_t i = 0; i < run.n; ++i)
       for (int c = 0; c < 9; ++c) m.positions[static_cast<size_t>(run.prims[i]) * 9 + c] = run.coordinate(c, i);

@@ -34,7 +34,7 @@ void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const
                             [&](const Ray* r, Hit* h, size_t n, RayStats* s, const TraceOptions& o) { trace(octree, r, h, n, o, s); }))
     return;
   const OctreeView v = octree.view();
-  const bool lanes = walk_lanes_supports(octree.cells.size());
+  const bool lanes = walk_lanes_supports(octree.cells().size());
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
     if (options.query == Query::Any) trace_chunk<Query::Any>(v, lanes, rays, hits, stats, begin, end);
     else trace_chunk<Query::Closest>(v, lanes, rays, hits, stats, begin, end);

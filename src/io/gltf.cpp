@@ -9,7 +9,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 

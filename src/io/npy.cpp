@@ -1,9 +1,9 @@
 // The .npy format (NumPy NEP 1): magic, version, a Python-literal header dict, raw data.
-#include "npy.h"
+#include "octrace/npy.h"
 
 #include <cstring>
 
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 
 namespace octrace::io {

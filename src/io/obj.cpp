@@ -5,7 +5,7 @@
 
 #include <limits>
 
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 

@@ -3,7 +3,7 @@
 // more numbers on a vertex line; only the first three are read. Polygons are fan-triangulated
 // and keep their face (Mesh::faces). Counts are checked against the bytes left before anything
 // is allocated.
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 #include "text_lines.h"

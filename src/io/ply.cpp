@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 

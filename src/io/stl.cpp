@@ -5,7 +5,7 @@
 // each triangle brings its own three (the normals are not read; hits compute their own).
 #include <cstring>
 
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"
 #include "text_lines.h"

@@ -38,7 +38,7 @@ void texel_range(float lo, float hi, float res, uint32_t& first, uint32_t& count
 
 }  // namespace
 
-void derive_bounds_map(Octree& o) {
+void derive_bounds_map(OctreeData& o) {
   o.bounds_map.clear();
   o.bounds_level = 0;
   for (BoundsFace& f : o.bounds_faces) f = BoundsFace{};

@@ -7,6 +7,6 @@ namespace octrace {
 
 /// Fills bounds_map, bounds_faces and bounds_level of `o` from its boxes and scene bounds
 /// (both already derived); empty when the octree has no triangles.
-void derive_bounds_map(Octree& o);
+void derive_bounds_map(OctreeData& o);
 
 }  // namespace octrace

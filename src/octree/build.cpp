@@ -8,6 +8,7 @@
 #include "../cpu/clock.h"
 #include "../cpu/parallel.h"
 #include "build_tree.h"
+#include "octree_access.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
 #include "pack.h"
@@ -91,7 +92,8 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   Prepared p = prepare(mesh, options);
-  Octree out;
+  Octree built;
+  OctreeData& out = OctreeAccess::data(built);
   out.root_lo = p.root_lo;
   out.root_size = p.root_size;
   out.source_triangles = static_cast<uint32_t>(mesh.triangle_count());
@@ -127,7 +129,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   link_and_pack(tree, mesh, p.options.map_level, p.options.threads, out, &out.stats.link_ms, &out.stats.pack_ms);
   out.stats.peak_pack = peak_resident_bytes();
   report("  link %.1f s, pack %.1f s (peak memory %.0f MiB)\n", out.stats.link_ms / 1e3, out.stats.pack_ms / 1e3, out.stats.peak_pack * mb);
-  return out;
+  return built;
 }
 
 namespace {
@@ -169,33 +171,34 @@ uint64_t default_memory_budget() {
 }
 
 OctreeView Octree::view() const {
+  const OctreeData& o = d_;
   OctreeView v;
-  v.cells = cells.data();
-  v.tri_coords = tri_coords.data();
-  v.tri_prims = tri_prims.data();
-  v.boxes = boxes.data();
-  v.cube_map = cube_map.data();
-  v.leaf_keys = leaf_keys.data();
-  v.leaf_cells = leaf_cells.data();
-  v.locate_table = locate_table.data();
-  v.locate_level = locate_level;
-  v.slabs = leaf_slabs.data();
-  v.bounds_map = bounds_map.data();
-  for (int f = 0; f < 6; ++f) v.bounds_faces[f] = bounds_faces[f];
-  v.bounds_res = bounds_map.empty() ? 0u : 1u << bounds_level;
+  v.cells = o.cells.data();
+  v.tri_coords = o.tri_coords.data();
+  v.tri_prims = o.tri_prims.data();
+  v.boxes = o.boxes.data();
+  v.cube_map = o.cube_map.data();
+  v.leaf_keys = o.leaf_keys.data();
+  v.leaf_cells = o.leaf_cells.data();
+  v.locate_table = o.locate_table.data();
+  v.locate_level = o.locate_level;
+  v.slabs = o.leaf_slabs.data();
+  v.bounds_map = o.bounds_map.data();
+  for (int f = 0; f < 6; ++f) v.bounds_faces[f] = o.bounds_faces[f];
+  v.bounds_res = o.bounds_map.empty() ? 0u : 1u << o.bounds_level;
   v.leaf_count = leaf_count();
   for (int a = 0; a < 3; ++a) {
-    v.scene_lo[a] = scene_lo[a];
-    v.scene_hi[a] = scene_hi[a];
+    v.scene_lo[a] = o.scene_lo[a];
+    v.scene_hi[a] = o.scene_hi[a];
   }
   for (int k = 0; k < kDopDirections; ++k) {
-    v.dop_lo[k] = dop_lo[k];
-    v.dop_hi[k] = dop_hi[k];
+    v.dop_lo[k] = o.dop_lo[k];
+    v.dop_hi[k] = o.dop_hi[k];
   }
-  v.map_res = 1u << map_level;
-  v.key_level = key_level;
-  v.root_lo = root_lo;
-  v.root_size = root_size;
+  v.map_res = 1u << o.map_level;
+  v.key_level = o.key_level;
+  v.root_lo = o.root_lo;
+  v.root_size = o.root_size;
   return v;
 }
 

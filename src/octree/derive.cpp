@@ -1,4 +1,4 @@
-// Octree::derive_arrays: what the walk reads beside the paper's four arrays, computed from them
+// OctreeData::derive_arrays: what the walk reads beside the paper's four arrays, computed from them
 // at build and at load (an .oct file does not store it): each leaf's Morton key and record, the
 // locator, the triangles' box and k-DOP, each leaf's slab and the bounds map.
 //
@@ -114,7 +114,7 @@ LeafSlab slab_of(const LocalRun& r) {
 
 }  // namespace
 
-void Octree::derive_arrays() {
+void OctreeData::derive_arrays() {
   const size_t n = boxes.size();
   leaf_keys.resize(n);
   leaf_cells.resize(n);
@@ -133,7 +133,7 @@ void Octree::derive_arrays() {
   if (!derive_from_index()) throw Error("octree: a triangle vertex lies outside the root (an internal error)");
 }
 
-bool Octree::derive_from_index() {
+bool OctreeData::derive_from_index() {
   const size_t n = boxes.size();
   // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.
   locate_level = std::min<uint32_t>(key_level, 6);

@@ -19,10 +19,11 @@
 #include <string>
 
 #include "../cpu/parallel.h"
-#include "../io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
 #include "file_checksum.h"
+#include "octree_access.h"
 #include "validate.h"
 
 namespace octrace {
@@ -110,7 +111,8 @@ Octree parse_source(const std::string& path, const ByteSource& src);
 
 namespace {
 
-void write_octree(const Octree& o, std::ostream& out) {
+void write_octree(const Octree& octree, std::ostream& out) {
+  const OctreeData& o = OctreeAccess::data(octree);
   FileHeader h{};
   std::memcpy(h.magic, kMagic, 8);
   h.version = kVersion;
@@ -123,7 +125,7 @@ void write_octree(const Octree& o, std::ostream& out) {
   h.max_depth = o.stats.max_depth;
   h.leaf_size = o.stats.leaf_size;
   h.cell_words = o.cells.size();
-  h.tri_count = o.references();
+  h.tri_count = octree.references();
   h.leaf_count = o.boxes.size();
   h.map_entries = o.cube_map.size();
   h.leaves_unbalanced = o.stats.leaves_unbalanced;
@@ -200,7 +202,7 @@ namespace {
 
 /// Reads and checks the geometry table at `pos`, the file's last bytes.
 template <class Fail>
-void read_geometry_table(const ByteSource& src, uint64_t& pos, uint32_t triangles, Octree& o, const Fail& fail) {
+void read_geometry_table(const ByteSource& src, uint64_t& pos, uint32_t triangles, OctreeData& o, const Fail& fail) {
   GeometryTable g;
   src.read(pos, &g, sizeof g);
   pos += sizeof g;
@@ -250,7 +252,8 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   const char* names[kArrays] = {"cells", "triangle coordinates", "triangle indices", "boxes", "cube map"};
   const uint64_t sums[kArrays] = {h.sum_cells, h.sum_coords, h.sum_prims, h.sum_boxes, h.sum_map};
   // Each array is checked as soon as it is read, before the next is allocated.
-  Octree o;
+  Octree octree;
+  OctreeData& o = OctreeAccess::data(octree);
   uint64_t pos = sizeof h;
   auto check = [&](int k, uint64_t sum) {
     if (sum != sums[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
@@ -267,8 +270,8 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   o.key_level = h.key_level;
   o.source_triangles = h.source_triangles;
   o.stats = {h.subdivide_ms, h.balance_ms, h.link_ms, h.pack_ms, h.leaves_unbalanced, h.skipped_triangles, h.max_depth, h.leaf_size};
-  validate_octree(o, path);
-  return o;
+  validate_and_derive(o, path);
+  return octree;
 }
 
 }  // namespace

@@ -66,7 +66,7 @@ int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[16]
 }  // namespace
 
 void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
-                   Octree& out, double* link_ms, double* pack_ms) {
+                   OctreeData& out, double* link_ms, double* pack_ms) {
   auto t0 = Clock::now();
   const std::vector<uint32_t> order = leaves_in_morton_order(tree);
   const size_t leaves = order.size();

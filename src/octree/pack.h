@@ -10,6 +10,6 @@ namespace octrace {
 /// coordinates come from `mesh`, indexed like the tree's triangles (no copy of them is kept:
 /// 40 bytes a triangle, 380 MiB at 10M triangles).
 void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
-                   Octree& out, double* link_ms, double* pack_ms);
+                   OctreeData& out, double* link_ms, double* pack_ms);
 
 }  // namespace octrace

@@ -3,16 +3,19 @@
 #include <algorithm>
 #include <cmath>
 
+#include "octree_access.h"
+
 namespace octrace {
 
-OctreeStatistics compute_statistics(const Octree& o) {
+OctreeStatistics compute_statistics(const Octree& octree) {
+  const OctreeData& o = OctreeAccess::data(octree);
   OctreeStatistics s;
-  s.leaves = o.leaf_count();
+  s.leaves = octree.leaf_count();
   s.leaves_per_depth.assign(o.key_level + 1, 0);
   s.tris_per_leaf_histogram.assign(17, 0);
   s.neighbors_histogram.assign(25, 0);
   uint64_t neighbors = 0;
-  for (uint32_t k = 0; k < o.leaf_count(); ++k) {
+  for (uint32_t k = 0; k < octree.leaf_count(); ++k) {
     const uint32_t* rec = o.cells.data() + o.leaf_cells[k];
     const uint32_t n = rec[cell::kTriCount];
     const auto depth = static_cast<size_t>(std::lround(-std::log2(o.boxes[k].size)));
@@ -25,7 +28,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
     neighbors += nb;
     ++s.neighbors_histogram[std::min<uint32_t>(nb, 24)];
   }
-  s.references = o.references();
+  s.references = octree.references();
   s.tris_per_leaf = s.leaves ? static_cast<double>(s.references) / s.leaves : 0;
   s.tris_per_full_leaf = s.leaves > s.empty_leaves ? static_cast<double>(s.references) / (s.leaves - s.empty_leaves) : 0;
   s.neighbors_per_leaf = s.leaves ? static_cast<double>(neighbors) / s.leaves : 0;

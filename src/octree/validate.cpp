@@ -6,6 +6,7 @@
 
 #include "../cpu/parallel.h"
 
+#include "octree_access.h"
 #include "octrace/error.h"
 
 namespace octrace {
@@ -33,7 +34,12 @@ void check_all(size_t n, const std::function<void(size_t)>& check) {
 
 }  // namespace
 
-void validate_octree(Octree& o, const std::string& name) {
+/// Every check of validate_octree(). `start` and `keys` receive each leaf's record address and
+/// Morton key as the checks find them; `inside` says whether every triangle vertex lies inside
+/// the root (the loader's derivation tests it in its own pass), and when it says not, the
+/// first such vertex is looked for and named.
+void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint32_t>& start, LargeArray<uint64_t>& keys,
+                  const std::function<bool()>& inside) {
   auto fail = [&](const std::string& what) -> void { throw Error(name + ": invalid octree: " + what); };
   if (!is_finite(o.root_lo) || !(o.root_size > 0.0f) || !is_finite_f(o.root_size)) fail("bad root frame");
   const size_t leaves = o.boxes.size();
@@ -42,7 +48,6 @@ void validate_octree(Octree& o, const std::string& name) {
   // Records: contiguous, in leaf order, counts of 0, 1 or 4, triangle ranges in bounds. Where
   // each record starts is a chain (each one's size gives the next one's address), followed on
   // one core; the records it reaches are then checked on every core, in order when one fails.
-  LargeArray<uint32_t>& start = o.leaf_cells;
   start.resize(leaves);
   size_t address = 0, reached = 0;
   for (; reached < leaves && address + cell::kHeaderWords <= o.cells.size(); ++reached) {
@@ -68,7 +73,7 @@ void validate_octree(Octree& o, const std::string& name) {
   // core, and the order checked after it on one, leaf by leaf, so the first fault is named.
   std::vector<Cell> cells(leaves);
   const uint32_t K = o.key_level;
-  o.leaf_keys.resize(leaves);
+  keys.resize(leaves);
   enum BoxFault : uint8_t { kBoxOk, kNotDyadic, kOffGrid };
   std::vector<uint8_t> box_fault(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
@@ -87,14 +92,14 @@ void validate_octree(Octree& o, const std::string& name) {
         c.q[a] = box_fault[k] == kBoxOk ? static_cast<uint32_t>(x) : 0;
       }
       const uint32_t shift = K - c.level;
-      o.leaf_keys[k] = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
+      keys[k] = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
     }
   });
   uint64_t next_key = 0;
   for (size_t k = 0; k < leaves; ++k) {
     if (box_fault[k] == kNotDyadic) fail("leaf " + std::to_string(k) + " box size is not 2^-level");
     if (box_fault[k] == kOffGrid) fail("leaf " + std::to_string(k) + " box is off the grid");
-    if (o.leaf_keys[k] != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
+    if (keys[k] != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
     next_key += 1ull << (3 * (K - cells[k].level));
   }
   if (next_key != 1ull << (3 * K)) fail("leaves do not cover the root");
@@ -114,7 +119,7 @@ void validate_octree(Octree& o, const std::string& name) {
   // the root's corner, exact in double, in [0, size] (NaN and inf are not). The derivation
   // tests it as it moves each run to the local frame, in the same pass; only a failure looks
   // for its place.
-  if (!o.derive_from_index()) {
+  if (!inside()) {
     check_all(leaves, [&](size_t k) {
       const uint32_t* rec = o.cells.data() + start[k];
       const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
@@ -200,6 +205,30 @@ void validate_octree(Octree& o, const std::string& name) {
     const bool covers = d.level <= o.map_level && (ub >> (o.map_level - d.level)) == d.q[b] && (uc >> (o.map_level - d.level)) == d.q[cc];
     if (!on_face || !covers) fail("cube map entry " + std::to_string(e) + " points to a leaf away from its texel");
   });
+}
+
+void validate_octree(const Octree& octree, const std::string& name) {
+  const OctreeData& o = OctreeAccess::data(octree);
+  LargeArray<uint32_t> start;
+  LargeArray<uint64_t> keys;
+  auto inside = [&] {  // derive_from_index()'s test, on its own: each offset from the root's corner in [0, size]
+    bool all = true;
+    for (size_t k = 0; k < start.size(); ++k) {
+      const uint32_t* rec = o.cells.data() + start[k];
+      const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
+      for (uint32_t i = 0; i < run.n; ++i)
+        for (int c = 0; c < 9; ++c) {
+          const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
+          all &= offset >= 0.0 && offset <= o.root_size;
+        }
+    }
+    return all;
+  };
+  check_octree(o, name, start, keys, inside);
+}
+
+void validate_and_derive(OctreeData& o, const std::string& name) {
+  check_octree(o, name, o.leaf_cells, o.leaf_keys, [&] { return o.derive_from_index(); });
 }
 
 }  // namespace octrace

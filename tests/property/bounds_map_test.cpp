@@ -11,7 +11,7 @@
 namespace octrace::test {
 namespace {
 
-const LeafBox& box_of(const Octree& o, uint32_t address) { return o.boxes[o.cells[address + cell::kLeafIndex]]; }
+const LeafBox& box_of(const Octree& o, uint32_t address) { return o.boxes()[o.cells()[address + cell::kLeafIndex]]; }
 
 bool holds(const LeafBox& b, const float p[3]) {
   for (int a = 0; a < 3; ++a)
@@ -20,16 +20,16 @@ bool holds(const LeafBox& b, const float p[3]) {
 }
 
 void expect_texels_inside_their_leaves(const Octree& o, const std::string& label, double min_known = 0.99) {
-  ASSERT_FALSE(o.bounds_map.empty()) << label;
-  const float res = static_cast<float>(1u << o.bounds_level);
+  ASSERT_FALSE(o.bounds_map().empty()) << label;
+  const float res = static_cast<float>(1u << o.bounds_level());
   size_t known = 0;
   for (int face = 0; face < 6; ++face) {
     const int a = face / 2, b = (a + 1) % 3, c = (a + 2) % 3;
-    const float plane = face & 1 ? o.scene_hi[a] : o.scene_lo[a];
-    const BoundsFace& f = o.bounds_faces[face];
+    const float plane = face & 1 ? o.scene_hi()[a] : o.scene_lo()[a];
+    const BoundsFace& f = o.bounds_faces()[face];
     for (uint32_t y = 0; y < f.n[1]; ++y)
       for (uint32_t x = 0; x < f.n[0]; ++x) {
-        const uint32_t address = o.bounds_map[f.first + y * f.n[0] + x];
+        const uint32_t address = o.bounds_map()[f.first + y * f.n[0] + x];
         if (address == kNoCell) continue;
         ++known;
         const LeafBox& box = box_of(o, address);
@@ -41,7 +41,7 @@ void expect_texels_inside_their_leaves(const Octree& o, const std::string& label
   }
   // The level is chosen so that leaves no finer than the grid hold all but 2^-10 of the area
   // (or it is the finest allowed).
-  EXPECT_GE(static_cast<double>(known), min_known * static_cast<double>(o.bounds_map.size())) << label;
+  EXPECT_GE(static_cast<double>(known), min_known * static_cast<double>(o.bounds_map().size())) << label;
 }
 
 /// Counts the rays that began on the scene's bounds; every start leaf must hold its start point.
@@ -52,7 +52,7 @@ size_t expect_start_leaves_hold_start_points(const Octree& o, const std::vector<
     const WalkRay w = start_walk(v, rays[i]);
     if (w.cell == kNoCell) continue;
     bool on_face = false;
-    for (int a = 0; a < 3; ++a) on_face |= w.org[a] == o.scene_lo[a] || w.org[a] == o.scene_hi[a];
+    for (int a = 0; a < 3; ++a) on_face |= w.org[a] == o.scene_lo()[a] || w.org[a] == o.scene_hi()[a];
     on_bounds += on_face;
     if (!holds(box_of(o, w.cell), w.org)) {
       ADD_FAILURE() << label << " ray " << i << ": start point (" << w.org[0] << ", " << w.org[1] << ", " << w.org[2]
@@ -102,8 +102,8 @@ TEST(PropertyBoundsMap, LeavesFinerThanTheGridOnAFace) {
   const Octree o = build_octree(mesh);
   expect_texels_inside_their_leaves(o, "fine face", 0.0);
   size_t unknown = 0;
-  for (uint32_t t : o.bounds_map) unknown += t == kNoCell;
-  EXPECT_GT(unknown, 0u) << "the test meant to leave texels to the search; level " << o.bounds_level << ", " << o.bounds_map.size() << " texels";
+  for (uint32_t t : o.bounds_map()) unknown += t == kNoCell;
+  EXPECT_GT(unknown, 0u) << "the test meant to leave texels to the search; level " << o.bounds_level() << ", " << o.bounds_map().size() << " texels";
   EXPECT_GT(expect_start_leaves_hold_start_points(o, random_rays(mesh, 40000, 69), "fine face"), 1000u);
 }
 
@@ -128,7 +128,7 @@ TEST(PropertyBoundsMap, Bunny) {
 
 TEST(PropertyBoundsMap, NoTrianglesNoMap) {
   const Octree o = build_octree(Mesh{});
-  EXPECT_TRUE(o.bounds_map.empty());
+  EXPECT_TRUE(o.bounds_map().empty());
   EXPECT_EQ(o.view().bounds_res, 0u);
   const Ray r{{-1, 0.5f, 0.5f}, 0.0f, {1, 0, 0}, kInf};
   EXPECT_FALSE(trace_octree(o.view(), r).hit());

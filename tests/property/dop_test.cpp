@@ -23,9 +23,9 @@ TEST(PropertyDop, DotsFollowTheNormals) {
 void expect_slabs_hold_vertices(const Mesh& mesh, const Octree& o) {
   for (size_t i = 0; i < mesh.positions.size(); i += 3) {
     float p[3], n[kDopDirections];
-    for (int a = 0; a < 3; ++a) p[a] = (mesh.positions[i + a] - o.root_lo[a]) / o.root_size;
+    for (int a = 0; a < 3; ++a) p[a] = (mesh.positions[i + a] - o.root_lo()[a]) / o.root_size();
     dop_dots(p, n);
-    for (int k = 0; k < kDopDirections; ++k) ASSERT_TRUE(o.dop_lo[k] <= n[k] && n[k] <= o.dop_hi[k]) << "vertex " << i / 3 << ", slab " << k;
+    for (int k = 0; k < kDopDirections; ++k) ASSERT_TRUE(o.dop_lo()[k] <= n[k] && n[k] <= o.dop_hi()[k]) << "vertex " << i / 3 << ", slab " << k;
   }
 }
 
@@ -83,7 +83,7 @@ TEST(PropertyDop, GrazingRaysOnTheBunny) {
 
 TEST(PropertyDop, NoTrianglesCullEveryRay) {
   const Octree o = build_octree(Mesh{});
-  for (int k = 0; k < kDopDirections; ++k) EXPECT_EQ(o.dop_lo[k], 1e30f);
+  for (int k = 0; k < kDopDirections; ++k) EXPECT_EQ(o.dop_lo()[k], 1e30f);
   const Ray r{{-1, 0.5f, 0.5f}, 0.0f, {1, 0, 0}, kInf};
   EXPECT_EQ(start_walk(o.view(), r).cell, kNoCell);
 }

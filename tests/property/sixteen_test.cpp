@@ -63,7 +63,7 @@ TEST(PropertySixteen, BuiltTreesHaveThemAndFewerLeavesThanTwoToOne) {
     const Octree octree = build_octree(mesh);
     EXPECT_GT(compute_statistics(octree).sixteen_faces, 0u);
     EXPECT_LT(octree.leaf_count(), count_leaves_2to1(mesh));
-    EXPECT_GE(octree.leaf_count(), octree.stats.leaves_unbalanced);
+    EXPECT_GE(octree.leaf_count(), octree.stats().leaves_unbalanced);
   }
 }
 

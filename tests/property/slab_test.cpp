@@ -13,11 +13,11 @@ namespace {
 constexpr double kSlabPad = 1.0 / (1 << 16);
 
 void expect_slabs_hold_their_triangles(const Octree& o, const std::string& label) {
-  ASSERT_EQ(o.leaf_slabs.size(), o.leaf_count()) << label;
+  ASSERT_EQ(o.leaf_slabs().size(), o.leaf_count()) << label;
   size_t with_normal = 0;
   for (uint32_t k = 0; k < o.leaf_count(); ++k) {
-    const LeafSlab& slab = o.leaf_slabs[k];
-    const TriangleRun run = o.view().leaf_triangles(o.cells.data() + o.leaf_cells[k]);
+    const LeafSlab& slab = o.leaf_slabs()[k];
+    const TriangleRun run = o.view().leaf_triangles(o.cells().data() + o.leaf_cells()[k]);
     const double length = std::sqrt(double(slab.n[0]) * slab.n[0] + double(slab.n[1]) * slab.n[1] + double(slab.n[2]) * slab.n[2]);
     if (length == 0.0) {
       EXPECT_TRUE(slab.lo == -kInf && slab.hi == kInf) << label << " leaf " << k << ": no normal but finite bounds";
@@ -29,7 +29,7 @@ void expect_slabs_hold_their_triangles(const Octree& o, const std::string& label
     for (uint32_t i = 0; i < run.n; ++i)
       for (int vertex = 0; vertex < 3; ++vertex) {
         double d = 0;
-        for (int a = 0; a < 3; ++a) d += slab.n[a] * ((double(run.coordinate(3 * vertex + a, i)) - o.root_lo[a]) / o.root_size);
+        for (int a = 0; a < 3; ++a) d += slab.n[a] * ((double(run.coordinate(3 * vertex + a, i)) - o.root_lo()[a]) / o.root_size());
         ASSERT_LE(slab.lo, d - 0.999 * kSlabPad) << label << " leaf " << k << " reference " << i << " vertex " << vertex;
         ASSERT_GE(slab.hi, d + 0.999 * kSlabPad) << label << " leaf " << k << " reference " << i << " vertex " << vertex;
       }
@@ -49,8 +49,8 @@ TEST(PropertySlab, LoadedOctreesDeriveTheSameSlabs) {
   const std::string file = testing::TempDir() + "slabs.oct";
   save_octree(built, file);
   const Octree loaded = load_octree(file);
-  ASSERT_EQ(loaded.leaf_slabs.size(), built.leaf_slabs.size());
-  EXPECT_EQ(std::memcmp(loaded.leaf_slabs.data(), built.leaf_slabs.data(), built.leaf_slabs.size() * sizeof(LeafSlab)), 0);
+  ASSERT_EQ(loaded.leaf_slabs().size(), built.leaf_slabs().size());
+  EXPECT_EQ(std::memcmp(loaded.leaf_slabs().data(), built.leaf_slabs().data(), built.leaf_slabs().size() * sizeof(LeafSlab)), 0);
 }
 
 /// A flat square at z = 0.3 (and a small triangle above it, so that the plane falls inside
@@ -62,16 +62,16 @@ TEST(PropertySlab, RaysBesideAFlatSurfaceSkipItsLeaves) {
   const Octree o = build_octree(mesh_of(tris), {6, 1, 0, 0, false});
   const OctreeView v = o.view();
   // A leaf with triangles that the plane crosses well inside, near the square's center.
-  const float plane = (0.3f - o.root_lo.z) / o.root_size;
-  const float center[2] = {(0.5f - o.root_lo.x) / o.root_size, (0.5f - o.root_lo.y) / o.root_size};
+  const float plane = (0.3f - o.root_lo().z) / o.root_size();
+  const float center[2] = {(0.5f - o.root_lo().x) / o.root_size(), (0.5f - o.root_lo().y) / o.root_size()};
   uint32_t leaf = kNoCell;
   for (uint32_t k = 0; k < o.leaf_count() && leaf == kNoCell; ++k) {
-    const LeafBox& b = o.boxes[k];
+    const LeafBox& b = o.boxes()[k];
     const bool holds_center = center[0] >= b.lo[0] && center[0] <= b.lo[0] + b.size && center[1] >= b.lo[1] && center[1] <= b.lo[1] + b.size;
     if (holds_center && plane > b.lo[2] + 0.02f * b.size && plane < b.lo[2] + 0.98f * b.size) leaf = k;
   }
   ASSERT_NE(leaf, kNoCell) << "no leaf with the plane inside";
-  ASSERT_GT(o.cells[o.leaf_cells[leaf] + cell::kTriCount], 0u);
+  ASSERT_GT(o.cells()[o.leaf_cells()[leaf] + cell::kTriCount], 0u);
   const LeafBox& box = v.boxes[leaf];
   const LeafSlab& slab = v.slabs[leaf];
   ASSERT_NEAR(std::fabs(slab.n[2]), 1.0f, 1e-6f);

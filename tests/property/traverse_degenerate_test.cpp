@@ -83,7 +83,7 @@ TEST(PropertyDegenerate, NonFiniteVerticesAreSkipped) {
   Mesh mesh = random_soup(500, 71);
   for (int k = 0; k < 20; ++k) mesh.positions[9 * k * 7 + (k % 9)] = k % 2 ? std::nanf("") : kInf;
   const Octree o = build_octree(mesh);
-  EXPECT_EQ(o.stats.skipped_triangles, 20u);
+  EXPECT_EQ(o.stats().skipped_triangles, 20u);
   expect_same_as_brute_force(o, triangles_of(mesh), random_rays(mesh, 5000, 72), "NaN vertices");
 }
 

@@ -9,8 +9,8 @@
 
 #include "cli_run.h"
 #include "helpers.h"
-#include "io/file_bytes.h"
-#include "io/npy.h"
+#include "octrace/file_io.h"
+#include "octrace/npy.h"
 
 namespace octrace::test {
 namespace {

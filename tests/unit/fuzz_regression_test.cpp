@@ -5,8 +5,8 @@
 #include <filesystem>
 
 #include "../fuzz/oct_checksums.h"
-#include "io/file_bytes.h"
-#include "io/npy.h"
+#include "octrace/file_io.h"
+#include "octrace/npy.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
 #include "cpu/trace.h"

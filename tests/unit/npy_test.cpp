@@ -5,8 +5,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "io/file_bytes.h"
-#include "io/npy.h"
+#include "octrace/file_io.h"
+#include "octrace/npy.h"
 #include "octrace/error.h"
 
 namespace octrace {

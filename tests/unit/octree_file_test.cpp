@@ -8,7 +8,7 @@
 
 #include "../fuzz/oct_checksums.h"
 #include "helpers.h"
-#include "io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "octrace/error.h"
 #include "octrace/backend.h"
 #include "octrace/statistics.h"
@@ -26,24 +26,24 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   const std::string path = ::testing::TempDir() + "scene.oct";
   save_octree(o, path);
   const Octree back = load_octree(path);
-  EXPECT_TRUE(same_bytes(o.cells, back.cells));
-  EXPECT_TRUE(same_bytes(o.tri_coords, back.tri_coords));
-  EXPECT_TRUE(same_bytes(o.tri_prims, back.tri_prims));
-  EXPECT_TRUE(same_bytes(o.boxes, back.boxes));
-  EXPECT_TRUE(same_bytes(o.cube_map, back.cube_map));
-  EXPECT_TRUE(same_bytes(o.leaf_keys, back.leaf_keys));
-  EXPECT_TRUE(same_bytes(o.leaf_cells, back.leaf_cells));
+  EXPECT_TRUE(same_bytes(o.cells(), back.cells()));
+  EXPECT_TRUE(same_bytes(o.tri_coords(), back.tri_coords()));
+  EXPECT_TRUE(same_bytes(o.tri_prims(), back.tri_prims()));
+  EXPECT_TRUE(same_bytes(o.boxes(), back.boxes()));
+  EXPECT_TRUE(same_bytes(o.cube_map(), back.cube_map()));
+  EXPECT_TRUE(same_bytes(o.leaf_keys(), back.leaf_keys()));
+  EXPECT_TRUE(same_bytes(o.leaf_cells(), back.leaf_cells()));
   // The loader derives these from what its validation found, the build from its own arrays.
-  EXPECT_TRUE(same_bytes(o.locate_table, back.locate_table));
-  EXPECT_TRUE(same_bytes(o.leaf_slabs, back.leaf_slabs));
-  EXPECT_TRUE(same_bytes(o.bounds_map, back.bounds_map));
-  EXPECT_EQ(std::memcmp(o.scene_lo, back.scene_lo, sizeof o.scene_lo), 0);
-  EXPECT_EQ(std::memcmp(o.scene_hi, back.scene_hi, sizeof o.scene_hi), 0);
-  EXPECT_EQ(std::memcmp(o.dop_lo, back.dop_lo, sizeof o.dop_lo), 0);
-  EXPECT_EQ(std::memcmp(o.dop_hi, back.dop_hi, sizeof o.dop_hi), 0);
-  EXPECT_EQ(o.root_size, back.root_size);
-  EXPECT_EQ(o.stats.leaves_unbalanced, back.stats.leaves_unbalanced);
-  EXPECT_EQ(o.source_triangles, back.source_triangles);
+  EXPECT_TRUE(same_bytes(o.locate_table(), back.locate_table()));
+  EXPECT_TRUE(same_bytes(o.leaf_slabs(), back.leaf_slabs()));
+  EXPECT_TRUE(same_bytes(o.bounds_map(), back.bounds_map()));
+  EXPECT_EQ(std::memcmp(o.scene_lo(), back.scene_lo(), sizeof o.scene_lo()), 0);
+  EXPECT_EQ(std::memcmp(o.scene_hi(), back.scene_hi(), sizeof o.scene_hi()), 0);
+  EXPECT_EQ(std::memcmp(o.dop_lo(), back.dop_lo(), sizeof o.dop_lo()), 0);
+  EXPECT_EQ(std::memcmp(o.dop_hi(), back.dop_hi(), sizeof o.dop_hi()), 0);
+  EXPECT_EQ(o.root_size(), back.root_size());
+  EXPECT_EQ(o.stats().leaves_unbalanced, back.stats().leaves_unbalanced);
+  EXPECT_EQ(o.source_triangles(), back.source_triangles());
 }
 
 void expect_rejected(const std::string& name, const std::string& bytes, const std::string& fragment) {
@@ -125,8 +125,8 @@ TEST(OctreeFile, ReadsVersion4) {
   const std::string old = ::testing::TempDir() + "v4.oct";
   std::ofstream(old, std::ios::binary) << bytes;
   const Octree o = load_octree(old);
-  EXPECT_EQ(o.source_triangles, 100u);
-  EXPECT_TRUE(o.geometry_first.empty());
+  EXPECT_EQ(o.source_triangles(), 100u);
+  EXPECT_TRUE(o.geometry_first().empty());
 }
 
 }  // namespace

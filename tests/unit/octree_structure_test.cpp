@@ -5,6 +5,7 @@
 #include "helpers.h"
 #include "octree/triangle_box.h"
 #include "octree/build_tree.h"
+#include "octree/octree_access.h"
 #include "octree/validate.h"
 #include "octrace/statistics.h"
 
@@ -18,9 +19,9 @@ TEST(OctreeStructure, BuiltTreesAreValid) {
     for (const OctreeOptions& options : {OctreeOptions{}, OctreeOptions{5, 1, 0, 0, false}, OctreeOptions{9, 3, 4, 1, false}}) {
       Octree o = build_octree(mesh, options);
       EXPECT_NO_THROW(validate_octree(o, "built"));
-      EXPECT_LE(o.key_level, o.stats.max_depth);
-      EXPECT_LE(o.stats.leaves_unbalanced, o.leaf_count());
-      EXPECT_EQ(o.stats.leaves_unbalanced, count_unbalanced_leaves(mesh, options));
+      EXPECT_LE(o.key_level(), o.stats().max_depth);
+      EXPECT_LE(o.stats().leaves_unbalanced, o.leaf_count());
+      EXPECT_EQ(o.stats().leaves_unbalanced, count_unbalanced_leaves(mesh, options));
     }
 }
 
@@ -28,9 +29,16 @@ TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
   const Mesh mesh = random_soup(2000, 5);
   const Octree o = build_octree(mesh, {7, 4, 0, 0, false});
   std::vector<uint32_t> refs(mesh.triangle_count(), 0);
+  std::vector<TriangleD> local(mesh.triangle_count());  // every triangle in the local frame, once
+  for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
+    const Triangle w = mesh.triangle(t);
+    const Vec3 v[3] = {w.v0, w.v1, w.v2};
+    for (int j = 0; j < 3; ++j)
+      for (int a = 0; a < 3; ++a) local[t].v[j][a] = (double(v[j][a]) - o.root_lo()[a]) / double(o.root_size());
+  }
   for (uint32_t k = 0; k < o.leaf_count(); ++k) {
-    const uint32_t* rec = o.cells.data() + o.leaf_cells[k];
-    const LeafBox& b = o.boxes[k];
+    const uint32_t* rec = o.cells().data() + o.leaf_cells()[k];
+    const LeafBox& b = o.boxes()[k];
     std::vector<uint8_t> listed(mesh.triangle_count(), 0);
     const TriangleRun run = o.view().leaf_triangles(rec);
     for (uint32_t i = 0; i < run.n; ++i) {
@@ -41,12 +49,7 @@ TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
     }
     const double center[3] = {b.lo[0] + 0.5 * b.size, b.lo[1] + 0.5 * b.size, b.lo[2] + 0.5 * b.size};
     for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
-      TriangleD d;
-      const Triangle w = mesh.triangle(t);
-      const Vec3 v[3] = {w.v0, w.v1, w.v2};
-      for (int j = 0; j < 3; ++j)
-        for (int a = 0; a < 3; ++a) d.v[j][a] = (double(v[j][a]) - o.root_lo[a]) / double(o.root_size);
-      const bool overlap = overlaps_box(d, center, 0.5 * b.size + kOverlapPad);
+      const bool overlap = overlaps_box(local[t], center, 0.5 * b.size + kOverlapPad);
       // A leaf made by the balance may hold a superset only through its parents' lists,
       // which are themselves exact: listed == overlap either way.
       ASSERT_EQ(static_cast<bool>(listed[t]), overlap) << "leaf " << k << " triangle " << t;
@@ -71,43 +74,43 @@ TEST(OctreeStructure, CorruptLinksAreRejected) {
   // Each mutation breaks one invariant the walk relies on.
   auto expect_invalid = [&](const char* what, auto mutate) {
     Octree o = good;
-    mutate(o);
+    mutate(OctreeAccess::data(o));
     EXPECT_THROW(validate_octree(o, what), Error) << what;
   };
-  const uint32_t rec = good.leaf_cells[good.leaf_count() / 2];
-  expect_invalid("neighbor to itself", [&](Octree& o) {
+  const uint32_t rec = good.leaf_cells()[good.leaf_count() / 2];
+  expect_invalid("neighbor to itself", [&](OctreeData& o) {
     const uint32_t counts = o.cells[rec + cell::kNeighborCounts];
     for (int f = 0; f < 6; ++f)
       if (cell::neighbor_count(counts, f)) { o.cells[rec + cell::kHeaderWords + cell::neighbor_offset(counts, f)] = rec; break; }
   });
-  expect_invalid("count of 3", [&](Octree& o) { o.cells[rec + cell::kNeighborCounts] = (o.cells[rec + cell::kNeighborCounts] & ~0xFu) | 3u; });
-  expect_invalid("wrong leaf index", [&](Octree& o) { o.cells[rec + cell::kLeafIndex] += 1; });
-  expect_invalid("triangles out of range", [&](Octree& o) { o.cells[rec + cell::kTriOffset] = 0xFFFFFFF0u; });
-  expect_invalid("box off grid", [&](Octree& o) { o.boxes[3].lo[0] += 1e-3f; });
-  expect_invalid("bad prim", [&](Octree& o) { o.tri_prims[0] = 1u << 30; });
-  expect_invalid("NaN coordinate", [&](Octree& o) { o.tri_coords[5] = std::nanf(""); });
-  expect_invalid("vertex far outside the root", [&](Octree& o) { o.tri_coords[5] = 1e30f; });
-  expect_invalid("vertex below the root", [&](Octree& o) { o.tri_coords[0] = o.root_lo.x - 1e-3f * o.root_size; });
-  expect_invalid("triangle arrays of different lengths", [&](Octree& o) { o.tri_coords.pop_back(); });
+  expect_invalid("count of 3", [&](OctreeData& o) { o.cells[rec + cell::kNeighborCounts] = (o.cells[rec + cell::kNeighborCounts] & ~0xFu) | 3u; });
+  expect_invalid("wrong leaf index", [&](OctreeData& o) { o.cells[rec + cell::kLeafIndex] += 1; });
+  expect_invalid("triangles out of range", [&](OctreeData& o) { o.cells[rec + cell::kTriOffset] = 0xFFFFFFF0u; });
+  expect_invalid("box off grid", [&](OctreeData& o) { o.boxes[3].lo[0] += 1e-3f; });
+  expect_invalid("bad prim", [&](OctreeData& o) { o.tri_prims[0] = 1u << 30; });
+  expect_invalid("NaN coordinate", [&](OctreeData& o) { o.tri_coords[5] = std::nanf(""); });
+  expect_invalid("vertex far outside the root", [&](OctreeData& o) { o.tri_coords[5] = 1e30f; });
+  expect_invalid("vertex below the root", [&](OctreeData& o) { o.tri_coords[0] = o.root_lo.x - 1e-3f * o.root_size; });
+  expect_invalid("triangle arrays of different lengths", [&](OctreeData& o) { o.tri_coords.pop_back(); });
   // A face of sixteen: its entries out of order, and a count of sixteen on a face of four.
   uint32_t sixteen = kNoCell, four = kNoCell;
   int sixteen_face = 0, four_face = 0;
   for (uint32_t k = 0; k < good.leaf_count(); ++k)
     for (int f = 0; f < 6; ++f) {
-      const uint32_t n = cell::neighbor_count(good.cells[good.leaf_cells[k] + cell::kNeighborCounts], f);
-      if (n == 16 && sixteen == kNoCell) sixteen = good.leaf_cells[k], sixteen_face = f;
-      if (n == 4 && four == kNoCell) four = good.leaf_cells[k], four_face = f;
+      const uint32_t n = cell::neighbor_count(good.cells()[good.leaf_cells()[k] + cell::kNeighborCounts], f);
+      if (n == 16 && sixteen == kNoCell) sixteen = good.leaf_cells()[k], sixteen_face = f;
+      if (n == 4 && four == kNoCell) four = good.leaf_cells()[k], four_face = f;
     }
   ASSERT_NE(sixteen, kNoCell) << "the test scene needs a face of sixteen neighbors";
   ASSERT_NE(four, kNoCell);
-  expect_invalid("sixteen out of order", [&](Octree& o) {
+  expect_invalid("sixteen out of order", [&](OctreeData& o) {
     uint32_t* list = o.cells.data() + sixteen + cell::kHeaderWords + cell::neighbor_offset(o.cells[sixteen + cell::kNeighborCounts], sixteen_face);
     std::swap(list[0], list[15]);
   });
-  expect_invalid("sixteen where there are four", [&](Octree& o) {
+  expect_invalid("sixteen where there are four", [&](OctreeData& o) {
     o.cells[four + cell::kNeighborCounts] |= cell::kSixteen << (4 * four_face);
   });
-  expect_invalid("cube map", [&](Octree& o) {
+  expect_invalid("cube map", [&](OctreeData& o) {
     for (auto& e : o.cube_map) if (e != kNoCell && e != rec) { e = rec; break; }
   });
 }
@@ -120,9 +123,9 @@ TEST(OctreeStructure, StatisticsAddUp) {
   for (uint64_t n : s.tris_per_leaf_histogram) hist += n;
   EXPECT_EQ(leaves, o.leaf_count());
   EXPECT_EQ(hist, o.leaf_count());
-  EXPECT_EQ(s.references, o.tri_prims.size());
+  EXPECT_EQ(s.references, o.tri_prims().size());
   EXPECT_GE(s.references_per_triangle, 1.0);
-  EXPECT_EQ(s.cells_bytes, o.cells.size() * 4);
+  EXPECT_EQ(s.cells_bytes, o.cells().size() * 4);
 }
 
 }  // namespace

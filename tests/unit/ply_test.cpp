@@ -5,7 +5,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "io/file_bytes.h"
+#include "octrace/file_io.h"
 #include "mesh_files.h"
 #include "octrace/error.h"
 #include "octrace/mesh.h"

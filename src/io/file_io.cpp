@@ -1,4 +1,4 @@
-#include "file_bytes.h"
+#include "octrace/file_io.h"
 
 #include <zlib.h>
 

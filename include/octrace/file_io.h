@@ -1,4 +1,5 @@
-// Whole-file reading, transparently gunzipping .gz files, with errors that name the file.
+// Files as octrace reads and writes them: whole-file reading that unpacks gzip, atomic writes,
+// and the checks its commands make before long work; every error names the file.
 #pragma once
 #include <cstdint>
 #include <functional>
