@@ -1,8 +1,8 @@
 // The tests' reference answers: every triangle through the same watertight test and tie rule
 // as the structures (device/brute_force.h), but only the triangles whose padded box the ray's
-// line meets. The property suite spent 82% of its time in the reference; the cull takes most
-// of that away without changing an answer (tests/unit/reference_test.cpp checks it against
-// the plain brute force ray by ray).
+// line meets, looked for in blocks of 256 whose own box it meets. The property suite spent 82%
+// of its time in the reference; the cull takes most of that away without changing an answer
+// (tests/unit/reference_test.cpp checks it against the plain brute force ray by ray).
 //
 // Why the cull changes nothing: the test accepts a triangle only where the ray's line passes
 // within its edge tolerance, 1e-7 of the triangle's size, plus the double rounding of the
@@ -34,6 +34,22 @@ class Reference {
           lo = std::min(lo, lo_[a][i]), hi = std::max(hi, hi_[a][i]), largest = std::max({largest, std::abs(lo_[a][i]), std::abs(hi_[a][i])});
       }
     reach_ = static_cast<double>(largest) + (hi > lo ? static_cast<double>(hi) - lo : 0.0);
+    // Each block's box holds its triangles' boxes: a line that misses the padded block box
+    // misses every padded triangle box in it. (Mesh files list nearby triangles together, so
+    // most blocks are skipped whole.) A block with a NaN bound is never skipped.
+    for (size_t first = 0; first < tris.size(); first += kBlock) {
+      const size_t end = std::min(tris.size(), first + kBlock);
+      for (int a = 0; a < 3; ++a) {
+        float b_lo = kInf, b_hi = -kInf;
+        bool finite = true;
+        for (size_t i = first; i < end; ++i) {
+          b_lo = std::min(b_lo, lo_[a][i]), b_hi = std::max(b_hi, hi_[a][i]);
+          finite &= !std::isnan(lo_[a][i]) && !std::isnan(hi_[a][i]);
+        }
+        block_lo_[a].push_back(finite ? b_lo : -kInf);
+        block_hi_[a].push_back(finite ? b_hi : kInf);
+      }
+    }
   }
 
   /// trace_brute_force<Q>() over every triangle, bit for bit.
@@ -53,8 +69,8 @@ class Reference {
     }
     const double pad = 1e-5 * (far + reach_);
     const size_t n = tris_.size();
-    constexpr size_t kBlock = 256;
     for (size_t first = 0; first < n; first += kBlock) {
+      if (!line_meets(o, inv, flat, pad, block_lo_, block_hi_, first / kBlock)) continue;
       const size_t m = std::min(kBlock, n - first);
       double near[kBlock], end[kBlock];
       bool keep[kBlock];
@@ -81,8 +97,28 @@ class Reference {
 
  private:
   static constexpr double kInfD = __builtin_huge_val();
+  static constexpr size_t kBlock = 256;
+
+  /// Whether the ray's line meets box k of (lo, hi), padded by `pad`; the triangles' own
+  /// boxes are tested the same way, 256 at a time, in trace().
+  static bool line_meets(const double o[3], const double inv[3], const bool flat[3], double pad, const std::vector<float> (&lo)[3],
+                         const std::vector<float> (&hi)[3], size_t k) {
+    double near = -kInfD, end = kInfD;
+    for (int a = 0; a < 3; ++a) {
+      if (flat[a]) {
+        if (!(lo[a][k] - pad <= o[a] && o[a] <= hi[a][k] + pad)) return false;
+        continue;
+      }
+      const double t0 = (lo[a][k] - pad - o[a]) * inv[a], t1 = (hi[a][k] + pad - o[a]) * inv[a];
+      near = std::max(near, std::min(t0, t1));
+      end = std::min(end, std::max(t0, t1));
+    }
+    return near <= end;
+  }
+
   std::vector<Triangle> tris_;
   std::vector<float> lo_[3], hi_[3];  ///< each triangle's box, axis by axis
+  std::vector<float> block_lo_[3], block_hi_[3];  ///< the box of each block of kBlock triangles
   double reach_ = 0.0;                ///< the largest finite coordinate plus the scene's extent
 };
 

@@ -3,7 +3,7 @@
 // where a cull could go wrong: along the axes (zero and negative-zero components), grazing
 // faces, aimed exactly at vertices and edges from near and from far, with tiny and huge
 // directions, from points on the triangles, and on triangles that are degenerate, huge, tiny
-// or not finite.
+// or not finite; on a soup, and on a mesh whose blocks of nearby triangles are skipped whole.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -28,14 +28,14 @@ std::vector<Triangle> awkward_triangles(const Mesh& mesh) {
   return tris;
 }
 
-std::vector<Ray> awkward_rays(const Mesh& mesh, const std::vector<Triangle>& tris) {
+std::vector<Ray> awkward_rays(const Mesh& mesh, const std::vector<Triangle>& tris, size_t n) {
   const Octree octree = build_octree(mesh);
-  std::vector<Ray> rays = random_rays(mesh, 3000, 83);
-  const std::vector<Ray> hard = hard_rays(mesh, octree, 3000, 84);
+  std::vector<Ray> rays = random_rays(mesh, n, 83);
+  const std::vector<Ray> hard = hard_rays(mesh, octree, n, 84);
   rays.insert(rays.end(), hard.begin(), hard.end());
   std::mt19937 rng(85);
   std::normal_distribution<float> normal;
-  for (size_t i = 0; i < 3000; ++i) {
+  for (size_t i = 0; i < n; ++i) {
     const Triangle& t = tris[rng() % (tris.size() - 6)];
     const float w[3] = {i % 3 == 0 ? 1.0f : 0.0f, i % 3 == 1 ? 0.5f : 0.25f, i % 3 == 2 ? 0.5f : 0.0f};  // a vertex or an edge
     const Vec3 target = i % 4 == 3 ? t.v1 : t.v0 * w[0] + t.v1 * w[1] + t.v2 * w[2] + t.v0 * (1.0f - w[0] - w[1] - w[2]);
@@ -72,9 +72,15 @@ TEST(Reference, CullChangesNoAnswer) {
   Mesh mesh = random_soup(3000, 81);
   add_degenerates(mesh, 300, 82);
   const std::vector<Triangle> tris = awkward_triangles(mesh);
-  const std::vector<Ray> rays = awkward_rays(mesh, tris);
+  const std::vector<Ray> rays = awkward_rays(mesh, tris, 3000);
   expect_reference_is_brute_force<Query::Closest>(tris, rays);
   expect_reference_is_brute_force<Query::Any>(tris, rays);
+  // A mesh that lists nearby triangles together, as mesh files do: blocks are skipped whole.
+  const Mesh scene = make_procedural_scene({10000, 86});
+  const std::vector<Triangle> ordered = awkward_triangles(scene);
+  const std::vector<Ray> at_scene = awkward_rays(scene, ordered, 800);
+  expect_reference_is_brute_force<Query::Closest>(ordered, at_scene);
+  expect_reference_is_brute_force<Query::Any>(ordered, at_scene);
 }
 
 }  // namespace
