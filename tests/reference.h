@@ -67,30 +67,16 @@ class Reference {
       inv[a] = flat[a] ? 0.0 : 1.0 / static_cast<double>(ray.dir[a]);
       far = std::max(far, std::abs(o[a]));
     }
-    const double pad = 1e-5 * (far + reach_);
+    const Line line{o, inv, flat, 1e-5 * (far + reach_)};
     const size_t n = tris_.size();
+    bool keep[kBlock];
     for (size_t first = 0; first < n; first += kBlock) {
-      if (!line_meets(o, inv, flat, pad, block_lo_, block_hi_, first / kBlock)) continue;
+      line.meets(block_lo_, block_hi_, first / kBlock, 1, keep);  // the block's own box first
+      if (!keep[0]) continue;
       const size_t m = std::min(kBlock, n - first);
-      double near[kBlock], end[kBlock];
-      bool keep[kBlock];
-      for (size_t k = 0; k < m; ++k) near[k] = -kInfD, end[k] = kInfD, keep[k] = true;
-      for (int a = 0; a < 3; ++a) {
-        const float* lo = lo_[a].data() + first;
-        const float* hi = hi_[a].data() + first;
-        if (flat[a]) {  // the line lies in a plane of this axis: inside the slab or not at all
-          for (size_t k = 0; k < m; ++k) keep[k] &= lo[k] - pad <= o[a] && o[a] <= hi[k] + pad;
-          continue;
-        }
-        for (size_t k = 0; k < m; ++k) {
-          const double t0 = (lo[k] - pad - o[a]) * inv[a], t1 = (hi[k] + pad - o[a]) * inv[a];
-          near[k] = std::max(near[k], std::min(t0, t1));
-          end[k] = std::min(end[k], std::max(t0, t1));
-        }
-      }
+      line.meets(lo_, hi_, first, m, keep);
       for (size_t k = 0; k < m; ++k)
-        if (keep[k] && near[k] <= end[k] && intersect(shear, tris_[first + k], ray.tmin, ray.tmax, best) && Q == Query::Any)
-          return best.hit;
+        if (keep[k] && intersect(shear, tris_[first + k], ray.tmin, ray.tmax, best) && Q == Query::Any) return best.hit;
     }
     return best.hit;
   }
@@ -99,22 +85,33 @@ class Reference {
   static constexpr double kInfD = __builtin_huge_val();
   static constexpr size_t kBlock = 256;
 
-  /// Whether the ray's line meets box k of (lo, hi), padded by `pad`; the triangles' own
-  /// boxes are tested the same way, 256 at a time, in trace().
-  static bool line_meets(const double o[3], const double inv[3], const bool flat[3], double pad, const std::vector<float> (&lo)[3],
-                         const std::vector<float> (&hi)[3], size_t k) {
-    double near = -kInfD, end = kInfD;
-    for (int a = 0; a < 3; ++a) {
-      if (flat[a]) {
-        if (!(lo[a][k] - pad <= o[a] && o[a] <= hi[a][k] + pad)) return false;
-        continue;
+  /// The ray's line, and the pad of the boxes it is tested against.
+  struct Line {
+    const double* o;    ///< origin
+    const double* inv;  ///< 1 / direction, 0 on a flat axis
+    const bool* flat;   ///< the direction has no component on this axis
+    double pad;
+    /// keep[k] = the line meets box first + k of (lo, hi), padded, for k < m <= kBlock: the
+    /// slab test in double, axis by axis over the boxes so that the loops vectorize.
+    void meets(const std::vector<float> (&lo)[3], const std::vector<float> (&hi)[3], size_t first, size_t m, bool* keep) const {
+      double near[kBlock], end[kBlock];
+      for (size_t k = 0; k < m; ++k) near[k] = -kInfD, end[k] = kInfD, keep[k] = true;
+      for (int a = 0; a < 3; ++a) {
+        const float* l = lo[a].data() + first;
+        const float* h = hi[a].data() + first;
+        if (flat[a]) {  // the line lies in a plane of this axis: inside the slab or not at all
+          for (size_t k = 0; k < m; ++k) keep[k] &= l[k] - pad <= o[a] && o[a] <= h[k] + pad;
+          continue;
+        }
+        for (size_t k = 0; k < m; ++k) {
+          const double t0 = (l[k] - pad - o[a]) * inv[a], t1 = (h[k] + pad - o[a]) * inv[a];
+          near[k] = std::max(near[k], std::min(t0, t1));
+          end[k] = std::min(end[k], std::max(t0, t1));
+        }
       }
-      const double t0 = (lo[a][k] - pad - o[a]) * inv[a], t1 = (hi[a][k] + pad - o[a]) * inv[a];
-      near = std::max(near, std::min(t0, t1));
-      end = std::min(end, std::max(t0, t1));
+      for (size_t k = 0; k < m; ++k) keep[k] &= near[k] <= end[k];
     }
-    return near <= end;
-  }
+  };
 
   std::vector<Triangle> tris_;
   std::vector<float> lo_[3], hi_[3];  ///< each triangle's box, axis by axis

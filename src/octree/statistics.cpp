@@ -3,22 +3,19 @@
 #include <algorithm>
 #include <cmath>
 
-#include "octree_access.h"
-
 namespace octrace {
 
-OctreeStatistics compute_statistics(const Octree& octree) {
-  const OctreeData& o = OctreeAccess::data(octree);
+OctreeStatistics compute_statistics(const Octree& o) {
   OctreeStatistics s;
-  s.leaves = octree.leaf_count();
-  s.leaves_per_depth.assign(o.key_level + 1, 0);
+  s.leaves = o.leaf_count();
+  s.leaves_per_depth.assign(o.key_level() + 1, 0);
   s.tris_per_leaf_histogram.assign(17, 0);
   s.neighbors_histogram.assign(25, 0);
   uint64_t neighbors = 0;
-  for (uint32_t k = 0; k < octree.leaf_count(); ++k) {
-    const uint32_t* rec = o.cells.data() + o.leaf_cells[k];
+  for (uint32_t k = 0; k < o.leaf_count(); ++k) {
+    const uint32_t* rec = o.cells().data() + o.leaf_cells()[k];
     const uint32_t n = rec[cell::kTriCount];
-    const auto depth = static_cast<size_t>(std::lround(-std::log2(o.boxes[k].size)));
+    const auto depth = static_cast<size_t>(std::lround(-std::log2(o.boxes()[k].size)));
     ++s.leaves_per_depth[std::min(depth, s.leaves_per_depth.size() - 1)];
     s.empty_leaves += n == 0;
     s.max_tris_per_leaf = std::max(s.max_tris_per_leaf, n);
@@ -28,19 +25,19 @@ OctreeStatistics compute_statistics(const Octree& octree) {
     neighbors += nb;
     ++s.neighbors_histogram[std::min<uint32_t>(nb, 24)];
   }
-  s.references = octree.references();
+  s.references = o.references();
   s.tris_per_leaf = s.leaves ? static_cast<double>(s.references) / s.leaves : 0;
   s.tris_per_full_leaf = s.leaves > s.empty_leaves ? static_cast<double>(s.references) / (s.leaves - s.empty_leaves) : 0;
   s.neighbors_per_leaf = s.leaves ? static_cast<double>(neighbors) / s.leaves : 0;
-  const uint64_t placed = o.source_triangles - o.stats.skipped_triangles;
+  const uint64_t placed = o.source_triangles() - o.stats().skipped_triangles;
   s.references_per_triangle = placed ? static_cast<double>(s.references) / placed : 0;
-  s.cells_bytes = o.cells.size() * sizeof(uint32_t);
-  s.tris_bytes = o.tri_coords.size() * sizeof(float) + o.tri_prims.size() * sizeof(uint32_t);
-  s.boxes_bytes = o.boxes.size() * sizeof(LeafBox);
-  s.cube_map_bytes = o.cube_map.size() * sizeof(uint32_t);
-  s.locator_bytes = o.leaf_keys.size() * sizeof(uint64_t) + o.leaf_cells.size() * sizeof(uint32_t) + o.locate_table.size() * sizeof(uint32_t) +
-                    o.bounds_map.size() * sizeof(uint32_t);
-  s.slabs_bytes = o.leaf_slabs.size() * sizeof(LeafSlab);
+  s.cells_bytes = o.cells().size() * sizeof(uint32_t);
+  s.tris_bytes = o.tri_coords().size() * sizeof(float) + o.tri_prims().size() * sizeof(uint32_t);
+  s.boxes_bytes = o.boxes().size() * sizeof(LeafBox);
+  s.cube_map_bytes = o.cube_map().size() * sizeof(uint32_t);
+  s.locator_bytes = o.leaf_keys().size() * sizeof(uint64_t) + o.leaf_cells().size() * sizeof(uint32_t) + o.locate_table().size() * sizeof(uint32_t) +
+                    o.bounds_map().size() * sizeof(uint32_t);
+  s.slabs_bytes = o.leaf_slabs().size() * sizeof(LeafSlab);
   return s;
 }
 

@@ -35,11 +35,12 @@ void check_all(size_t n, const std::function<void(size_t)>& check) {
 }  // namespace
 
 /// Every check of validate_octree(). `start` and `keys` receive each leaf's record address and
-/// Morton key as the checks find them; `inside` says whether every triangle vertex lies inside
-/// the root (the loader's derivation tests it in its own pass), and when it says not, the
-/// first such vertex is looked for and named.
+/// Morton key as the checks find them. `derive`, when given, derives the rest and says whether
+/// every triangle vertex lay inside the root (the loader's derivation tests it in its own
+/// pass); without it, or when it says not, every vertex is looked at and the first outside is
+/// named.
 void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint32_t>& start, LargeArray<uint64_t>& keys,
-                  const std::function<bool()>& inside) {
+                  const std::function<bool()>& derive) {
   auto fail = [&](const std::string& what) -> void { throw Error(name + ": invalid octree: " + what); };
   if (!is_finite(o.root_lo) || !(o.root_size > 0.0f) || !is_finite_f(o.root_size)) fail("bad root frame");
   const size_t leaves = o.boxes.size();
@@ -116,10 +117,10 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
       if (o.tri_prims[i] >= o.source_triangles)
         fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
   // A vertex must be inside the root: local_coordinate() in [0, 1], that is its offset from
-  // the root's corner, exact in double, in [0, size] (NaN and inf are not). The derivation
-  // tests it as it moves each run to the local frame, in the same pass; only a failure looks
-  // for its place.
-  if (!inside()) {
+  // the root's corner, exact in double, in [0, size] (NaN and inf are not). The loader's
+  // derivation tests it as it moves each run to the local frame, in the same pass, and only a
+  // failure looks for its place; without a derivation every vertex is looked at here.
+  if (!derive || !derive()) {
     check_all(leaves, [&](size_t k) {
       const uint32_t* rec = o.cells.data() + start[k];
       const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
@@ -131,7 +132,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
           if (!(offset >= 0.0 && offset <= o.root_size)) fail(where + " has a vertex outside the root");
         }
     });
-    fail("a triangle vertex lies outside the root");
+    if (derive) fail("a triangle vertex lies outside the root");
   }
 
   // Every record begins with its leaf's index (checked above), so an address is a record's
@@ -208,23 +209,9 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
 }
 
 void validate_octree(const Octree& octree, const std::string& name) {
-  const OctreeData& o = OctreeAccess::data(octree);
   LargeArray<uint32_t> start;
   LargeArray<uint64_t> keys;
-  auto inside = [&] {  // derive_from_index()'s test, on its own: each offset from the root's corner in [0, size]
-    bool all = true;
-    for (size_t k = 0; k < start.size(); ++k) {
-      const uint32_t* rec = o.cells.data() + start[k];
-      const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
-      for (uint32_t i = 0; i < run.n; ++i)
-        for (int c = 0; c < 9; ++c) {
-          const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
-          all &= offset >= 0.0 && offset <= o.root_size;
-        }
-    }
-    return all;
-  };
-  check_octree(o, name, start, keys, inside);
+  check_octree(OctreeAccess::data(octree), name, start, keys, nullptr);
 }
 
 void validate_and_derive(OctreeData& o, const std::string& name) {
