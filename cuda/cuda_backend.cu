@@ -88,8 +88,7 @@ __global__ void bvh_persistent_kernel(BvhView v, const Ray* rays, Hit* hits, uin
 
 /// The device's copy of each array behind a host view, and the view over them.
 struct DeviceOctree {
-  DeviceBuffer<uint32_t> cells, tri_prims, cube_map, leaf_cells, locate_table, bounds_map;
-  DeviceBuffer<float> tri_coords;
+  DeviceBuffer<uint32_t> cells, triangles, cube_map, leaf_cells, locate_table, bounds_map;
   DeviceBuffer<LeafBox> boxes;
   DeviceBuffer<uint64_t> leaf_keys;
   DeviceBuffer<LeafSlab> slabs;
@@ -97,8 +96,7 @@ struct DeviceOctree {
 
   explicit DeviceOctree(const Octree& o) : view(o.view()) {  // the scalars; each pointer then names the device's copy
     upload(cells, o.cells(), view.cells);
-    upload(tri_coords, o.tri_coords(), view.tri_coords);
-    upload(tri_prims, o.tri_prims(), view.tri_prims);
+    upload(triangles, o.triangles(), view.triangles);
     upload(boxes, o.boxes(), view.boxes);
     upload(cube_map, o.cube_map(), view.cube_map);
     upload(leaf_keys, o.leaf_keys(), view.leaf_keys);
@@ -118,16 +116,13 @@ struct DeviceOctree {
 
 struct DeviceBvh {
   DeviceBuffer<BvhNode> nodes;
-  DeviceBuffer<float> tri_coords;
-  DeviceBuffer<uint32_t> tri_prims;
+  DeviceBuffer<uint32_t> triangles;
   BvhView view;
 
-  explicit DeviceBvh(const Bvh& b)
-      : nodes(b.nodes.data(), b.nodes.size()), tri_coords(b.tri_coords.data(), b.tri_coords.size()), tri_prims(b.tri_prims.data(), b.tri_prims.size()) {
+  explicit DeviceBvh(const Bvh& b) : nodes(b.nodes.data(), b.nodes.size()), triangles(b.triangles.data(), b.triangles.size()) {
     view = b.view();
     view.nodes = nodes.get();
-    view.tri_coords = tri_coords.get();
-    view.tri_prims = tri_prims.get();
+    view.triangles = triangles.get();
   }
 };
 

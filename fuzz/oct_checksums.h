@@ -1,8 +1,9 @@
 // Recomputes an .oct file's checksums over whatever bytes it holds, so that fuzzed files reach
-// the structural validation instead of stopping at the checksum. Layout (versions 4 and 5):
-// src/octree/octree_file.cpp (array sizes at bytes 56..87, the five array checksums at 136..175,
-// the header's at 176 over 0..175; in version 5, after the arrays, the geometry table: counts at
-// 8..23, the checksums of its two arrays at 24..39 and its own at 40 over 0..39).
+// the structural validation instead of stopping at the checksum. Layout (version 6):
+// src/octree/octree_file.cpp (array sizes at 56..87, the five checksum slots at 136..175 (the
+// third unused), the header's at 176 over 0..175; after the arrays, the
+// geometry table: counts at 8..23, the checksums of its two arrays at 24..39 and its own at 40
+// over 0..39).
 #pragma once
 #include <cstdint>
 #include <cstring>
@@ -15,19 +16,19 @@ namespace octrace::fuzz {
 inline void fix_checksums(std::string& b) {
   constexpr size_t kHeader = 184, kSums = 136, kHeaderSum = 176;
   if (b.size() < kHeader) return;
-  uint64_t counts[4];  // cell words, triangle references, leaves, cube-map entries
+  uint64_t counts[4];  // cell words, triangle words, leaves, cube-map entries
   std::memcpy(counts, b.data() + 56, 32);
-  const uint64_t sizes[5] = {counts[0], counts[1], counts[1], counts[2], counts[3]};
-  const uint64_t item[5] = {4, 36, 4, 16, 4};
+  const uint64_t item[4] = {4, 4, 16, 4};
+  const int slot[4] = {0, 1, 3, 4};  // the checksums' places (the third is unused since version 6)
   size_t pos = kHeader;
-  for (int k = 0; k < 5; ++k) {
-    if (sizes[k] > (b.size() - pos) / item[k]) return;
-    const uint64_t sum = file_checksum::of_array(b.data() + pos, sizes[k] * item[k]);
-    std::memcpy(b.data() + kSums + 8 * k, &sum, 8);
-    pos += sizes[k] * item[k];
+  for (int k = 0; k < 4; ++k) {
+    if (counts[k] > (b.size() - pos) / item[k]) return;
+    const uint64_t sum = file_checksum::of_array(b.data() + pos, counts[k] * item[k]);
+    std::memcpy(b.data() + kSums + 8 * slot[k], &sum, 8);
+    pos += counts[k] * item[k];
   }
   constexpr size_t kTable = 48;
-  if (b[8] == 5 && b.size() - pos >= kTable) {
+  if (b.size() - pos >= kTable) {
     uint64_t entries[2];  // geometries, face entries
     std::memcpy(entries, b.data() + pos + 8, 16);
     size_t at = pos + kTable;

@@ -35,6 +35,28 @@ inline Mesh random_soup(uint32_t count, uint32_t seed, float max_edge = 0.2f) {
   return m;
 }
 
+/// A grid of 2 n^2 triangles over [0, n]^2 whose vertices are shared, jittered in x and y (so no
+/// edge lies on the octree's grid lines by accident): flat (z = 0) or, with `wave`, on the
+/// surface z = wave sin(0.7 x) cos(0.9 y).
+inline Mesh flat_grid(uint32_t n, uint32_t seed, float wave = 0.0f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> jitter(-0.3f, 0.3f);
+  Mesh m;
+  m.name = "flat grid";
+  for (uint32_t y = 0; y <= n; ++y)
+    for (uint32_t x = 0; x <= n; ++x) {
+      const bool border = x == 0 || y == 0 || x == n || y == n;
+      m.positions.insert(m.positions.end(), {x + (border ? 0.0f : jitter(rng)), y + (border ? 0.0f : jitter(rng)),
+                                             wave * std::sin(0.7f * x) * std::cos(0.9f * y)});
+    }
+  for (uint32_t y = 0; y < n; ++y)
+    for (uint32_t x = 0; x < n; ++x) {
+      const uint32_t a = y * (n + 1) + x, b = a + 1, c = a + n + 1, d = c + 1;
+      m.indices.insert(m.indices.end(), {a, b, d, a, d, c});
+    }
+  return m;
+}
+
 /// Adds degenerate triangles: zero-area slivers (collinear, repeated vertex), exact duplicates
 /// of existing triangles and duplicates with permuted vertices.
 inline void add_degenerates(Mesh& m, uint32_t count, uint32_t seed) {

@@ -18,11 +18,10 @@ struct BvhOptions {
 
 struct Bvh {
   LargeArray<BvhNode> nodes;
-  LargeArray<float> tri_coords;    ///< triangles in leaf order, transposed per leaf (triangle_run.h)
-  LargeArray<uint32_t> tri_prims;
+  LargeArray<uint32_t> triangles;  ///< each leaf's triangle block (triangle_run.h)
   uint32_t source_triangles = 0;
   double build_ms = 0;
-  BvhView view() const { return {nodes.data(), tri_coords.data(), tri_prims.data(), static_cast<uint32_t>(nodes.size())}; }
+  BvhView view() const { return {nodes.data(), triangles.data(), static_cast<uint32_t>(nodes.size())}; }
 };
 
 Bvh build_bvh(const Mesh& mesh, const BvhOptions& options = {});

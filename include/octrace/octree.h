@@ -60,8 +60,9 @@ uint64_t peak_resident_bytes();
 /// else reads it through Octree.
 struct OctreeData {
   LargeArray<uint32_t> cells;     ///< leaf records (eq. 3), in Morton order of the leaves
-  LargeArray<float> tri_coords;   ///< triangle references in leaf order, 9 coordinates each, transposed per leaf (triangle_run.h)
-  LargeArray<uint32_t> tri_prims; ///< their indices in the mesh
+  /// The paper's array 2, the triangle references in leaf order, as one block per leaf: the
+  /// mesh indices and the triangles over the leaf's shared vertices (triangle_run.h).
+  LargeArray<uint32_t> triangles;
   LargeArray<LeafBox> boxes;      ///< one box per leaf
   LargeArray<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
   LargeArray<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
@@ -79,6 +80,7 @@ struct OctreeData {
   uint32_t map_level = 0;
   uint32_t key_level = 0;          ///< deepest leaf level
   uint32_t source_triangles = 0;   ///< triangles in the mesh it was built from
+  uint64_t references = 0;         ///< triangle references of all leaves (their counts' sum)
   /// The mesh's Mesh::geometry_first and Mesh::faces, kept so that a scene loaded from its file
   /// still names the geometry and the file's face of each hit (scene.h).
   LargeArray<uint32_t> geometry_first, faces;
@@ -103,8 +105,7 @@ class Octree {
   Octree() = default;  ///< empty: no leaves, every ray misses
 
   const LargeArray<uint32_t>& cells() const { return d_.cells; }
-  const LargeArray<float>& tri_coords() const { return d_.tri_coords; }
-  const LargeArray<uint32_t>& tri_prims() const { return d_.tri_prims; }
+  const LargeArray<uint32_t>& triangles() const { return d_.triangles; }
   const LargeArray<LeafBox>& boxes() const { return d_.boxes; }
   const LargeArray<uint32_t>& cube_map() const { return d_.cube_map; }
   const LargeArray<uint64_t>& leaf_keys() const { return d_.leaf_keys; }
@@ -129,7 +130,7 @@ class Octree {
   const BuildStats& stats() const { return d_.stats; }
 
   uint32_t leaf_count() const { return static_cast<uint32_t>(d_.boxes.size()); }
-  size_t references() const { return d_.tri_prims.size(); }
+  size_t references() const { return d_.references; }
   OctreeView view() const;
 
  private:

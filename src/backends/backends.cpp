@@ -23,7 +23,7 @@ std::vector<MemoryUse> memory_use(const Octree& octree) {
 }
 
 std::vector<MemoryUse> memory_use(const Bvh& bvh) {
-  return {{"nodes", bvh.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh.tri_coords.size() * sizeof(float) + bvh.tri_prims.size() * sizeof(uint32_t)}};
+  return {{"nodes", bvh.nodes.size() * sizeof(BvhNode)}, {"triangles", bvh.triangles.size() * sizeof(uint32_t)}};
 }
 
 std::vector<std::pair<std::string, double>> build_stages(const Octree& octree) {
@@ -251,7 +251,7 @@ Mesh mesh_from_octree(const Octree& o) {
   for (uint32_t address : o.leaf_cells()) {
     const TriangleRun run = v.leaf_triangles(v.cells + address);
     for (uint32_t i = 0; i < run.n; ++i)
-      for (int c = 0; c < 9; ++c) m.positions[static_cast<size_t>(run.prims[i]) * 9 + c] = run.coordinate(c, i);
+      for (int c = 0; c < 9; ++c) m.positions[static_cast<size_t>(run.prim(i)) * 9 + c] = run.coordinate(c, i);
   }
   return m;
 }

@@ -8,6 +8,7 @@
 #include "../cpu/clock.h"
 #include "../cpu/parallel.h"
 #include "octrace/bvh.h"
+#include "../scene/leaf_blocks.h"
 #include "octrace/error.h"
 
 namespace octrace {
@@ -215,9 +216,8 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       stack.push_back(nodes[n].left);
     }
   }
-  bvh.tri_coords.resize(9 * prims.size());
-  bvh.tri_prims.resize(prims.size());
-  uint32_t references = 0;
+  VertexNumbering scratch;
+  std::vector<uint32_t> blocks, tris;  // the leaves' triangle blocks (triangle_run.h), in leaf order
   bvh.nodes.resize(order.size());
   auto set_child = [&](BvhNode& out, int slot, uint32_t n) {
     const Node& c = nodes[n];
@@ -226,11 +226,14 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       out.hi[slot][a] = widen(c.box.hi[a], kInf);
     }
     if (is_leaf(n)) {
-      out.child[slot] = references;
+      if (blocks.size() >= 0xFFFFFFFFull) throw Error(mesh.name + ": too many triangles for the BVH's 32-bit leaf offsets");
+      out.child[slot] = static_cast<uint32_t>(blocks.size());
       out.count[slot] = c.count;
-      for (uint32_t i = 0; i < c.count; ++i)
-        store_in_run(bvh.tri_coords.data() + 9ull * references, bvh.tri_prims.data() + references, c.count, i, world[prims[c.begin + i].index]);
-      references += c.count;
+      tris.clear();
+      for (uint32_t i = 0; i < c.count; ++i) tris.push_back(prims[c.begin + i].index);
+      const LeafBlock block(mesh, tris.data(), c.count, scratch);
+      blocks.resize(blocks.size() + block.words());
+      block.write(blocks.data() + out.child[slot]);
     } else {
       out.child[slot] = inner_id[n];
       out.count[slot] = 0;
@@ -252,6 +255,8 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       set_child(out, 1, nodes[n].right);
     }
   }
+  blocks.push_back(0);  // the pad word of triangle_run.h
+  bvh.triangles.assign(blocks.begin(), blocks.end());
   bvh.build_ms = ms_since(t0);
   return bvh;
 }

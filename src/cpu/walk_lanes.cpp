@@ -278,7 +278,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       int found = 0;  // any-hit lanes done: they do not go on
       for (int todo = s.test; todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
-        if (!intersect_leaf<Q>(s.shear[l], triangle_run(v.tri_coords, v.tri_prims, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]],
+        if (!intersect_leaf<Q>(s.shear[l], triangle_run(v.triangles, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]],
                                s.best[l], s.stats[l]))
           continue;
         if (Q == Query::Any) found |= 1 << l;

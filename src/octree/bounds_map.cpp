@@ -42,7 +42,7 @@ void derive_bounds_map(OctreeData& o) {
   o.bounds_map.clear();
   o.bounds_level = 0;
   for (BoundsFace& f : o.bounds_faces) f = BoundsFace{};
-  if (o.tri_prims.empty() || o.boxes.empty()) return;
+  if (o.references == 0 || o.boxes.empty()) return;
   auto plane_of = [&](int face) { return face & 1 ? o.scene_hi[face >> 1] : o.scene_lo[face >> 1]; };
   // The faces' area by the level of the leaves that hold it (each point once: boxes half-open
   // along the face's axis).

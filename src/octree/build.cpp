@@ -174,8 +174,7 @@ OctreeView Octree::view() const {
   const OctreeData& o = d_;
   OctreeView v;
   v.cells = o.cells.data();
-  v.tri_coords = o.tri_coords.data();
-  v.tri_prims = o.tri_prims.data();
+  v.triangles = o.triangles.data();
   v.boxes = o.boxes.data();
   v.cube_map = o.cube_map.data();
   v.leaf_keys = o.leaf_keys.data();

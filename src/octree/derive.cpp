@@ -40,9 +40,8 @@ struct LocalRun {
     for (int c = 0; c < 9; ++c) {
       double* out = x.data() + c * static_cast<size_t>(stride);
       const double lo = root_lo[c % 3];
-      const float* in = run.coords + static_cast<size_t>(c) * n;  // a pointer: run.coordinate()'s 32-bit index could wrap, so it is not vectorized as one load
       for (uint32_t i = 0; i < n; ++i) {  // local_coordinate(), with the test beside it
-        const double offset = static_cast<double>(in[i]) - lo;
+        const double offset = static_cast<double>(run.coordinate(c, i)) - lo;
         inside &= (offset >= 0.0) & (offset <= root_size);
         out[i] = offset * inv_size;
       }
@@ -155,7 +154,7 @@ bool OctreeData::derive_from_index() {
     bool part_inside = true;
     for (size_t leaf = begin; leaf < end; ++leaf) {
       const uint32_t at = leaf_cells[leaf];
-      const TriangleRun run = triangle_run(tri_coords.data(), tri_prims.data(), cells[at + cell::kTriOffset], cells[at + cell::kTriCount]);
+      const TriangleRun run = triangle_run(triangles.data(), cells[at + cell::kTriOffset], cells[at + cell::kTriCount]);
       part_inside &= local.assign(run, root_lo, root_size, inv_size);
       if (run.n > 0) part.add(local);
       leaf_slabs[leaf] = slab_of(local);
@@ -165,7 +164,7 @@ bool OctreeData::derive_from_index() {
     inside &= part_inside;
   });
   if (!inside) return false;  // the bounds map would be made of NaN or of bounds beyond the root
-  const bool none = tri_prims.empty();
+  const bool none = references == 0;
   for (int a = 0; a < 3; ++a) {
     scene_lo[a] = none ? 2.0f : static_cast<float>(all.min(a) - kPad);
     scene_hi[a] = none ? -2.0f : static_cast<float>(all.max(a) + kPad);

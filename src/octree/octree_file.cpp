@@ -1,7 +1,6 @@
 // The `.oct` file: a fixed header (magic, version, sizes, frame, build statistics, checksums of
 // the header and of each array: file_checksum.h) followed by the paper's four arrays,
-// little-endian; the triangle array as two (coordinates transposed per leaf, then mesh
-// indices: triangle_run.h).
+// little-endian; the triangle array as each leaf's block of triangles (triangle_run.h).
 // Loading trusts nothing: sizes are checked against the file's length before anything is
 // allocated, checksums before anything is parsed, and then every record, address, box,
 // neighbor and cube-map entry is validated (validate.cpp), so a corrupt file is rejected
@@ -33,9 +32,10 @@ namespace {
 constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
 // 1: triangles as 40-byte records (AoS). 2: the 2:1 balance. 3: the 4:1 balance (faces of 16
 // neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load). 5: the
-// geometry table after the arrays (GeometryTable). A file older than 4 is refused with the
-// command that rebuilds it; a version 4 file reads as one geometry whose faces are its triangles.
-constexpr uint32_t kVersion = 5, kOldestVersion = 4;
+// geometry table after the arrays (GeometryTable). 6: a block per leaf, its triangles over
+// its shared vertices, instead of a copy of each triangle per reference (triangle_run.h). A
+// file older than 6 is refused with the command that rebuilds it.
+constexpr uint32_t kVersion = 6, kOldestVersion = 6;
 
 struct FileHeader {
   char magic[8];
@@ -44,10 +44,10 @@ struct FileHeader {
   float root_lo[3];
   float root_size;
   uint32_t map_level, key_level, source_triangles, max_depth, leaf_size, reserved;
-  uint64_t cell_words, tri_count, leaf_count, map_entries;
+  uint64_t cell_words, triangle_words, leaf_count, map_entries;
   uint64_t leaves_unbalanced, skipped_triangles;
   double subdivide_ms, balance_ms, link_ms, pack_ms;
-  uint64_t sum_cells, sum_coords, sum_prims, sum_boxes, sum_map;
+  uint64_t sum_cells, sum_triangles, unused_sum, sum_boxes, sum_map;  ///< unused_sum: 0 (the references' before version 6)
   uint64_t sum_header;  ///< over every byte above
 };
 static_assert(sizeof(FileHeader) == 184, "the .oct header layout is part of the file format");
@@ -125,7 +125,7 @@ void write_octree(const Octree& octree, std::ostream& out) {
   h.max_depth = o.stats.max_depth;
   h.leaf_size = o.stats.leaf_size;
   h.cell_words = o.cells.size();
-  h.tri_count = octree.references();
+  h.triangle_words = o.triangles.size();
   h.leaf_count = o.boxes.size();
   h.map_entries = o.cube_map.size();
   h.leaves_unbalanced = o.stats.leaves_unbalanced;
@@ -135,8 +135,7 @@ void write_octree(const Octree& octree, std::ostream& out) {
   h.link_ms = o.stats.link_ms;
   h.pack_ms = o.stats.pack_ms;
   h.sum_cells = sum_of(o.cells);
-  h.sum_coords = sum_of(o.tri_coords);
-  h.sum_prims = sum_of(o.tri_prims);
+  h.sum_triangles = sum_of(o.triangles);
   h.sum_boxes = sum_of(o.boxes);
   h.sum_map = sum_of(o.cube_map);
   h.sum_header = header_sum(h);
@@ -149,8 +148,7 @@ void write_octree(const Octree& octree, std::ostream& out) {
   g.sum_table = file_checksum::of_piece(&g, offsetof(GeometryTable, sum_table));
   out.write(reinterpret_cast<const char*>(&h), sizeof h);
   append(out, o.cells);
-  append(out, o.tri_coords);
-  append(out, o.tri_prims);
+  append(out, o.triangles);
   append(out, o.boxes);
   append(out, o.cube_map);
   out.write(reinterpret_cast<const char*>(&g), sizeof g);
@@ -228,29 +226,31 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   src.read(0, &h, sizeof h);
   if (std::memcmp(h.magic, kMagic, 8) != 0) fail("not an .oct file (bad magic)");
   if (h.version < kOldestVersion || h.version > kVersion)
-    fail("file format version " + std::to_string(h.version) + ", this octrace reads versions " + std::to_string(kOldestVersion) +
-         " to " + std::to_string(kVersion) + ": rebuild it with `octrace build`");
+    fail("file format version " + std::to_string(h.version) + ", this octrace reads " +
+         (kOldestVersion == kVersion ? "version " + std::to_string(kVersion)
+                                     : "versions " + std::to_string(kOldestVersion) + " to " + std::to_string(kVersion)) +
+         ": rebuild it with `octrace build`");
   if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
   if (header_sum(h) != h.sum_header) fail("corrupt header (checksum mismatch)");
   const uint64_t avail = src.size - sizeof h;
-  constexpr int kArrays = 5;
-  const uint64_t sizes[kArrays] = {h.cell_words, h.tri_count, h.tri_count, h.leaf_count, h.map_entries};
-  const uint64_t item[kArrays] = {4, 9 * sizeof(float), sizeof(uint32_t), sizeof(LeafBox), 4};
+  constexpr int kArrays = 4;
+  const uint64_t sizes[kArrays] = {h.cell_words, h.triangle_words, h.leaf_count, h.map_entries};
+  const uint64_t item[kArrays] = {4, 4, sizeof(LeafBox), 4};
   uint64_t need = 0;
   for (int k = 0; k < kArrays; ++k) {
     if (sizes[k] > avail / item[k]) fail("array sizes exceed the file's length (truncated or corrupt)");
     need += sizes[k] * item[k];
   }
-  if (h.version >= 5) need += sizeof(GeometryTable);  // its arrays are checked once it is read
-  if (h.version < 5 ? need != avail : need > avail)
+  need += sizeof(GeometryTable);  // its arrays are checked once it is read
+  if (need > avail)
     fail("file is " + std::to_string(src.size) + " bytes, its header describes " + std::to_string(need + sizeof h) +
          " (truncated or corrupt)");
   if (h.map_level > kMaxMapLevel || h.map_entries != 6ull << (2 * h.map_level)) fail("corrupt header (cube map size)");
   if (h.key_level > kMaxDepthLimit) fail("corrupt header (depth " + std::to_string(h.key_level) + ")");
-  if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.tri_count >= 0xFFFFFFFFull)
+  if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.triangle_words > 0xFFFFFFFFull)
     fail("corrupt header (counts)");
-  const char* names[kArrays] = {"cells", "triangle coordinates", "triangle indices", "boxes", "cube map"};
-  const uint64_t sums[kArrays] = {h.sum_cells, h.sum_coords, h.sum_prims, h.sum_boxes, h.sum_map};
+  const char* names[kArrays] = {"cells", "triangles", "boxes", "cube map"};
+  const uint64_t sums[kArrays] = {h.sum_cells, h.sum_triangles, h.sum_boxes, h.sum_map};
   // Each array is checked as soon as it is read, before the next is allocated.
   Octree octree;
   OctreeData& o = OctreeAccess::data(octree);
@@ -259,11 +259,10 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
     if (sum != sums[k]) fail(std::string("corrupt ") + names[k] + " array (checksum mismatch)");
   };
   check(0, take(src, pos, h.cell_words, o.cells));
-  check(1, take(src, pos, 9 * h.tri_count, o.tri_coords));
-  check(2, take(src, pos, h.tri_count, o.tri_prims));
-  check(3, take(src, pos, h.leaf_count, o.boxes));
-  check(4, take(src, pos, h.map_entries, o.cube_map));
-  if (h.version >= 5) read_geometry_table(src, pos, h.source_triangles, o, fail);
+  check(1, take(src, pos, h.triangle_words, o.triangles));
+  check(2, take(src, pos, h.leaf_count, o.boxes));
+  check(3, take(src, pos, h.map_entries, o.cube_map));
+  read_geometry_table(src, pos, h.source_triangles, o, fail);
   for (int a = 0; a < 3; ++a) o.root_lo[a] = h.root_lo[a];
   o.root_size = h.root_size;
   o.map_level = h.map_level;

@@ -4,6 +4,7 @@
 
 #include "../cpu/clock.h"
 #include "../cpu/parallel.h"
+#include "../scene/leaf_blocks.h"
 #include "octrace/error.h"
 
 namespace octrace {
@@ -88,9 +89,17 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
     }
   }, threads);
   std::vector<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
+  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
+    VertexNumbering scratch;
+    for (size_t i = begin; i < end; ++i) {
+      const std::vector<uint32_t>& tris = tree.nodes[order[i]].tris;
+      tri_offset[i + 1] = LeafBlock(mesh, tris.data(), static_cast<uint32_t>(tris.size()), scratch).words();
+    }
+  }, threads);
   for (size_t i = 0; i < leaves; ++i) {
     address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
-    tri_offset[i + 1] = tri_offset[i] + tree.nodes[order[i]].tris.size();
+    tri_offset[i + 1] += tri_offset[i];
+    out.references += tree.nodes[order[i]].tris.size();
   }
   if (address[leaves] >= kNoCell || tri_offset[leaves] >= 0xFFFFFFFFull)
     throw Error("octree too large for 32-bit addresses: lower --max-depth or raise --leaf-size");
@@ -100,11 +109,11 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   for (uint32_t n : order) deepest = std::max(deepest, tree.nodes[n].level);
   out.key_level = deepest;
   out.cells.assign(address[leaves], 0);
-  out.tri_coords.resize(9 * tri_offset[leaves]);
-  out.tri_prims.resize(tri_offset[leaves]);
+  out.triangles.assign(tri_offset[leaves] + 1, 0);  // the pad word of triangle_run.h
   out.boxes.resize(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
     uint32_t nb[16];
+    VertexNumbering scratch;
     for (size_t i = begin; i < end; ++i) {
       const BuildNode& node = tree.nodes[order[i]];
       uint32_t* rec = out.cells.data() + address[i];
@@ -117,9 +126,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
         const int k = face_neighbors(tree, order[i], f, nb);
         for (int j = 0; j < k; ++j) *next++ = static_cast<uint32_t>(address[leaf_of[nb[j]]]);
       }
-      const auto n = static_cast<uint32_t>(node.tris.size());
-      float* coords = out.tri_coords.data() + 9 * tri_offset[i];
-      for (uint32_t j = 0; j < n; ++j) store_in_run(coords, out.tri_prims.data() + tri_offset[i], n, j, mesh.triangle(node.tris[j]));
+      LeafBlock(mesh, node.tris.data(), static_cast<uint32_t>(node.tris.size()), scratch).write(out.triangles.data() + tri_offset[i]);
       const float size = 1.0f / static_cast<float>(1u << node.level);
       out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
     }

@@ -32,7 +32,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
   const uint64_t placed = o.source_triangles() - o.stats().skipped_triangles;
   s.references_per_triangle = placed ? static_cast<double>(s.references) / placed : 0;
   s.cells_bytes = o.cells().size() * sizeof(uint32_t);
-  s.tris_bytes = o.tri_coords().size() * sizeof(float) + o.tri_prims().size() * sizeof(uint32_t);
+  s.tris_bytes = o.triangles().size() * sizeof(uint32_t);
   s.boxes_bytes = o.boxes().size() * sizeof(LeafBox);
   s.cube_map_bytes = o.cube_map().size() * sizeof(uint32_t);
   s.locator_bytes = o.leaf_keys().size() * sizeof(uint64_t) + o.leaf_cells().size() * sizeof(uint32_t) + o.locate_table().size() * sizeof(uint32_t) +

@@ -32,6 +32,31 @@ void check_all(size_t n, const std::function<void(size_t)>& check) {
   }
 }
 
+/// What is wrong with the triangle block of n references at word `first` (triangle_run.h),
+/// or null: it must lie inside the array before its pad word, name triangles of the mesh, and
+/// its corners name its own vertices.
+const char* leaf_block_fault(const OctreeData& o, uint32_t first, uint32_t n) {
+  if (n == 0) return nullptr;
+  const uint64_t size = o.triangles.size();  // the last word is the pad
+  if (size == 0 || first + 1ull + n >= size) return "is out of bounds";
+  const uint32_t* block = o.triangles.data() + first;
+  const bool wide = block[0] & leaf_block::kWideLeaf;
+  const uint32_t v = block[0] & ~leaf_block::kWideLeaf;
+  if (wide ? v != 3ull * n : v == 0 || v > leaf_block::kMaxVertices) return "has a wrong vertex count";
+  if (first + leaf_block::words(n, v, wide) >= size) return "is out of bounds";
+  bool bad_prim = false, bad_corner = false;
+  for (uint32_t i = 0; i < n; ++i) bad_prim |= block[1 + i] >= o.source_triangles;
+  if (!wide)
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t c = block[1 + n + i];
+      for (int k = 0; k < 3; ++k) bad_corner |= ((c >> (leaf_block::kCornerBits * k)) & leaf_block::kCornerMask) >= v;
+      bad_corner |= (c >> (3 * leaf_block::kCornerBits)) != 0;
+    }
+  if (bad_prim) return "names a triangle beyond the mesh's";
+  if (bad_corner) return "has a corner beyond its vertices";
+  return nullptr;
+}
+
 }  // namespace
 
 /// Every check of validate_octree(). `start` and `keys` receive each leaf's record address and
@@ -64,8 +89,8 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
       const uint32_t n = cell::neighbor_count(counts, f);
       if (n != 0 && n != 1 && n != 4 && n != 16) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));
     }
-    if (static_cast<uint64_t>(rec[cell::kTriOffset]) + rec[cell::kTriCount] > o.tri_prims.size())
-      fail("leaf " + std::to_string(k) + " triangle range out of bounds");
+    if (const char* fault = leaf_block_fault(o, rec[cell::kTriOffset], rec[cell::kTriCount]))
+      fail("leaf " + std::to_string(k) + ": triangle block at word " + std::to_string(rec[cell::kTriOffset]) + " " + fault);
   });
   if (reached < leaves) fail("leaf " + std::to_string(reached) + " record past the end of cells");
   if (address != o.cells.size()) fail("cells array has " + std::to_string(o.cells.size() - std::min(address, o.cells.size())) + " stray words");
@@ -106,16 +131,8 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
   if (next_key != 1ull << (3 * K)) fail("leaves do not cover the root");
 
   // Triangles: finite, and inside the root, which the build makes enclose them all (the
-  // derived bounds, k-DOP and bounds map below are computed from them).
-  if (o.tri_coords.size() != 9 * o.tri_prims.size()) fail("triangle arrays disagree in length");
-  // Accumulated over the whole array, and only a failure looks for its place: the loop
-  // vectorizes (with an early exit it was a tenth of an .oct's load time).
-  bool bad = false;
-  for (size_t i = 0; i < o.tri_prims.size(); ++i) bad |= o.tri_prims[i] >= o.source_triangles;
-  if (bad)
-    for (size_t i = 0; i < o.tri_prims.size(); ++i)
-      if (o.tri_prims[i] >= o.source_triangles)
-        fail("triangle reference " + std::to_string(i) + " names triangle " + std::to_string(o.tri_prims[i]) + " of " + std::to_string(o.source_triangles));
+  // derived bounds, k-DOP and bounds map below are computed from them). Their blocks' bounds,
+  // mesh indices and corners were checked with the records.
   // A vertex must be inside the root: local_coordinate() in [0, 1], that is its offset from
   // the root's corner, exact in double, in [0, size] (NaN and inf are not). The loader's
   // derivation tests it as it moves each run to the local frame, in the same pass, and only a
@@ -123,10 +140,10 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
   if (!derive || !derive()) {
     check_all(leaves, [&](size_t k) {
       const uint32_t* rec = o.cells.data() + start[k];
-      const TriangleRun run = triangle_run(o.tri_coords.data(), o.tri_prims.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
+      const TriangleRun run = triangle_run(o.triangles.data(), rec[cell::kTriOffset], rec[cell::kTriCount]);
       for (uint32_t i = 0; i < run.n; ++i)
         for (int c = 0; c < 9; ++c) {
-          const std::string where = "leaf " + std::to_string(k) + ": triangle reference " + std::to_string(rec[cell::kTriOffset] + i);
+          const std::string where = "leaf " + std::to_string(k) + ": triangle " + std::to_string(i) + " of its block";
           const double offset = static_cast<double>(run.coordinate(c, i)) - o.root_lo[c % 3];
           if (!is_finite_f(run.coordinate(c, i))) fail(where + " has a coordinate that is not finite");
           if (!(offset >= 0.0 && offset <= o.root_size)) fail(where + " has a vertex outside the root");
@@ -215,7 +232,11 @@ void validate_octree(const Octree& octree, const std::string& name) {
 }
 
 void validate_and_derive(OctreeData& o, const std::string& name) {
-  check_octree(o, name, o.leaf_cells, o.leaf_keys, [&] { return o.derive_from_index(); });
+  check_octree(o, name, o.leaf_cells, o.leaf_keys, [&] {
+    o.references = 0;
+    for (uint32_t address : o.leaf_cells) o.references += o.cells[address + cell::kTriCount];
+    return o.derive_from_index();
+  });
 }
 
 }  // namespace octrace

@@ -9,26 +9,6 @@
 namespace octrace::test {
 namespace {
 
-/// A flat grid of 2 n^2 triangles in the plane z = 0 over [0, n]^2, vertices jittered in x and
-/// y (so no edge lies on the octree's grid lines by accident).
-Mesh flat_grid(uint32_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> jitter(-0.3f, 0.3f);
-  Mesh m;
-  m.name = "flat grid";
-  for (uint32_t y = 0; y <= n; ++y)
-    for (uint32_t x = 0; x <= n; ++x) {
-      const bool border = x == 0 || y == 0 || x == n || y == n;
-      m.positions.insert(m.positions.end(), {x + (border ? 0.0f : jitter(rng)), y + (border ? 0.0f : jitter(rng)), 0.0f});
-    }
-  for (uint32_t y = 0; y < n; ++y)
-    for (uint32_t x = 0; x < n; ++x) {
-      const uint32_t a = y * (n + 1) + x, b = a + 1, c = a + n + 1, d = c + 1;
-      m.indices.insert(m.indices.end(), {a, b, d, a, d, c});
-    }
-  return m;
-}
-
 /// Every available backend but Embree (which rounds in float) must equal the brute force.
 void expect_exact_backends(const Mesh& mesh, const std::vector<Ray>& rays, const std::vector<Hit>& ref, const std::string& label) {
   expect_same_answers(*make_accelerator(Backend::Octree, mesh), rays, ref, label, Query::Closest);

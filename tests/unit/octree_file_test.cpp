@@ -27,8 +27,8 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   save_octree(o, path);
   const Octree back = load_octree(path);
   EXPECT_TRUE(same_bytes(o.cells(), back.cells()));
-  EXPECT_TRUE(same_bytes(o.tri_coords(), back.tri_coords()));
-  EXPECT_TRUE(same_bytes(o.tri_prims(), back.tri_prims()));
+  EXPECT_TRUE(same_bytes(o.triangles(), back.triangles()));
+  EXPECT_EQ(o.references(), back.references());
   EXPECT_TRUE(same_bytes(o.boxes(), back.boxes()));
   EXPECT_TRUE(same_bytes(o.cube_map(), back.cube_map()));
   EXPECT_TRUE(same_bytes(o.leaf_keys(), back.leaf_keys()));
@@ -59,7 +59,7 @@ void expect_rejected(const std::string& name, const std::string& bytes, const st
 }
 
 TEST(OctreeFile, RejectsDamagedFiles) {
-  constexpr size_t kHeader = 184;  // the header's size in versions 4 and 5
+  constexpr size_t kHeader = 184;  // the header's size in versions 4 to 6
   const std::string path = ::testing::TempDir() + "good.oct";
   save_octree(build_octree(random_soup(300, 1)), path);
   const std::string good = io::read_file_bytes(path);
@@ -72,17 +72,17 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   expect_rejected("magic.oct", flipped(0), "bad magic");
   std::string version = good;
   version[8] = 9;
-  expect_rejected("version.oct", version, "file format version 9, this octrace reads versions 4 to 5");
-  version[8] = 3;  // the CRC-32 format before this one: named, with the fix
-  expect_rejected("version3.oct", version, "this octrace reads versions 4 to 5: rebuild it with `octrace build`");
+  expect_rejected("version.oct", version, "file format version 9, this octrace reads version 6");
+  version[8] = 5;  // the format before this one (a copy of each triangle per reference): named, with the fix
+  expect_rejected("version5.oct", version, "this octrace reads version 6: rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
   expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "bytes, its header describes " + std::to_string(good.size()) + " (truncated or corrupt)");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
   expect_rejected("cells.oct", flipped(kHeader + 10), "corrupt cells");
   uint64_t cell_words = 0;
   std::memcpy(&cell_words, good.data() + 56, 8);
-  expect_rejected("coords.oct", flipped(kHeader + 4 * cell_words + 1), "corrupt triangle coordinates");
-  constexpr size_t kTable = 48;  // version 5's geometry table, here with empty arrays
+  expect_rejected("coords.oct", flipped(kHeader + 4 * cell_words + 1), "corrupt triangles");
+  constexpr size_t kTable = 48;  // the geometry table (since version 5), here with empty arrays
   expect_rejected("map.oct", flipped(good.size() - kTable - 3), "corrupt cube map");
   expect_rejected("table.oct", flipped(good.size() - 3), "corrupt geometry table");
   expect_rejected("notable.oct", good.substr(0, good.size() - kTable), "truncated or corrupt");
@@ -112,21 +112,6 @@ TEST(OctreeFile, KeepsGeometriesAndFaces) {
   std::memcpy(bytes.data() + second, &wrong, 4);
   fuzz::fix_checksums(bytes);
   expect_rejected("order.oct", bytes, "geometry 1 starts at triangle 50");
-}
-
-// A version 4 file (no geometry table) still loads, as one geometry.
-TEST(OctreeFile, ReadsVersion4) {
-  const std::string path = ::testing::TempDir() + "v5.oct";
-  save_octree(build_octree(random_soup(100, 4)), path);
-  std::string bytes = io::read_file_bytes(path);
-  bytes.resize(bytes.size() - 48);
-  bytes[8] = 4;
-  fuzz::fix_checksums(bytes);
-  const std::string old = ::testing::TempDir() + "v4.oct";
-  std::ofstream(old, std::ios::binary) << bytes;
-  const Octree o = load_octree(old);
-  EXPECT_EQ(o.source_triangles(), 100u);
-  EXPECT_TRUE(o.geometry_first().empty());
 }
 
 }  // namespace

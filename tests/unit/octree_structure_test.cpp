@@ -25,8 +25,10 @@ TEST(OctreeStructure, BuiltTreesAreValid) {
     }
 }
 
-TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
-  const Mesh mesh = random_soup(2000, 5);
+/// Every leaf lists exactly the triangles it overlaps, and its block (triangle_run.h) gives back
+/// each one's vertices bit for bit, on a soup (every leaf wide: no vertex shared) and on a grid
+/// whose leaves share vertices.
+void expect_exact_leaf_lists(const Mesh& mesh) {
   const Octree o = build_octree(mesh, {7, 4, 0, 0, false});
   std::vector<uint32_t> refs(mesh.triangle_count(), 0);
   std::vector<TriangleD> local(mesh.triangle_count());  // every triangle in the local frame, once
@@ -42,9 +44,8 @@ TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
     std::vector<uint8_t> listed(mesh.triangle_count(), 0);
     const TriangleRun run = o.view().leaf_triangles(rec);
     for (uint32_t i = 0; i < run.n; ++i) {
-      listed[run.prims[i]] = 1;
-      // The run holds the mesh's triangle, transposed (triangle_run.h).
-      const Triangle stored = run[i], source = mesh.triangle(run.prims[i]);
+      listed[run.prim(i)] = 1;
+      const Triangle stored = run[i], source = mesh.triangle(run.prim(i));
       EXPECT_EQ(std::memcmp(&stored, &source, sizeof(Triangle)), 0) << "leaf " << k << " reference " << i;
     }
     const double center[3] = {b.lo[0] + 0.5 * b.size, b.lo[1] + 0.5 * b.size, b.lo[2] + 0.5 * b.size};
@@ -57,6 +58,36 @@ TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
     }
   }
   for (uint32_t t = 0; t < mesh.triangle_count(); ++t) EXPECT_GE(refs[t], 1u) << "triangle " << t << " in no leaf";
+}
+
+TEST(OctreeStructure, LeavesListExactlyTheOverlappingTriangles) {
+  expect_exact_leaf_lists(random_soup(2000, 5));
+  expect_exact_leaf_lists(flat_grid(32, 5, 3.0f));
+}
+
+/// The first leaf with triangles whose block is narrow (shares vertices) or wide.
+uint32_t leaf_with_block(const Octree& o, bool wide) {
+  for (uint32_t address : o.leaf_cells()) {
+    const uint32_t n = o.cells()[address + cell::kTriCount], first = o.cells()[address + cell::kTriOffset];
+    if (n > 0 && static_cast<bool>(o.triangles()[first] & leaf_block::kWideLeaf) == wide) return address;
+  }
+  return kNoCell;
+}
+
+// A leaf whose triangles have more than 1024 vertices (here: a grid of 20,000 triangles in
+// leaves of depth 1) keeps three vertices per reference, and answers as the brute force.
+TEST(OctreeStructure, LeavesOfManyVerticesAreWide) {
+  const Mesh mesh = flat_grid(100, 6, 5.0f);
+  const Octree o = build_octree(mesh, {1, 4, 0, 0, false});
+  const uint32_t wide = leaf_with_block(o, true);
+  ASSERT_NE(wide, kNoCell);
+  const TriangleRun run = o.view().leaf_triangles(o.cells().data() + wide);
+  EXPECT_GT(run.n, leaf_block::kMaxVertices / 2);
+  for (uint32_t i = 0; i < run.n; ++i) {
+    const Triangle stored = run[i], source = mesh.triangle(run.prim(i));
+    ASSERT_EQ(std::memcmp(&stored, &source, sizeof(Triangle)), 0) << "reference " << i;
+  }
+  EXPECT_GT(expect_same_as_brute_force(o, triangles_of(mesh), random_rays(mesh, 2000, 6), "wide leaves"), 500u);
 }
 
 TEST(OctreeStructure, OverlapTestIsExactNotBoundingBoxes) {
@@ -87,11 +118,29 @@ TEST(OctreeStructure, CorruptLinksAreRejected) {
   expect_invalid("wrong leaf index", [&](OctreeData& o) { o.cells[rec + cell::kLeafIndex] += 1; });
   expect_invalid("triangles out of range", [&](OctreeData& o) { o.cells[rec + cell::kTriOffset] = 0xFFFFFFF0u; });
   expect_invalid("box off grid", [&](OctreeData& o) { o.boxes[3].lo[0] += 1e-3f; });
-  expect_invalid("bad prim", [&](OctreeData& o) { o.tri_prims[0] = 1u << 30; });
-  expect_invalid("NaN coordinate", [&](OctreeData& o) { o.tri_coords[5] = std::nanf(""); });
-  expect_invalid("vertex far outside the root", [&](OctreeData& o) { o.tri_coords[5] = 1e30f; });
-  expect_invalid("vertex below the root", [&](OctreeData& o) { o.tri_coords[0] = o.root_lo.x - 1e-3f * o.root_size; });
-  expect_invalid("triangle arrays of different lengths", [&](OctreeData& o) { o.tri_coords.pop_back(); });
+  // The triangle blocks (triangle_run.h) of a grid's leaves, which share vertices.
+  const Octree grid = build_octree(flat_grid(20, 7, 2.0f));
+  const uint32_t narrow = leaf_with_block(grid, false);
+  ASSERT_NE(narrow, kNoCell);
+  const uint32_t first = grid.cells()[narrow + cell::kTriOffset], n = grid.cells()[narrow + cell::kTriCount];
+  const uint32_t v = grid.triangles()[first], vertices = first + 1 + 2 * n;  // narrow: the header is the vertex count
+  auto expect_invalid_block = [&](const char* what, auto mutate) {
+    Octree o = grid;
+    mutate(OctreeAccess::data(o).triangles);
+    EXPECT_THROW(validate_octree(o, what), Error) << what;
+  };
+  auto set_float = [](uint32_t& word, float x) { std::memcpy(&word, &x, 4); };
+  expect_invalid_block("bad prim", [&](LargeArray<uint32_t>& t) { t[first + 1] = 1u << 30; });
+  expect_invalid_block("no vertices", [&](LargeArray<uint32_t>& t) { t[first] = 0; });
+  expect_invalid_block("too many vertices", [&](LargeArray<uint32_t>& t) { t[first] = leaf_block::kMaxVertices + 1; });
+  expect_invalid_block("wide with a wrong count", [&](LargeArray<uint32_t>& t) { t[first] = leaf_block::kWideLeaf | (3 * n + 1); });
+  expect_invalid_block("corner beyond the vertices", [&](LargeArray<uint32_t>& t) { t[first + 1 + n] = v << leaf_block::kCornerBits; });
+  expect_invalid_block("corner's stray bits", [&](LargeArray<uint32_t>& t) { t[first + 1 + n] |= 1u << 31; });
+  expect_invalid_block("NaN coordinate", [&](LargeArray<uint32_t>& t) { set_float(t[vertices + 1], std::nanf("")); });
+  expect_invalid_block("vertex far outside the root", [&](LargeArray<uint32_t>& t) { set_float(t[vertices + 2], 1e30f); });
+  expect_invalid_block("vertex below the root", [&](LargeArray<uint32_t>& t) { set_float(t[vertices], grid.root_lo().x - 1e-3f * grid.root_size()); });
+  expect_invalid_block("block past the end", [&](LargeArray<uint32_t>& t) { t.resize(first + 2); });
+  expect_invalid_block("no pad word", [&](LargeArray<uint32_t>& t) { t.pop_back(); });
   // A face of sixteen: its entries out of order, and a count of sixteen on a face of four.
   uint32_t sixteen = kNoCell, four = kNoCell;
   int sixteen_face = 0, four_face = 0;
@@ -123,7 +172,9 @@ TEST(OctreeStructure, StatisticsAddUp) {
   for (uint64_t n : s.tris_per_leaf_histogram) hist += n;
   EXPECT_EQ(leaves, o.leaf_count());
   EXPECT_EQ(hist, o.leaf_count());
-  EXPECT_EQ(s.references, o.tri_prims().size());
+  uint64_t references = 0;
+  for (uint32_t address : o.leaf_cells()) references += o.cells()[address + cell::kTriCount];
+  EXPECT_EQ(s.references, references);
   EXPECT_GE(s.references_per_triangle, 1.0);
   EXPECT_EQ(s.cells_bytes, o.cells().size() * 4);
 }

@@ -8,6 +8,8 @@
 
 #include "octrace/device/triangle_filter.h"
 #include "octrace/device/triangle_simd.h"
+#include "octrace/mesh.h"
+#include "scene/leaf_blocks.h"
 
 namespace octrace {
 namespace {
@@ -53,6 +55,8 @@ Case make_case(std::mt19937& rng, float scale, float offset, float distance) {
   return c;
 }
 
+constexpr uint32_t kFirst = 0;  // the mesh index of a run of one triangle
+
 TEST(TriangleFilter, NeverRulesOutWhatTheDoubleTestAccepts) {
   std::mt19937 rng(11);
   const float scales[] = {1e-6f, 1e-3f, 1.0f, 1e3f, 1e6f};
@@ -65,7 +69,7 @@ TEST(TriangleFilter, NeverRulesOutWhatTheDoubleTestAccepts) {
         for (int i = 0; i < 2000; ++i) {
           const Case c = make_case(rng, scale, offset * scale, distance);
           const RayShear s = make_shear(c.ray);
-          const TriangleRun run{&c.tri.v0.x, &c.tri.prim, 1};  // a run of one: coordinate-major is the plain layout
+          const TriangleRun run{&kFirst, nullptr, &c.tri.v0.x, 1};  // a wide leaf of one triangle
           const bool accepts = double_test_accepts(s, c.tri), missed = surely_missed(s, c.ray, run, 0);
           ASSERT_FALSE(accepts && missed) << "scale " << scale << " offset " << offset << " distance " << distance << " case " << i;
           accepted += accepts;
@@ -80,7 +84,7 @@ TEST(TriangleFilter, NeverRulesOutWhatTheDoubleTestAccepts) {
 TEST(TriangleFilter, RulesOutClearMissesAndKeepsClearHits) {
   const Triangle t{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0};
   const Ray hit{{0.25f, 0.25f, 1.0f}, 0.0f, {0, 0, -1}, kInf}, miss{{0.75f, 0.75f, 1.0f}, 0.0f, {0, 0, -1}, kInf};
-  const TriangleRun run{&t.v0.x, &t.prim, 1};
+  const TriangleRun run{&kFirst, nullptr, &t.v0.x, 1};
   EXPECT_FALSE(surely_missed(make_shear(hit), hit, run, 0));
   EXPECT_TRUE(surely_missed(make_shear(miss), miss, run, 0));
   // On the edge x + y = 1 and at a vertex: the double test accepts, the filter must keep them.
@@ -92,7 +96,7 @@ TEST(TriangleFilter, RulesOutClearMissesAndKeepsClearHits) {
 TEST(TriangleFilter, HugeCoordinatesGetNoVerdict) {
   const Triangle t{{3e38f, 0, 0}, {-3e38f, 1, 0}, {0, 3e38f, 0}, 0};
   const Ray r{{0.0f, -3e38f, 1.0f}, 0.0f, {0, 0, -1}, kInf};
-  const TriangleRun run{&t.v0.x, &t.prim, 1};
+  const TriangleRun run{&kFirst, nullptr, &t.v0.x, 1};
   EXPECT_FALSE(surely_missed(make_shear(r), r, run, 0));
 }
 
@@ -104,15 +108,46 @@ TEST(TriangleFilter, EightLanesDecideAsOne) {
     const Case first = make_case(rng, 1.0f, 0.0f, 10.0f);
     tris[0] = first.tri;
     for (int i = 1; i < 8; ++i) tris[i] = make_case(rng, 1.0f, 0.0f, 10.0f).tri;
-    float coords[72];
-    uint32_t prims[8];
+    // A leaf's block (triangle_run.h) of triangles named out of order, as a leaf's references
+    // name triangles anywhere in the mesh; in odd rounds they share a vertex (a narrow block).
     const uint32_t n = 1 + static_cast<uint32_t>(round % 8);
-    for (uint32_t i = 0; i < n; ++i) store_in_run(coords, prims, n, i, tris[i]);
-    const TriangleRun run{coords, prims, n};
+    Mesh mesh;
+    std::vector<uint32_t> ids(n);
+    for (uint32_t i = 0; i < n; ++i) {
+      ids[i] = (5 * i + 3) % 8;
+      const Vec3 v[3] = {tris[i].v0, tris[i].v1, tris[i].v2};
+      for (int k = 0; k < 3; ++k) {
+        const bool shared = round % 2 == 1 && k == 0 && i > 0;
+        mesh.indices.push_back(shared ? 0 : static_cast<uint32_t>(mesh.vertex_count()));
+        if (!shared) mesh.positions.insert(mesh.positions.end(), {v[k].x, v[k].y, v[k].z});
+      }
+    }
+    // Mesh indices in the block are ids[i], triangle i of `mesh` is reference i: renumber.
+    Mesh named = mesh;
+    named.indices.assign(24, 0);
+    for (uint32_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) named.indices[3 * ids[i] + k] = mesh.indices[3 * i + k];
+    VertexNumbering scratch;
+    const LeafBlock plan(named, ids.data(), n, scratch);
+    std::vector<uint32_t> data(plan.words() + 1, 0);  // and the pad word
+    plan.write(data.data());
+    ASSERT_EQ(static_cast<bool>(data[0] & leaf_block::kWideLeaf), round % 2 == 0 || n == 1) << "round " << round;
+    const TriangleRun run = triangle_run(data.data(), 0, n);
+    for (uint32_t i = 0; i < n; ++i) {
+      ASSERT_EQ(run.prim(i), ids[i]);
+      const Triangle t = run[i];
+      ASSERT_EQ(t.v1.x, tris[i].v1.x) << "round " << round;
+      ASSERT_EQ(t.v2.z, tris[i].v2.z) << "round " << round;
+      if (round % 2 == 1) tris[i].v0 = tris[0].v0;
+      ASSERT_EQ(t.v0.y, tris[i].v0.y) << "round " << round;
+    }
     const RayShear s = make_shear(first.ray);
     uint32_t scalar = 0;
     for (uint32_t i = 0; i < n; ++i) scalar |= (surely_missed(s, first.ray, run, i) ? 0u : 1u) << i;
-    ASSERT_EQ(filter_lanes(s, first.ray, run, 0, n), scalar) << "round " << round;
+    const TriangleBlock block(run, 0, n);
+    for (uint32_t i = 0; i < n; ++i)
+      for (int c = 0; c < 9; ++c) ASSERT_EQ(block.c[c][i], run.coordinate(c, i)) << "round " << round;
+    ASSERT_EQ(filter_lanes(s, first.ray, block), scalar) << "round " << round;
   }
 }
 #endif

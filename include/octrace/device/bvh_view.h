@@ -21,11 +21,10 @@ static_assert(sizeof(BvhNode) == 64, "Aila-Laine node: two child boxes in one ca
 
 struct BvhView {
   const BvhNode* nodes = nullptr;
-  /// Triangles in leaf order, stored as the octree stores them (triangle_run.h). Aila & Laine
+  /// Each leaf's triangle block, as the octree stores its leaves' (triangle_run.h). Aila & Laine
   /// use 48-byte Woop unit-triangle transforms, but that test is not watertight and would give
   /// other answers; every backend here shares one test so that their hits are bit-identical.
-  const float* tri_coords = nullptr;
-  const uint32_t* tri_prims = nullptr;
+  const uint32_t* triangles = nullptr;
   uint32_t node_count = 0;
 };
 

@@ -110,8 +110,7 @@ static_assert(sizeof(BoundsFace) == 20, "five words, gathered by the lanes");
 struct OctreeView {
   // Paper §3, the four arrays.
   const uint32_t* cells = nullptr;  ///< leaf records, addressed by word offset
-  const float* tri_coords = nullptr;   ///< triangle references in leaf order, transposed per leaf (triangle_run.h)
-  const uint32_t* tri_prims = nullptr;
+  const uint32_t* triangles = nullptr;  ///< each leaf's triangle block (triangle_run.h)
   const LeafBox* boxes = nullptr;   ///< one per leaf, indexed by a record's `i`
   const uint32_t* cube_map = nullptr;  ///< 6 faces x map_res^2 cell addresses, or kNoCell
   // Derived: leaves in Morton order, for locating the leaf of a point inside the root.
@@ -145,7 +144,7 @@ struct OctreeView {
 
   /// The triangles of the leaf whose record is `rec`.
   OCTRACE_HD TriangleRun leaf_triangles(const uint32_t* rec) const {
-    return triangle_run(tri_coords, tri_prims, read_only(rec + cell::kTriOffset), read_only(rec + cell::kTriCount));
+    return triangle_run(triangles, read_only(rec + cell::kTriOffset), read_only(rec + cell::kTriCount));
   }
 };
 

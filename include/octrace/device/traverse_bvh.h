@@ -94,7 +94,7 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
     // The leaf.
     // One triangle at a time: leaves hold one or two (1.1 tested per primary ray), and the lane
     // test's larger code slows the whole loop (measured: Bunny 194 -> 165 ms per frame).
-    if (intersect_each<Q>(shear, triangle_run(v.tri_coords, v.tri_prims, ref, count), ray, best, stats) && Q == Query::Any) return best.hit;
+    if (intersect_each<Q>(shear, triangle_run(v.triangles, ref, count), ray, best, stats) && Q == Query::Any) return best.hit;
     if (sp == 0) return best.hit;
     --sp;
     ref = stack_ref[sp];

@@ -91,29 +91,72 @@ using WidestTriangleLanes = TriangleLanes4;
 
 }  // namespace simd
 
-/// The float filter (triangle_filter.h) for references [first, first + n) of `run`, n <= 8:
-/// bit i set where reference first + i may be hit, that is, where the filter did not rule it out.
-inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n) {
+/// Up to eight references of a run, transposed for the lanes: coordinate c (0..8 = v0.xyz
+/// v1.xyz v2.xyz) of reference i at c[c][i]. A leaf's triangles share its vertices
+/// (triangle_run.h), so they are gathered here: for each corner, eight vertices read as four
+/// floats each and transposed in registers.
+struct TriangleBlock {
+  alignas(32) float c[9][8];
+  const uint32_t* prims = nullptr;  ///< the block's references (mesh indices)
+  uint32_t n = 0;
+
+  TriangleBlock() = default;
+  TriangleBlock(const TriangleRun& run, uint32_t first, uint32_t count) { load(run, first, count); }
+  void load(const TriangleRun& run, uint32_t first, uint32_t count) {
+    prims = run.prims + first;
+    n = count;
+    // Each reference's three vertex numbers, eight at a time; absent lanes repeat the first
+    // (masked later). A wide leaf's are 3 i + k.
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256i present = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(count)), lane);
+    alignas(32) int32_t at[3][8];  // float offsets of the vertices, 3 per vertex number
+    if (run.corners) {
+      const __m256i words = _mm256_maskload_epi32(reinterpret_cast<const int*>(run.corners + first), present);
+      const __m256i w = _mm256_blendv_epi8(_mm256_set1_epi32(static_cast<int>(run.corners[first])), words, present);
+      for (int k = 0; k < 3; ++k) {
+        const __m256i number = _mm256_and_si256(_mm256_srli_epi32(w, leaf_block::kCornerBits * k), _mm256_set1_epi32(leaf_block::kCornerMask));
+        _mm256_store_si256(reinterpret_cast<__m256i*>(at[k]), _mm256_mullo_epi32(number, _mm256_set1_epi32(3)));
+      }
+    } else {
+      const __m256i i = _mm256_and_si256(_mm256_add_epi32(lane, _mm256_set1_epi32(static_cast<int>(first))), present);
+      const __m256i i9 = _mm256_add_epi32(_mm256_slli_epi32(i, 3), i);  // 9 i: three vertices of 3 floats
+      for (int k = 0; k < 3; ++k) {
+        const __m256i base = _mm256_blendv_epi8(_mm256_set1_epi32(9 * static_cast<int>(first)), i9, present);
+        _mm256_store_si256(reinterpret_cast<__m256i*>(at[k]), _mm256_add_epi32(base, _mm256_set1_epi32(3 * k)));
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      __m128 v[8];  // x y z and a word beyond (the next vertex, or the array's pad)
+      for (int i = 0; i < 8; ++i) v[i] = _mm_loadu_ps(run.vertices + at[k][i]);
+      __m256 a[4];
+      for (int i = 0; i < 4; ++i) a[i] = _mm256_set_m128(v[i + 4], v[i]);  // triangle i low, i + 4 high
+      const __m256 t0 = _mm256_unpacklo_ps(a[0], a[1]), t1 = _mm256_unpackhi_ps(a[0], a[1]);
+      const __m256 t2 = _mm256_unpacklo_ps(a[2], a[3]), t3 = _mm256_unpackhi_ps(a[2], a[3]);
+      _mm256_store_ps(c[3 * k], _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0)));
+      _mm256_store_ps(c[3 * k + 1], _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2)));
+      _mm256_store_ps(c[3 * k + 2], _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0)));
+    }
+  }
+  const float* row(int coordinate, uint32_t first) const { return c[coordinate] + first; }
+};
+
+/// The float filter (triangle_filter.h) for the block's references: bit i set where reference
+/// i may be hit, that is, where the filter did not rule it out.
+inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleBlock& b) {
   using simd::vfloat8;
   vfloat8 q[3][3];
   for (int k = 0; k < 3; ++k)
-    for (int a = 0; a < 3; ++a) q[k][a] = vfloat8::load(run.coords + (3 * k + a) * run.n + first, n) - vfloat8(ray.org[a]);
-  return static_cast<uint32_t>(~filter::surely_missed(s, q).bits()) & ((1u << n) - 1u);
+    for (int a = 0; a < 3; ++a) q[k][a] = vfloat8(_mm256_load_ps(b.c[3 * k + a])) - vfloat8(ray.org[a]);
+  return static_cast<uint32_t>(~filter::surely_missed(s, q).bits()) & ((1u << b.n) - 1u);
 }
 
-/// Tests references [first, first + n) of `run` (n <= L::kWidth) as intersect() would, one
+/// Tests references [first, first + n) of block `b` (n <= L::kWidth) as intersect() would, one
 /// after the other; returns true when `best` was replaced.
 template <class L>
-inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t first, uint32_t n, float tmin, float tmax, Nearest& best) {
+inline bool intersect_lanes(const RayShear& s, const TriangleBlock& b, uint32_t first, uint32_t n, float tmin, float tmax, Nearest& best) {
   using D = typename L::D;
-  // The ids are read only for triangles that pass, after the coordinates' loads have come back;
-  // asked for now, their cache miss overlaps the coordinates' instead of following it (-2% on
-  // the Dragon's primary rays, docs/results.md).
-  __builtin_prefetch(run.prims + first);
-  // Vertex k's coordinate on `axis`, relative to the ray origin (triangle_run.h: one load).
-  auto coordinate = [&](int k, int axis) {
-    return L::sub(L::load(run.coords + (3 * k + axis) * run.n + first, n), L::set(s.org[axis]));
-  };
+  // Vertex k's coordinate on `axis`, relative to the ray origin (one load of the block's row).
+  auto coordinate = [&](int k, int axis) { return L::sub(L::load(b.row(3 * k + axis, first), n), L::set(s.org[axis])); };
   const D sx = L::set(s.sx), sy = L::set(s.sy);
   D q[3][3], px[3], py[3], pz[3];  // k = 0, 1, 2 are a, b, c of the scalar test; q unsheared
   for (int k = 0; k < 3; ++k) {
@@ -155,7 +198,7 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
   bool replaced = false;
   for (; mask; mask &= mask - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(mask));
-    const int32_t prim = static_cast<int32_t>(run.prims[first + l]);
+    const int32_t prim = static_cast<int32_t>(b.prims[first + l]);
     if (!closer(td[l], prim, best)) continue;
     best.t = td[l];
     best.hit = {tl[l], prim, bu[l], bv[l]};
@@ -164,27 +207,35 @@ inline bool intersect_lanes(const RayShear& s, const TriangleRun& run, uint32_t 
   return replaced;
 }
 
-/// The run's triangles against one ray, as intersect_each() tests them (the same answers):
-/// eight at a time through the float filter, then each group of the double lanes that holds one
-/// it did not rule out. The double test of a whole group gives the same answer as of its
-/// survivors alone: it rejects the others too. True when `best` changed (for any-hit: as soon as
-/// a hit is found).
+/// One block's triangles against one ray, as intersect_each() tests them (the same answers):
+/// through the float filter, then each group of the double lanes that holds one it did not
+/// rule out. The double test of a whole group gives the same answer as of its survivors alone:
+/// it rejects the others too. True when `best` changed.
+template <Query Q, class Stats>
+inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, const Ray& ray, Nearest& best, Stats& stats) {
+  using Lanes = simd::WidestTriangleLanes;
+  const uint32_t k = block.n;
+  const uint32_t maybe = filter_lanes(shear, ray, block);
+  for (uint32_t j = 0; j < k; ++j) stats.tri();
+  for (uint32_t m = maybe; m; m &= m - 1) stats.exact_test();
+  bool found = false;
+  for (uint32_t h = 0; h < k; h += Lanes::kWidth) {
+    if (!((maybe >> h) & ((1u << Lanes::kWidth) - 1u))) continue;
+    found |= intersect_lanes<Lanes>(shear, block, h, k - h < Lanes::kWidth ? k - h : Lanes::kWidth, ray.tmin, ray.tmax, best);
+    if (Q == Query::Any && found) return true;
+  }
+  return found;
+}
+
+/// The run's triangles against one ray, eight at a time (intersect_block). True when `best`
+/// changed (for any-hit: as soon as a hit is found).
 template <Query Q, class Stats>
 inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
-  const uint32_t n = run.n;
-  using Lanes = simd::WidestTriangleLanes;
   constexpr uint32_t kFilter = simd::vfloat8::kWidth;
-  for (uint32_t i = 0; i < n; i += kFilter) {
-    const uint32_t k = n - i < kFilter ? n - i : kFilter;
-    const uint32_t maybe = filter_lanes(shear, ray, run, i, k);
-    for (uint32_t j = 0; j < k; ++j) stats.tri();
-    for (uint32_t m = maybe; m; m &= m - 1) stats.exact_test();
-    for (uint32_t h = 0; h < k; h += Lanes::kWidth) {
-      if (!((maybe >> h) & ((1u << Lanes::kWidth) - 1u))) continue;
-      found |= intersect_lanes<Lanes>(shear, run, i + h, k - h < Lanes::kWidth ? k - h : Lanes::kWidth, ray.tmin, ray.tmax, best);
-      if (Q == Query::Any && found) return true;
-    }
+  for (uint32_t i = 0; i < run.n; i += kFilter) {
+    found |= intersect_block<Q>(shear, TriangleBlock(run, i, run.n - i < kFilter ? run.n - i : kFilter), ray, best, stats);
+    if (Q == Query::Any && found) return true;
   }
   return found;
 }
