@@ -151,7 +151,8 @@ void BM_StartEightRays(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     WalkRay w[8];
-    start_walk_lanes<8>(v, f.rays.data() + i, 8, w);
+    uint32_t guess = 0;
+    start_walk_lanes<8>(v, f.rays.data() + i, 8, w, guess);
     benchmark::DoNotOptimize(w);
     i = i + 16 > f.rays.size() ? 0 : i + 8;
   }

@@ -9,7 +9,7 @@ namespace octrace {
 namespace {
 
 template <class W>
-void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
+void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& guess) {
   using F = typename W::F;
   using I = typename W::I;
   using M = typename W::M;
@@ -237,7 +237,7 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
     w.corner = static_cast<int>(ints[0][l]);
     w.cell = ints[1][l];
     // A texel covered by several leaves, or a ray starting inside: located exactly.
-    if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org);
+    if (w.cell == kNoCell) w.cell = detail::locate_leaf(v, w.org, guess);
   }
   for (int todo = extreme; todo; todo &= todo - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(todo));
@@ -248,16 +248,16 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
 }  // namespace
 
 template <int Width>
-void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out) {
+void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess) {
 #if OCTRACE_LANES16
-  if constexpr (Width == 16) return start<lanes::Ops16>(v, rays, n, out);
+  if constexpr (Width == 16) return start<lanes::Ops16>(v, rays, n, out, locate_guess);
 #endif
-  if constexpr (Width == 8) start<lanes::Ops8>(v, rays, n, out);
+  if constexpr (Width == 8) start<lanes::Ops8>(v, rays, n, out, locate_guess);
 }
 
-template void start_walk_lanes<8>(const OctreeView&, const Ray*, uint32_t, WalkRay*);
+template void start_walk_lanes<8>(const OctreeView&, const Ray*, uint32_t, WalkRay*, uint32_t&);
 #if OCTRACE_LANES16
-template void start_walk_lanes<16>(const OctreeView&, const Ray*, uint32_t, WalkRay*);
+template void start_walk_lanes<16>(const OctreeView&, const Ray*, uint32_t, WalkRay*, uint32_t&);
 #endif
 
 }  // namespace octrace

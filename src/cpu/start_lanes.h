@@ -17,9 +17,10 @@
 namespace octrace {
 
 /// out[l] = start_walk(v, rays[l]) for l < n (n <= Width; Width 8, or 16 where the host has
-/// AVX-512).
+/// AVX-512). `locate_guess`: the leaf index the last ray from inside started in, kept by the
+/// caller from batch to batch (detail::locate_leaf: a guess that cannot change the answer).
 template <int Width>
-void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out);
+void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess);
 
 }  // namespace octrace
 

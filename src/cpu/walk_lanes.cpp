@@ -236,12 +236,13 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
   WalkRay ready[kBatch];
   size_t next = begin, ready_from = begin;
   uint32_t ready_count = 0, taken = 0;
+  uint32_t locate_guess = 0;  // the leaf of the last ray from inside: its neighbours' often (start_walk_lanes)
   auto fill = [&](Group& g, int l) {
     for (;;) {
       if (taken == ready_count) {
         if (next == end) return;
         ready_count = static_cast<uint32_t>(end - next < kBatch ? end - next : kBatch);
-        start_walk_lanes<kN>(v, rays + next, ready_count, ready);
+        start_walk_lanes<kN>(v, rays + next, ready_count, ready, locate_guess);
         ready_from = next;
         next += ready_count;
         taken = 0;

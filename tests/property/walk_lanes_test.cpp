@@ -136,10 +136,12 @@ void expect_start_of_lanes_is_start_of_each() {
   // Directions whose scale a float cannot hold (detail::ordinary_scale: start_walk's own).
   for (size_t i = 1; i < rays.size(); i += 10) rays[i].dir = rays[i].dir * (i % 20 == 1 ? 1e34f : 1e-36f), rays[i].tmax = kInf;
   size_t entered = 0;
+  uint32_t guess = 0;  // kept from group to group, and now and then spoiled: it cannot change an answer
   for (size_t i = 0; i < rays.size(); i += Width) {
     const auto n = static_cast<uint32_t>(std::min<size_t>(Width, rays.size() - i) - (i / Width % 5 == 0));  // some short groups
     WalkRay lanes[Width];
-    start_walk_lanes<Width>(v, rays.data() + i, n, lanes);
+    if (i / Width % 7 == 3) guess = static_cast<uint32_t>(i * 2654435761u) % (octree.leaf_count() + 2);
+    start_walk_lanes<Width>(v, rays.data() + i, n, lanes, guess);
     for (uint32_t l = 0; l < n; ++l) {
       const WalkRay one = start_walk(v, rays[i + l]);
       ASSERT_EQ(one.cell, lanes[l].cell) << Width << " lanes, ray " << i + l;
@@ -156,6 +158,32 @@ void expect_start_of_lanes_is_start_of_each() {
   EXPECT_GT(entered, rays.size() / 2);
 }
 #endif
+
+// The leaf of a point from a guess is the search's, whatever the guess: right, a neighbour in
+// Morton order, far, the last leaf, or no leaf at all; points on leaf faces and corners too.
+TEST(PropertyWalkLanes, LocateWithAGuessIsTheSearch) {
+  const Octree octree = build_octree(random_soup(3000, 49));
+  const OctreeView v = octree.view();
+  std::mt19937 rng(50);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::uniform_int_distribution<uint32_t> any_leaf(0, octree.leaf_count() - 1);
+  for (int i = 0; i < 20000; ++i) {
+    float p[3];
+    const LeafBox& b = octree.boxes()[any_leaf(rng)];
+    for (int a = 0; a < 3; ++a) {
+      const int where = (i >> (2 * a)) & 3;  // inside, on the low face, on the high face, anywhere
+      p[a] = where == 0 ? b.lo[a] + unit(rng) * b.size : where == 1 ? b.lo[a] : where == 2 ? b.lo[a] + b.size : unit(rng);
+    }
+    const uint32_t want = detail::locate_leaf(v, p);
+    const uint32_t leaf = octree.cells()[want + cell::kLeafIndex];
+    const uint32_t last = octree.leaf_count() - 1;
+    for (uint32_t guess : {leaf, leaf + 1, leaf - 1, 0u, last, any_leaf(rng), last + 1, 0xFFFFFFFFu}) {
+      uint32_t g = guess;
+      ASSERT_EQ(detail::locate_leaf(v, p, g), want) << "point " << i << ", guess " << guess;
+      ASSERT_EQ(g, leaf);
+    }
+  }
+}
 
 TEST(PropertyWalkLanes, StartOfLanesIsTheStartOfEach) {
 #if !OCTRACE_WALK_LANES

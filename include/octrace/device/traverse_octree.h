@@ -43,7 +43,8 @@ struct WalkRay {
 
 namespace detail {
 
-OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
+/// The Morton key at key_level of the finest cell that holds p (clamped into the root).
+OCTRACE_HD inline uint64_t point_key(const OctreeView& v, const float p[3]) {
   const float res = static_cast<float>(1u << v.key_level);
   const uint32_t last = (1u << v.key_level) - 1u;
   uint32_t q[3];
@@ -52,7 +53,11 @@ OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
     const uint32_t i = x > 0.0f ? static_cast<uint32_t>(x) : 0u;
     q[a] = i < last ? i : last;
   }
-  const uint64_t key = morton3(q[0], q[1], q[2]);
+  return morton3(q[0], q[1], q[2]);
+}
+
+/// The index of the leaf holding the cell of `key`.
+OCTRACE_HD inline uint32_t search_leaf(const OctreeView& v, uint64_t key) {
   // Leaves tile the root in Morton order: the last leaf whose key is <= key contains the point.
   // The coarse table brackets it: every leaf from (first of this coarse cell) - 1 up to the
   // first of the next coarse cell.
@@ -65,7 +70,22 @@ OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) {
     if (v.leaf_keys[lo + half] <= key) lo += half;
     n -= half;
   }
-  return v.leaf_cells[lo];
+  return lo;
+}
+
+OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3]) { return v.leaf_cells[search_leaf(v, point_key(v, p))]; }
+
+/// locate_leaf, given a guess: the index of the leaf that held the point located before. The
+/// guess is the answer exactly when its key <= key < the next leaf's key, the test the search
+/// ends on, so the answer is the search's; points located one after the other (the secondary
+/// rays of neighbouring pixels, every ray of a camera inside the scene) often share a leaf, and
+/// then the search is skipped. `guess` becomes the leaf found.
+OCTRACE_HD inline uint32_t locate_leaf(const OctreeView& v, const float p[3], uint32_t& guess) {
+  const uint64_t key = point_key(v, p);
+  const bool held = guess < v.leaf_count && read_only(v.leaf_keys + guess) <= key &&
+                    (guess + 1 == v.leaf_count || key < read_only(v.leaf_keys + guess + 1));
+  if (!held) guess = search_leaf(v, key);
+  return v.leaf_cells[guess];
 }
 
 /// The leaf of point p on face `face` of the scene's bounds, from the bounds map, or kNoCell
