@@ -62,7 +62,7 @@ void BuildTree::child_lists(const BuildNode& parent, std::array<std::vector<uint
 
 namespace {
 void add_children(BuildTree& tree, uint32_t node, std::array<std::vector<uint32_t>, 8>& lists) {
-  const BuildNode parent = {tree.nodes[node].x, tree.nodes[node].y, tree.nodes[node].z, tree.nodes[node].level, -1, {}};
+  const BuildNode parent = {tree.nodes[node].x, tree.nodes[node].y, tree.nodes[node].z, tree.nodes[node].level, -1, 0, {}};
   tree.nodes[node].first_child = static_cast<int64_t>(tree.nodes.size());
   tree.nodes[node].tris.clear();
   tree.nodes[node].tris.shrink_to_fit();
@@ -72,6 +72,7 @@ void add_children(BuildTree& tree, uint32_t node, std::array<std::vector<uint32_
     child.y = 2 * parent.y + ((c >> 1) & 1);
     child.z = 2 * parent.z + ((c >> 2) & 1);
     child.level = parent.level + 1;
+    child.parent = node;
     child.tris = std::move(lists[c]);
     tree.nodes.push_back(std::move(child));
   }
@@ -85,8 +86,14 @@ void BuildTree::split(uint32_t node) {
   add_children(*this, node, lists);
 }
 
-uint32_t BuildTree::descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const {
-  uint32_t n = 0;
+uint32_t BuildTree::descend_from(uint32_t near, uint32_t level, uint32_t x, uint32_t y, uint32_t z) const {
+  uint32_t n = near;
+  auto holds = [&](const BuildNode& a) {
+    if (a.level > level) return false;
+    const uint32_t shift = level - a.level;
+    return (x >> shift) == a.x && (y >> shift) == a.y && (z >> shift) == a.z;
+  };
+  while (n != 0 && !holds(nodes[n])) n = nodes[n].parent;
   while (!nodes[n].leaf() && nodes[n].level < level) {
     const uint32_t shift = level - nodes[n].level - 1;
     const uint32_t child = ((x >> shift) & 1) | ((y >> shift) & 1) << 1 | ((z >> shift) & 1) << 2;
@@ -155,7 +162,7 @@ void balance(BuildTree& tree, uint32_t max_step) {
       uint32_t q[3] = {c[0], c[1], c[2]};
       q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
       for (;;) {
-        const uint32_t m = tree.descend(level, q[0], q[1], q[2]);
+        const uint32_t m = tree.descend_from(n, level, q[0], q[1], q[2]);
         if (!tree.nodes[m].leaf() || tree.nodes[m].level + max_step >= level) break;
         tree.split(m);
         const auto first = static_cast<uint32_t>(tree.nodes[m].first_child);

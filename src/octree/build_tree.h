@@ -14,6 +14,7 @@ struct BuildNode {
   uint32_t x = 0, y = 0, z = 0;  ///< integer coordinates of the cell at its level
   uint32_t level = 0;
   int64_t first_child = -1;      ///< the 8 children are contiguous, in Morton child order
+  uint32_t parent = 0;           ///< the root's is itself
   std::vector<uint32_t> tris;    ///< triangles overlapping a leaf (empty for inner nodes)
   bool leaf() const { return first_child < 0; }
 };
@@ -42,7 +43,12 @@ class BuildTree {
   /// Turns leaf `node` into an inner node with 8 leaf children.
   void split(uint32_t node);
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
-  uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const;
+  uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const { return descend_from(0, level, x, y, z); }
+  /// The same, found from node `near` (a face neighbor's cell: the search climbs only to the
+  /// first ancestor that holds the cell, usually one or two levels, and descends from there,
+  /// instead of from the root through the whole tree, one cache miss a level: at 10^7
+  /// triangles the links took 4.4 s that way).
+  uint32_t descend_from(uint32_t near, uint32_t level, uint32_t x, uint32_t y, uint32_t z) const;
 
  private:
   const Mesh& mesh_;

@@ -36,7 +36,7 @@ int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[16]
   const uint32_t last = (1u << leaf.level) - 1u;
   if ((face & 1) ? q[a] == last : q[a] == 0) return 0;
   q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
-  const uint32_t m = tree.descend(leaf.level, q[0], q[1], q[2]);
+  const uint32_t m = tree.descend_from(n, leaf.level, q[0], q[1], q[2]);
   if (tree.nodes[m].leaf()) {
     out[0] = m;
     return 1;
