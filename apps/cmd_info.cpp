@@ -47,6 +47,8 @@ void add_info_command(CLI::App& app) {
     for (size_t k = 0; k < s.neighbors_histogram.size(); ++k)
       if (s.neighbors_histogram[k]) fmt::print(" {}:{}", k, s.neighbors_histogram[k]);
     fmt::print("\nreferences/triangle:  {:.2f} ({} references)\n", s.references_per_triangle, s.references);
+    fmt::print("triangle blocks:      {:.2f} vertices per reference kept (3 without sharing), {} of {} leaves wide\n",
+               s.references ? static_cast<double>(s.block_vertices) / s.references : 0.0, s.wide_leaves, s.leaves - s.empty_leaves);
     fmt::print("memory (MB):          cube map {:.2f}, cells {:.2f}, triangles {:.2f}, boxes {:.2f}, total {:.2f} "
                "(+ {:.2f} derived locator, {:.2f} derived slabs), {:.1f} bytes/triangle\n",
                mb(s.cube_map_bytes), mb(s.cells_bytes), mb(s.tris_bytes), mb(s.boxes_bytes),

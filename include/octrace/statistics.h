@@ -18,6 +18,9 @@ struct OctreeStatistics {
   std::vector<uint64_t> neighbors_histogram;     ///< leaves by total neighbor count, 0..24
   uint64_t sixteen_faces = 0;                    ///< leaf faces with 16 neighbors (4:1)
   double references_per_triangle = 0;            ///< over the triangles that were placed
+  /// The leaves' triangle blocks (device/triangle_run.h): vertices kept, and leaves that keep
+  /// three per reference (no vertex shared, or more than 1024).
+  uint64_t block_vertices = 0, wide_leaves = 0;
   uint64_t cells_bytes = 0, tris_bytes = 0, boxes_bytes = 0, cube_map_bytes = 0;
   /// Derived at build or load, not stored in files. The locator is what finds a ray's first
   /// leaf besides the cube map: Morton keys, record addresses, coarse table, bounds map.

@@ -18,6 +18,11 @@ OctreeStatistics compute_statistics(const Octree& o) {
     const auto depth = static_cast<size_t>(std::lround(-std::log2(o.boxes()[k].size)));
     ++s.leaves_per_depth[std::min(depth, s.leaves_per_depth.size() - 1)];
     s.empty_leaves += n == 0;
+    if (n > 0) {
+      const uint32_t header = o.triangles()[rec[cell::kTriOffset]];
+      s.block_vertices += header & ~leaf_block::kWideLeaf;
+      s.wide_leaves += (header & leaf_block::kWideLeaf) != 0;
+    }
     s.max_tris_per_leaf = std::max(s.max_tris_per_leaf, n);
     ++s.tris_per_leaf_histogram[std::min<uint32_t>(n, 16)];
     const uint32_t nb = cell::total_neighbors(rec[cell::kNeighborCounts]);

@@ -175,6 +175,11 @@ TEST(OctreeStructure, StatisticsAddUp) {
   uint64_t references = 0;
   for (uint32_t address : o.leaf_cells()) references += o.cells()[address + cell::kTriCount];
   EXPECT_EQ(s.references, references);
+  // The procedural scene's triangles share vertices: its leaves keep well under three vertices
+  // a reference, and only some (those of one triangle) are wide.
+  EXPECT_GT(s.block_vertices, s.references / 2);
+  EXPECT_LT(s.block_vertices, 2 * s.references);
+  EXPECT_LT(s.wide_leaves, (s.leaves - s.empty_leaves) / 4);
   EXPECT_GE(s.references_per_triangle, 1.0);
   EXPECT_EQ(s.cells_bytes, o.cells().size() * 4);
 }
