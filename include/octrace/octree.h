@@ -80,7 +80,7 @@ struct OctreeData {
   uint32_t map_level = 0;
   uint32_t key_level = 0;          ///< deepest leaf level
   uint32_t source_triangles = 0;   ///< triangles in the mesh it was built from
-  uint64_t references = 0;         ///< triangle references of all leaves (their counts' sum)
+  uint64_t references = 0;         ///< derived: triangle references of all leaves (their counts' sum)
   /// The mesh's Mesh::geometry_first and Mesh::faces, kept so that a scene loaded from its file
   /// still names the geometry and the file's face of each hit (scene.h).
   LargeArray<uint32_t> geometry_first, faces;

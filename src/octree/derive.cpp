@@ -1,6 +1,6 @@
 // OctreeData::derive_arrays: what the walk reads beside the paper's four arrays, computed from them
 // at build and at load (an .oct file does not store it): each leaf's Morton key and record, the
-// locator, the triangles' box and k-DOP, each leaf's slab and the bounds map.
+// reference count, the locator, the triangles' box and k-DOP, each leaf's slab and the bounds map.
 //
 // One pass over the triangles gives the bounds and the slabs: each leaf's run is moved to the
 // local frame once, in double, padded to whole groups of kLanes triangles by repeating the
@@ -134,6 +134,8 @@ void OctreeData::derive_arrays() {
 
 bool OctreeData::derive_from_index() {
   const size_t n = boxes.size();
+  references = 0;
+  for (uint32_t address : leaf_cells) references += cells[address + cell::kTriCount];
   // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.
   locate_level = std::min<uint32_t>(key_level, 6);
   const uint64_t cells_coarse = 1ull << (3 * locate_level), shift = 3 * (key_level - locate_level);

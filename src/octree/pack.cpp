@@ -99,7 +99,6 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   for (size_t i = 0; i < leaves; ++i) {
     address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
     tri_offset[i + 1] += tri_offset[i];
-    out.references += tree.nodes[order[i]].tris.size();
   }
   if (address[leaves] >= kNoCell || tri_offset[leaves] >= 0xFFFFFFFFull)
     throw Error("octree too large for 32-bit addresses: lower --max-depth or raise --leaf-size");

@@ -232,11 +232,7 @@ void validate_octree(const Octree& octree, const std::string& name) {
 }
 
 void validate_and_derive(OctreeData& o, const std::string& name) {
-  check_octree(o, name, o.leaf_cells, o.leaf_keys, [&] {
-    o.references = 0;
-    for (uint32_t address : o.leaf_cells) o.references += o.cells[address + cell::kTriCount];
-    return o.derive_from_index();
-  });
+  check_octree(o, name, o.leaf_cells, o.leaf_keys, [&] { return o.derive_from_index(); });
 }
 
 }  // namespace octrace

@@ -10,15 +10,14 @@
 //   corners[n]           three 10-bit vertex numbers (absent in a wide leaf)
 //   vertices[3 V]        x y z of each vertex, floats
 //
-// A leaf whose triangles need more than 1024 vertices (a fan at the deepest level) is wide:
-// each reference keeps its own three vertices, V = 3 n. The array ends with one pad word, so
+// A leaf whose triangles need more than 1024 vertices (a fan at the deepest level), or share
+// none (a soup), is wide: each reference keeps its own three vertices, V = 3 n. The array ends with one pad word, so
 // that a vertex may be read as four floats. Against one copy of every triangle per reference
 // (40 bytes a reference, 95 a triangle on the Dragon), the Dragon's triangles take 40 MB (23 of
 // vertices, 8 of corners, 8 of mesh indices) instead of 83, and a leaf's lie in about 5 cache
 // lines instead of 9 (docs/results.md, issue 13).
 #pragma once
 #include <cstdint>
-#include <cstring>
 
 #include "config.h"
 #include "triangle.h"

@@ -100,30 +100,22 @@ struct TriangleBlock {
   const uint32_t* prims = nullptr;  ///< the block's references (mesh indices)
   uint32_t n = 0;
 
-  TriangleBlock() = default;
-  TriangleBlock(const TriangleRun& run, uint32_t first, uint32_t count) { load(run, first, count); }
-  void load(const TriangleRun& run, uint32_t first, uint32_t count) {
-    prims = run.prims + first;
-    n = count;
-    // Each reference's three vertex numbers, eight at a time; absent lanes repeat the first
-    // (masked later). A wide leaf's are 3 i + k.
+  TriangleBlock(const TriangleRun& run, uint32_t first, uint32_t count) : prims(run.prims + first), n(count) {
+    // Each reference's three vertices as float offsets, eight references at a time; lanes past
+    // `count` read some vertex of the leaf (masked later).
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m256i present = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(count)), lane);
-    alignas(32) int32_t at[3][8];  // float offsets of the vertices, 3 per vertex number
-    if (run.corners) {
-      const __m256i words = _mm256_maskload_epi32(reinterpret_cast<const int*>(run.corners + first), present);
-      const __m256i w = _mm256_blendv_epi8(_mm256_set1_epi32(static_cast<int>(run.corners[first])), words, present);
+    alignas(32) int32_t at[3][8];
+    if (run.corners) {  // three 10-bit vertex numbers a word; absent lanes load 0, the first vertex
+      const __m256i w = _mm256_maskload_epi32(reinterpret_cast<const int*>(run.corners + first), present);
       for (int k = 0; k < 3; ++k) {
         const __m256i number = _mm256_and_si256(_mm256_srli_epi32(w, leaf_block::kCornerBits * k), _mm256_set1_epi32(leaf_block::kCornerMask));
         _mm256_store_si256(reinterpret_cast<__m256i*>(at[k]), _mm256_mullo_epi32(number, _mm256_set1_epi32(3)));
       }
-    } else {
-      const __m256i i = _mm256_and_si256(_mm256_add_epi32(lane, _mm256_set1_epi32(static_cast<int>(first))), present);
-      const __m256i i9 = _mm256_add_epi32(_mm256_slli_epi32(i, 3), i);  // 9 i: three vertices of 3 floats
-      for (int k = 0; k < 3; ++k) {
-        const __m256i base = _mm256_blendv_epi8(_mm256_set1_epi32(9 * static_cast<int>(first)), i9, present);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(at[k]), _mm256_add_epi32(base, _mm256_set1_epi32(3 * k)));
-      }
+    } else {  // wide: vertex k of reference i is vertex 3 i + k; absent lanes take reference `first`'s
+      const __m256i i = _mm256_add_epi32(lane, _mm256_set1_epi32(static_cast<int>(first)));
+      const __m256i i9 = _mm256_blendv_epi8(_mm256_set1_epi32(9 * static_cast<int>(first)), _mm256_add_epi32(_mm256_slli_epi32(i, 3), i), present);
+      for (int k = 0; k < 3; ++k) _mm256_store_si256(reinterpret_cast<__m256i*>(at[k]), _mm256_add_epi32(i9, _mm256_set1_epi32(3 * k)));
     }
     for (int k = 0; k < 3; ++k) {
       __m128 v[8];  // x y z and a word beyond (the next vertex, or the array's pad)
