@@ -4,6 +4,9 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <bit>
+#include <cmath>
+#include <limits>
 #include <unistd.h>
 
 #include "../cpu/parallel.h"
@@ -12,69 +15,119 @@
 namespace octrace {
 
 BuildTree::BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid)
-    : mesh_(mesh), root_lo_(root_lo), root_size_(root_size) {
+    : mesh_(mesh), root_lo_(root_lo), root_size_(root_size), corners_(mesh.triangle_count()) {
+  parallel_for(corners_.size(), 1 << 16, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 v = mesh.vertex(mesh.indices[3 * i + k]);
+        for (int a = 0; a < 3; ++a) corners_[i][3 * k + a] = v[a];
+      }
+  });
   nodes.emplace_back();
   for (uint32_t i = 0; i < valid.size(); ++i)
     if (valid[i]) nodes[0].tris.push_back(i);
 }
 
 TriangleD BuildTree::local(uint32_t i) const {
-  const Triangle t = mesh_.triangle(i);
-  const Vec3 v[3] = {t.v0, t.v1, t.v2};
+  const std::array<float, 9>& c = corners_[i];
   TriangleD d;
   for (int k = 0; k < 3; ++k)
-    for (int a = 0; a < 3; ++a) d.v[k][a] = (static_cast<double>(v[k][a]) - root_lo_[a]) / root_size_;
+    for (int a = 0; a < 3; ++a) d.v[k][a] = (static_cast<double>(c[3 * k + a]) - root_lo_[a]) / root_size_;
   return d;
 }
 
-void BuildTree::child_lists(const BuildNode& parent, std::array<std::vector<uint32_t>, 8>& lists) const {
+double BuildTree::local_offset(int a, float v, double center) const {
+  return (static_cast<double>(v) - root_lo_[a]) / root_size_ - center;
+}
+
+float BuildTree::last_at_most(int a, double center, double bound) const {
+  constexpr float kUp = std::numeric_limits<float>::infinity();
+  float v = static_cast<float>(root_lo_[a] + (center + bound) * root_size_);  // within an ulp or two
+  while (local_offset(a, v, center) > bound) v = std::nextafter(v, -kUp);
+  while (local_offset(a, std::nextafter(v, kUp), center) <= bound) v = std::nextafter(v, kUp);
+  return v;
+}
+
+float BuildTree::first_at_least(int a, double center, double bound) const {
+  constexpr float kUp = std::numeric_limits<float>::infinity();
+  float v = static_cast<float>(root_lo_[a] + (center + bound) * root_size_);
+  while (local_offset(a, v, center) < bound) v = std::nextafter(v, kUp);
+  while (local_offset(a, std::nextafter(v, -kUp), center) >= bound) v = std::nextafter(v, -kUp);
+  return v;
+}
+
+constexpr size_t kPrefetchAhead = 8;
+
+void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const {
   const double size = 1.0 / static_cast<double>(1ull << (parent.level + 1));
-  double center[8][3];
-  for (int c = 0; c < 8; ++c) {
-    center[c][0] = (2.0 * parent.x + (c & 1) + 0.5) * size;
-    center[c][1] = (2.0 * parent.y + ((c >> 1) & 1) + 0.5) * size;
-    center[c][2] = (2.0 * parent.z + ((c >> 2) & 1) + 0.5) * size;
-  }
+  const uint32_t cell[3] = {parent.x, parent.y, parent.z};
+  const double split[3] = {(2.0 * cell[0] + 1) * size, (2.0 * cell[1] + 1) * size, (2.0 * cell[2] + 1) * size};
   const double half = 0.5 * size + kOverlapPad;
-  for (uint32_t t : parent.tris) {
-    const TriangleD tri = local(t);
-    // overlaps_box's first test (the bounding boxes meet) decides most children alone, and a
-    // triangle whose bounding box lies inside a child's box overlaps it: only the others need
-    // the separating axes. Per axis a child's center takes one of two values (low or high half),
-    // so the test is taken per axis and side, on the triangle's bounding box: rounding is
-    // monotonic, so min(v - c) is min(v) - c and the decisions are overlaps_box's.
-    bool apart[3][2], inside[3][2];
+  // The box axes, decided on the triangle's bounding box: a child's padded slab on axis a is met
+  // when the box's low end, in the local frame and minus the child's center, is at most `half`
+  // and its high end at least -half; the box lies within it when its low end is at least -half
+  // and its high end at most `half`. Each side of those tests is a monotonic function of the
+  // float coordinate (a subtraction and a division, each rounded), so it holds exactly for the
+  // floats up to (or from) one threshold: found once per child slab, they let every triangle be
+  // decided on its float corners as the double arithmetic decides it, without converting them.
+  float upper[3][2], lower[3][2];
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < 2; ++side) {
+      const double center = (2.0 * cell[a] + side + 0.5) * size;
+      upper[a][side] = last_at_most(a, center, half);
+      lower[a][side] = first_at_least(a, center, -half);
+    }
+  // The children on each side of each axis, as bit masks over the Morton child order.
+  constexpr uint8_t kSide[3][2] = {{0x55, 0xAA}, {0x33, 0xCC}, {0x0F, 0xF0}};
+  for (size_t i = 0; i < tris.size(); ++i) {
+    // The corners of a cell's triangles lie all over the array: fetched ahead, their cache
+    // misses overlap (a quarter of the subdivision's time otherwise).
+    if (i + kPrefetchAhead < tris.size()) __builtin_prefetch(corners_[tris[i + kPrefetchAhead]].data());
+    const uint32_t t = tris[i];
+    const std::array<float, 9>& c = corners_[t];
+    // `met` holds the children whose slab the bounding box meets on every axis, `beyond[a]`
+    // those whose slab on axis a it does not lie within.
+    unsigned met = 0xFF, beyond[3];
     for (int a = 0; a < 3; ++a) {
-      const double lo = std::min({tri.v[0][a], tri.v[1][a], tri.v[2][a]}), hi = std::max({tri.v[0][a], tri.v[1][a], tri.v[2][a]});
+      const float lo = std::min({c[a], c[3 + a], c[6 + a]}), hi = std::max({c[a], c[3 + a], c[6 + a]});
+      unsigned meets = 0;
+      beyond[a] = 0;
       for (int side = 0; side < 2; ++side) {
-        const double c = center[side << a][a], l = lo - c, h = hi - c;
-        apart[a][side] = l > half || h < -half;
-        inside[a][side] = l >= -half && h <= half;
+        meets |= (lo <= upper[a][side] && hi >= lower[a][side]) ? kSide[a][side] : 0u;
+        beyond[a] |= (lo >= lower[a][side] && hi <= upper[a][side]) ? 0u : kSide[a][side];
       }
+      met &= meets;
     }
-    for (int c = 0; c < 8; ++c) {
-      const int x = c & 1, y = (c >> 1) & 1, z = c >> 2;
-      if (apart[0][x] || apart[1][y] || apart[2][z]) continue;
-      if ((inside[0][x] && inside[1][y] && inside[2][z]) || overlaps_box(tri, center[c], half)) lists[c].push_back(t);
+    // A triangle that meets a child's slab on one axis and lies within its slabs on the other
+    // two overlaps it (it is connected: some point of it is in the first slab, and every point
+    // is in the other two). Only children beyond its slabs on two or three axes need the other
+    // 10 axes.
+    const unsigned doubtful = met & ((beyond[0] & beyond[1]) | (beyond[0] & beyond[2]) | (beyond[1] & beyond[2]));
+    unsigned overlapped = met & ~doubtful;
+    if (doubtful) {
+      const ChildSeparation axes(local(t), split, half);
+      for (unsigned d = doubtful; d; d &= d - 1)
+        if (!axes.separated(std::countr_zero(d), 0.5 * size)) overlapped |= 1u << std::countr_zero(d);
     }
+    for (; overlapped; overlapped &= overlapped - 1) lists[std::countr_zero(overlapped)].push_back(t);
   }
 }
 
 namespace {
-void add_children(BuildTree& tree, uint32_t node, std::array<std::vector<uint32_t>, 8>& lists) {
-  const BuildNode parent = {tree.nodes[node].x, tree.nodes[node].y, tree.nodes[node].z, tree.nodes[node].level, -1, 0, {}};
-  tree.nodes[node].first_child = static_cast<int64_t>(tree.nodes.size());
-  tree.nodes[node].tris.clear();
-  tree.nodes[node].tris.shrink_to_fit();
-  for (int c = 0; c < 8; ++c) {
-    BuildNode child;
+/// Makes leaf `node` an inner node whose 8 children, leaves holding `lists`, are
+/// nodes[first .. first + 8), already allocated.
+void attach_children(BuildTree& tree, uint32_t node, size_t first, std::array<std::vector<uint32_t>, 8>& lists) {
+  BuildNode& parent = tree.nodes[node];
+  parent.first_child = static_cast<int64_t>(first);
+  std::vector<uint32_t>().swap(parent.tris);
+  for (uint32_t c = 0; c < 8; ++c) {
+    BuildNode& child = tree.nodes[first + c];
     child.x = 2 * parent.x + (c & 1);
     child.y = 2 * parent.y + ((c >> 1) & 1);
     child.z = 2 * parent.z + ((c >> 2) & 1);
     child.level = parent.level + 1;
     child.parent = node;
     child.tris = std::move(lists[c]);
-    tree.nodes.push_back(std::move(child));
   }
 }
 }  // namespace
@@ -82,8 +135,10 @@ void add_children(BuildTree& tree, uint32_t node, std::array<std::vector<uint32_
 void BuildTree::split(uint32_t node) {
   OCTRACE_CHECK(nodes[node].leaf());
   std::array<std::vector<uint32_t>, 8> lists;
-  child_lists(nodes[node], lists);
-  add_children(*this, node, lists);
+  child_lists(nodes[node], nodes[node].tris, lists);
+  const size_t first = nodes.size();
+  nodes.resize(first + 8);
+  attach_children(*this, node, first, lists);
 }
 
 uint32_t BuildTree::descend_from(uint32_t near, uint32_t level, uint32_t x, uint32_t y, uint32_t z) const {
@@ -103,22 +158,41 @@ uint32_t BuildTree::descend_from(uint32_t near, uint32_t level, uint32_t x, uint
 }
 
 void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget) {
+  // Nodes are split in pieces of at most kPiece triangles, so that the top levels, with a few
+  // nodes of many triangles, keep every core busy too; a node's pieces are joined in order.
+  constexpr size_t kPiece = 1 << 14;
+  struct Piece {
+    uint32_t split;  // index into to_split
+    uint32_t begin, end;
+  };
   std::vector<uint32_t> frontier = {0};
   const uint64_t triangles = tree.nodes[0].tris.size();
   uint64_t references = triangles;  // in the leaves so far
   const auto start = std::chrono::steady_clock::now();
+  // Room for the nodes a typical tree ends with (2 for every leaf_size triangles; the pages are
+  // touched only as nodes come), so that the levels do not move the ones made before (12 ms
+  // a level on the Dragon).
+  tree.nodes.reserve(static_cast<size_t>(std::min<uint64_t>(16 * triangles / std::max(leaf_size, 1u) + 1024, uint64_t{1} << 28)));
   for (uint32_t level = 0; level < max_depth && !frontier.empty(); ++level) {
     std::vector<uint32_t> to_split;
-    for (uint32_t n : frontier)
-      if (tree.nodes[n].tris.size() > leaf_size) to_split.push_back(n);
-    std::vector<std::array<std::vector<uint32_t>, 8>> lists(to_split.size());
+    std::vector<Piece> pieces;
+    for (uint32_t n : frontier) {
+      const size_t count = tree.nodes[n].tris.size();
+      if (count <= leaf_size) continue;
+      for (size_t b = 0; b < count; b += kPiece)
+        pieces.push_back({static_cast<uint32_t>(to_split.size()), static_cast<uint32_t>(b), static_cast<uint32_t>(std::min(count, b + kPiece))});
+      to_split.push_back(n);
+    }
+    std::vector<std::array<std::vector<uint32_t>, 8>> lists(pieces.size());
     // References grow as nodes split; each worker adds what it made, and the level stops as
     // soon as the estimate passes the budget (before the memory is really gone).
     std::atomic<uint64_t> grown{references};
-    const uint64_t nodes_after = tree.nodes.size() + 8 * to_split.size();
-    parallel_for(to_split.size(), 64, [&](size_t begin, size_t end) {
+    const size_t first_child = tree.nodes.size();
+    const uint64_t nodes_after = first_child + 8 * to_split.size();
+    parallel_for(pieces.size(), 4, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) {
-        tree.child_lists(tree.nodes[to_split[i]], lists[i]);
+        const BuildNode& node = tree.nodes[to_split[pieces[i].split]];
+        tree.child_lists(node, std::span<const uint32_t>(node.tris).subspan(pieces[i].begin, pieces[i].end - pieces[i].begin), lists[i]);
         uint64_t added = 0;
         for (int c = 0; c < 8; ++c) added += lists[i][c].size();
         const uint64_t now = grown.fetch_add(added) + added;
@@ -127,15 +201,26 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
                       std::to_string(level + 1) + ": lower --max-depth or raise --leaf-size");
       }
     }, threads);
-    for (uint32_t n : to_split) references -= tree.nodes[n].tris.size();
-    for (const auto& l : lists)
-      for (const auto& c : l) references += c.size();
-    frontier.clear();
-    for (size_t i = 0; i < to_split.size(); ++i) {
-      const size_t first = tree.nodes.size();
-      add_children(tree, to_split[i], lists[i]);
-      for (size_t c = 0; c < 8; ++c) frontier.push_back(static_cast<uint32_t>(first + c));
+    // A node's pieces are consecutive: the first one collects the others' lists.
+    for (size_t i = 1; i < pieces.size(); ++i) {
+      if (pieces[i].begin == 0) continue;
+      size_t head = i;
+      while (pieces[head].begin != 0) --head;
+      for (int c = 0; c < 8; ++c) lists[head][c].insert(lists[head][c].end(), lists[i][c].begin(), lists[i][c].end());
+      lists[i] = {};
     }
+    // The split nodes' lists go, their children's stay.
+    references = grown.load();
+    for (uint32_t n : to_split) references -= tree.nodes[n].tris.size();
+    tree.nodes.resize(nodes_after);
+    std::vector<size_t> head_of(to_split.size());
+    for (size_t i = 0; i < pieces.size(); ++i)
+      if (pieces[i].begin == 0) head_of[pieces[i].split] = i;
+    parallel_for(to_split.size(), 256, [&](size_t begin, size_t end) {
+      for (size_t k = begin; k < end; ++k) attach_children(tree, to_split[k], first_child + 8 * k, lists[head_of[k]]);
+    }, threads);
+    frontier.resize(8 * to_split.size());
+    for (size_t i = 0; i < frontier.size(); ++i) frontier[i] = static_cast<uint32_t>(first_child + i);
     if (progress && isatty(2)) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       std::fprintf(stderr, "\r  subdivide: level %u, %zu nodes split, %.1f s   ", level + 1, to_split.size(), s);

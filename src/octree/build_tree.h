@@ -2,6 +2,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "octrace/mesh.h"
@@ -37,9 +38,9 @@ class BuildTree {
   /// Triangle i in the local frame (root = [0,1]^3), computed from the mesh when asked rather
   /// than kept: 72 bytes a triangle were 720 MB of a 10M-triangle build's peak.
   TriangleD local(uint32_t i) const;
-  /// The triangles of `parent` that overlap each of its 8 children (Morton order), each
-  /// triangle taken to the local frame once for all eight.
-  void child_lists(const BuildNode& parent, std::array<std::vector<uint32_t>, 8>& lists) const;
+  /// Appends to lists[c] the triangles of `tris` (some of `parent`'s) that overlap its child c
+  /// (Morton order).
+  void child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const;
   /// Turns leaf `node` into an inner node with 8 leaf children.
   void split(uint32_t node);
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
@@ -51,9 +52,17 @@ class BuildTree {
   uint32_t descend_from(uint32_t near, uint32_t level, uint32_t x, uint32_t y, uint32_t z) const;
 
  private:
+  /// Triangle coordinate v on axis a in the local frame, minus `center`, rounded as local() and
+  /// child_lists round it.
+  double local_offset(int a, float v, double center) const;
+  /// The largest float v with local_offset(a, v, center) <= bound, and the smallest with >= bound.
+  float last_at_most(int a, double center, double bound) const;
+  float first_at_least(int a, double center, double bound) const;
+
   const Mesh& mesh_;
   Vec3 root_lo_;
   double root_size_;
+  std::vector<std::array<float, 9>> corners_;
 };
 
 /// Paper §2.2: splits nodes level by level while shallower than max_depth and holding more

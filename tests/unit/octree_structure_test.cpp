@@ -2,6 +2,9 @@
 // (validate_octree checks all of it), and each leaf lists exactly the triangles it overlaps.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "helpers.h"
 #include "octree/triangle_box.h"
 #include "octree/build_tree.h"
@@ -97,6 +100,68 @@ TEST(OctreeStructure, OverlapTestIsExactNotBoundingBoxes) {
   const double c_far[3] = {0.75, 0.75, 0.75}, c_near[3] = {0.25, 0.25, 0.25};
   EXPECT_FALSE(overlaps_box(t, c_far, 0.25));
   EXPECT_TRUE(overlaps_box(t, c_near, 0.25));
+}
+
+// The subdivision's split of a cell's triangles among its 8 children (float thresholds for the
+// bounding boxes, the one-axis shortcut, ChildSeparation for the rest) decides as overlaps_box
+// does, on random triangles of every size, degenerate ones, and ones whose corners sit on a
+// child's padded boundary or an ulp either side of it. Only a triangle that overlaps_box itself
+// decides differently a billionth of the pad inward or outward may go either way.
+TEST(OctreeStructure, ChildListsDecideAsTheOverlapTest) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  Mesh mesh;
+  const Vec3 root_lo{-1.5f, 0.25f, 3.0f};
+  const float root_size = 2.7f;
+  const uint32_t level = 3, cell[3] = {5, 2, 7};
+  const double child = 1.0 / (1 << (level + 1));
+  auto world = [&](int a, double local) { return static_cast<float>(root_lo[a] + local * root_size); };
+  auto add_vertex = [&](const double local[3]) {
+    for (int a = 0; a < 3; ++a) mesh.positions.push_back(world(a, local[a]));
+    return static_cast<uint32_t>(mesh.positions.size() / 3 - 1);
+  };
+  for (int t = 0; t < 20000; ++t) {
+    const double scale = std::pow(2.0, -8.0 * unit(rng)) * child;  // from a child's size to 1/256 of it
+    double base[3], p[3][3];
+    for (int a = 0; a < 3; ++a) base[a] = (cell[a] * 2.0 + 2.0 * unit(rng)) * child;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) p[k][a] = base[a] + (unit(rng) - 0.5) * 2.0 * scale;
+    if (t % 7 == 0)  // collinear
+      for (int a = 0; a < 3; ++a) p[2][a] = 0.5 * (p[0][a] + p[1][a]);
+    if (t % 5 == 0)  // a corner on a padded boundary of a child, or next to it
+      for (int a = 0; a < 3; ++a) {
+        const double boundary = (cell[a] * 2.0 + (rng() % 3)) * child + ((rng() & 1) ? kOverlapPad : -kOverlapPad);
+        float w = world(a, boundary);
+        if (const uint32_t step = rng() % 3) w = std::nextafter(w, step == 1 ? 1e30f : -1e30f);
+        p[0][a] = (static_cast<double>(w) - root_lo[a]) / root_size;
+      }
+    for (int k = 0; k < 3; ++k) mesh.indices.push_back(add_vertex(p[k]));
+  }
+  const std::vector<uint8_t> valid(mesh.triangle_count(), 1);
+  BuildTree tree(mesh, root_lo, root_size, valid);
+  const BuildNode parent{cell[0], cell[1], cell[2], level, -1, 0, tree.nodes[0].tris};
+  std::array<std::vector<uint32_t>, 8> lists;
+  tree.child_lists(parent, parent.tris, lists);
+  uint64_t listed = 0, undecided = 0;
+  for (int c = 0; c < 8; ++c) {
+    std::vector<uint8_t> in(mesh.triangle_count(), 0);
+    for (uint32_t t : lists[c]) in[t] = 1;
+    listed += lists[c].size();
+    const double center[3] = {(2.0 * cell[0] + (c & 1) + 0.5) * child, (2.0 * cell[1] + ((c >> 1) & 1) + 0.5) * child,
+                              (2.0 * cell[2] + (c >> 2) + 0.5) * child};
+    for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
+      const TriangleD local = tree.local(t);
+      const bool inward = overlaps_box(local, center, 0.5 * child + kOverlapPad * (1 - 1e-9));
+      const bool outward = overlaps_box(local, center, 0.5 * child + kOverlapPad * (1 + 1e-9));
+      if (inward != outward) {
+        ++undecided;
+        continue;
+      }
+      ASSERT_EQ(static_cast<bool>(in[t]), overlaps_box(local, center, 0.5 * child + kOverlapPad)) << "child " << c << " triangle " << t;
+    }
+  }
+  EXPECT_GT(listed, mesh.triangle_count());  // many straddle children
+  EXPECT_LT(undecided, listed / 20);
 }
 
 TEST(OctreeStructure, CorruptLinksAreRejected) {
