@@ -133,7 +133,7 @@ void attach_children(BuildTree& tree, uint32_t node, size_t first, std::array<st
 }  // namespace
 
 void BuildTree::split(uint32_t node) {
-  OCTRACE_CHECK(nodes[node].leaf());
+  OCTRACE_CHECK(nodes[node].leaf() && corners_.size() == mesh_.triangle_count());
   std::array<std::vector<uint32_t>, 8> lists;
   child_lists(nodes[node], nodes[node].tris, lists);
   const size_t first = nodes.size();

@@ -35,14 +35,17 @@ class BuildTree {
 
   std::vector<BuildNode> nodes;  ///< nodes[0] is the root
 
-  /// Triangle i in the local frame (root = [0,1]^3), computed from the mesh when asked rather
-  /// than kept: 72 bytes a triangle were 720 MB of a 10M-triangle build's peak.
+  /// Triangle i in the local frame (root = [0,1]^3), computed from its float corners when asked
+  /// rather than kept: 72 bytes a triangle were 720 MB of a 10M-triangle build's peak.
   TriangleD local(uint32_t i) const;
   /// Appends to lists[c] the triangles of `tris` (some of `parent`'s) that overlap its child c
   /// (Morton order).
   void child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const;
   /// Turns leaf `node` into an inner node with 8 leaf children.
   void split(uint32_t node);
+  /// Frees the triangles' corners once the tree's shape is final (no split() after it): 36 bytes
+  /// a triangle that the pack's peak need not hold.
+  void release_corners() { std::vector<std::array<float, 9>>().swap(corners_); }
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
   uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const { return descend_from(0, level, x, y, z); }
   /// The same, found from node `near` (a face neighbor's cell: the search climbs only to the
@@ -62,6 +65,8 @@ class BuildTree {
   const Mesh& mesh_;
   Vec3 root_lo_;
   double root_size_;
+  /// Each triangle's 3 vertices in one record: a cell's triangles are read one record each
+  /// instead of an index and three vertices from all over the mesh.
   std::vector<std::array<float, 9>> corners_;
 };
 
