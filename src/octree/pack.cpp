@@ -75,23 +75,24 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   std::vector<uint32_t> leaf_of(tree.nodes.size(), kNoCell);
   for (uint32_t i = 0; i < leaves; ++i) leaf_of[order[i]] = i;
 
-  // Pass 1: neighbor counts, hence record sizes and addresses.
+  // Pass 1: each leaf's neighbors (kept per chunk of leaves, as nodes, until their addresses
+  // are known) and its triangle block's size, hence record sizes and addresses.
+  constexpr size_t kGrain = 4096;  // parallel_for's chunk c is leaves [c kGrain, (c + 1) kGrain)
+  std::vector<std::vector<uint32_t>> neighbor_nodes((leaves + kGrain - 1) / kGrain);
   std::vector<uint32_t> counts(leaves);
-  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
-    uint32_t tmp[16];
+  std::vector<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
+  parallel_for(leaves, kGrain, [&](size_t begin, size_t end) {
+    std::vector<uint32_t>& nodes = neighbor_nodes[begin / kGrain];
+    uint32_t found[16];
+    VertexNumbering scratch;
     for (size_t i = begin; i < end; ++i) {
       uint32_t packed = 0;
       for (int f = 0; f < 6; ++f) {
-        const int k = face_neighbors(tree, order[i], f, tmp);
+        const int k = face_neighbors(tree, order[i], f, found);
         packed |= static_cast<uint32_t>(k == 16 ? cell::kSixteen : k) << (4 * f);
+        nodes.insert(nodes.end(), found, found + k);
       }
       counts[i] = packed;
-    }
-  }, threads);
-  std::vector<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
-  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
-    VertexNumbering scratch;
-    for (size_t i = begin; i < end; ++i) {
       const std::vector<uint32_t>& tris = tree.nodes[order[i]].tris;
       tri_offset[i + 1] = LeafBlock(mesh, tris.data(), static_cast<uint32_t>(tris.size()), scratch).words();
     }
@@ -103,15 +104,17 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   if (address[leaves] >= kNoCell || tri_offset[leaves] >= 0xFFFFFFFFull)
     throw Error("octree too large for 32-bit addresses: lower --max-depth or raise --leaf-size");
 
-  // Pass 2: the records, with neighbor addresses; the triangles and boxes beside them.
+  // Pass 2: the records, with neighbor addresses; the triangles and boxes beside them. Every
+  // word is written, so the arrays are sized without zeroing (large_array.h).
   uint32_t deepest = 0;
   for (uint32_t n : order) deepest = std::max(deepest, tree.nodes[n].level);
   out.key_level = deepest;
-  out.cells.assign(address[leaves], 0);
-  out.triangles.assign(tri_offset[leaves] + 1, 0);  // the pad word of triangle_run.h
+  out.cells.resize(address[leaves]);
+  out.triangles.resize(tri_offset[leaves] + 1);
+  out.triangles.back() = 0;  // the pad word of triangle_run.h
   out.boxes.resize(leaves);
-  parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
-    uint32_t nb[16];
+  parallel_for(leaves, kGrain, [&](size_t begin, size_t end) {
+    const uint32_t* neighbor = neighbor_nodes[begin / kGrain].data();
     VertexNumbering scratch;
     for (size_t i = begin; i < end; ++i) {
       const BuildNode& node = tree.nodes[order[i]];
@@ -120,15 +123,13 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       rec[cell::kTriOffset] = static_cast<uint32_t>(tri_offset[i]);
       rec[cell::kLeafIndex] = static_cast<uint32_t>(i);
       rec[cell::kNeighborCounts] = counts[i];
-      uint32_t* next = rec + cell::kHeaderWords;
-      for (int f = 0; f < 6; ++f) {
-        const int k = face_neighbors(tree, order[i], f, nb);
-        for (int j = 0; j < k; ++j) *next++ = static_cast<uint32_t>(address[leaf_of[nb[j]]]);
-      }
+      for (uint32_t j = 0, k = cell::total_neighbors(counts[i]); j < k; ++j)
+        rec[cell::kHeaderWords + j] = static_cast<uint32_t>(address[leaf_of[*neighbor++]]);
       LeafBlock(mesh, node.tris.data(), static_cast<uint32_t>(node.tris.size()), scratch).write(out.triangles.data() + tri_offset[i]);
       const float size = 1.0f / static_cast<float>(1u << node.level);
       out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
     }
+    std::vector<uint32_t>().swap(neighbor_nodes[begin / kGrain]);
   }, threads);
   if (link_ms) *link_ms = ms_since(t0);
 

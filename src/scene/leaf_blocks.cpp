@@ -7,6 +7,10 @@
 
 namespace octrace {
 
+namespace {
+constexpr uint32_t kPrefetchAhead = 4;
+}  // namespace
+
 LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexNumbering& scratch)
     : mesh_(mesh), tris_(tris), n_(n), numbering_(scratch) {
   VertexNumbering& s = numbering_;
@@ -16,7 +20,10 @@ LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexN
   s.numbers.resize(size);
   s.mask = static_cast<uint32_t>(size - 1);
   s.vertices.clear();
-  for (uint32_t i = 0; i < n; ++i)
+  for (uint32_t i = 0; i < n; ++i) {
+    // A leaf's triangles lie all over the mesh: their index triples fetched ahead, the cache
+    // misses overlap (they were most of the pack's time).
+    if (i + kPrefetchAhead < n) __builtin_prefetch(mesh.indices.data() + 3ull * tris[i + kPrefetchAhead]);
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = mesh.indices[3ull * tris[i] + k], h = s.slot(v);
       if (s.keys[h] != 0) continue;
@@ -24,6 +31,7 @@ LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexN
       s.numbers[h] = static_cast<uint32_t>(s.vertices.size());
       s.vertices.push_back(v);
     }
+  }
   // Wide where corners cannot be numbered in 10 bits, and where no vertex is shared (a soup):
   // there the corners would cost a word per reference and save nothing.
   wide_ = s.vertices.size() > leaf_block::kMaxVertices || s.vertices.size() == 3ull * n;
