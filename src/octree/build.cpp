@@ -120,7 +120,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
          out.stats.subdivide_ms / 1e3, out.stats.peak_subdivide * mb);
 
   t0 = Clock::now();
-  balance(tree, cell::kMaxLevelStep);
+  balance(tree, cell::kMaxLevelStep, p.options.threads);
   tree.release_corners();
   out.stats.balance_ms = ms_since(t0);
   out.stats.peak_balance = peak_resident_bytes();
@@ -139,7 +139,7 @@ uint64_t count_subdivided_leaves(const Mesh& mesh, const OctreeOptions& options,
   Prepared p = prepare(mesh, options);
   BuildTree tree(mesh, p.root_lo, p.root_size, p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
-  if (max_step) balance(tree, max_step);
+  if (max_step) balance(tree, max_step, p.options.threads);
   return count_leaves(tree);
 }
 }  // namespace

@@ -157,6 +157,31 @@ uint32_t BuildTree::descend_from(uint32_t near, uint32_t level, uint32_t x, uint
   return n;
 }
 
+// A child's rope is its sibling where the face is inside the parent; else it is found from the
+// parent's rope in one step: that node itself if it is a leaf (or none), or its child across
+// from this one. Parents come before their children in `nodes`, so one pass in order makes
+// them all, without a search through the tree.
+std::vector<std::array<uint32_t, 6>> BuildTree::ropes() const {
+  std::vector<std::array<uint32_t, 6>> rope(nodes.size());
+  rope[0].fill(kNoNode);
+  for (uint32_t p = 0; p < nodes.size(); ++p) {
+    const BuildNode& parent = nodes[p];
+    if (parent.leaf()) continue;
+    const auto first = static_cast<uint32_t>(parent.first_child);
+    for (uint32_t c = 0; c < 8; ++c)
+      for (int face = 0; face < 6; ++face) {
+        const uint32_t a = face >> 1, bit = 1u << a;
+        const bool high = c & bit, towards_high = face & 1;
+        uint32_t r;
+        if (high != towards_high) r = first + (c ^ bit);  // the sibling across
+        else if (rope[p][face] == kNoNode || nodes[rope[p][face]].leaf()) r = rope[p][face];
+        else r = static_cast<uint32_t>(nodes[rope[p][face]].first_child) + (c ^ bit);
+        rope[first + c][face] = r;
+      }
+  }
+  return rope;
+}
+
 void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget) {
   // Nodes are split in pieces of at most kPiece triangles, so that the top levels, with a few
   // nodes of many triangles, keep every core busy too; a node's pieces are joined in order.
@@ -229,31 +254,51 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
   if (progress && isatty(2)) std::fprintf(stderr, "\n");
 }
 
-void balance(BuildTree& tree, uint32_t max_step) {
+void balance(BuildTree& tree, uint32_t max_step, unsigned threads) {
+  // In rounds: every leaf of `work` looks, on all cores, for face neighbors more than max_step
+  // levels coarser (the tree is only read); those are split, one by one, and their children and
+  // the finer leaves that asked are the next round's work (a split neighbor's child may still be
+  // too coarse). Only leaves the constraint forces are split, so the result is the least
+  // balanced refinement, whatever the order: the same tree as splitting one leaf at a time.
   std::vector<uint32_t> work;
   for (uint32_t n = 0; n < tree.nodes.size(); ++n)
     if (tree.nodes[n].leaf()) work.push_back(n);
+  constexpr size_t kGrain = 4096;
+  // The first round, over every leaf, reads the neighbors from the ropes (the same nodes
+  // descend_from finds, in one pass over the tree); the later ones, over the few leaves made
+  // or asked since, search.
+  std::vector<std::array<uint32_t, 6>> rope = tree.ropes();
   while (!work.empty()) {
-    const uint32_t n = work.back();
-    work.pop_back();
-    if (!tree.nodes[n].leaf()) continue;
-    const uint32_t level = tree.nodes[n].level;
-    if (level < max_step + 1) continue;
-    const uint32_t c[3] = {tree.nodes[n].x, tree.nodes[n].y, tree.nodes[n].z};
-    const uint32_t last = (1u << level) - 1u;
-    for (int face = 0; face < 6; ++face) {
-      const int a = face >> 1;
-      if ((face & 1) ? c[a] == last : c[a] == 0) continue;
-      uint32_t q[3] = {c[0], c[1], c[2]};
-      q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
-      for (;;) {
-        const uint32_t m = tree.descend_from(n, level, q[0], q[1], q[2]);
-        if (!tree.nodes[m].leaf() || tree.nodes[m].level + max_step >= level) break;
-        tree.split(m);
-        const auto first = static_cast<uint32_t>(tree.nodes[m].first_child);
-        for (uint32_t k = 0; k < 8; ++k) work.push_back(first + k);
+    std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found((work.size() + kGrain - 1) / kGrain);  // (coarse, fine)
+    parallel_for(work.size(), kGrain, [&](size_t begin, size_t end) {
+      auto& out = found[begin / kGrain];
+      for (size_t i = begin; i < end; ++i) {
+        const uint32_t n = work[i];
+        const BuildNode& node = tree.nodes[n];
+        if (!node.leaf() || node.level < max_step + 1) continue;
+        const uint32_t c[3] = {node.x, node.y, node.z}, last = (1u << node.level) - 1u;
+        for (int face = 0; face < 6; ++face) {
+          const int a = face >> 1;
+          if ((face & 1) ? c[a] == last : c[a] == 0) continue;
+          uint32_t q[3] = {c[0], c[1], c[2]};
+          q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
+          const uint32_t m = n < rope.size() ? rope[n][face] : tree.descend_from(n, node.level, q[0], q[1], q[2]);
+          if (tree.nodes[m].leaf() && tree.nodes[m].level + max_step < node.level) out.emplace_back(m, n);
+        }
       }
-    }
+    }, threads);
+    std::vector<uint32_t> next;
+    for (const auto& part : found)
+      for (const auto& [coarse, fine] : part) {
+        if (tree.nodes[coarse].leaf()) {
+          tree.split(coarse);
+          const auto first = static_cast<uint32_t>(tree.nodes[coarse].first_child);
+          for (uint32_t k = 0; k < 8; ++k) next.push_back(first + k);
+        }
+        next.push_back(fine);
+      }
+    work.swap(next);
+    std::vector<std::array<uint32_t, 6>>().swap(rope);
   }
 }
 

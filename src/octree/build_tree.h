@@ -11,6 +11,8 @@
 
 namespace octrace {
 
+constexpr uint32_t kNoNode = 0xFFFFFFFFu;
+
 struct BuildNode {
   uint32_t x = 0, y = 0, z = 0;  ///< integer coordinates of the cell at its level
   uint32_t level = 0;
@@ -46,6 +48,10 @@ class BuildTree {
   /// Frees the triangles' corners once the tree's shape is final (no split() after it): 36 bytes
   /// a triangle that the pack's peak need not hold.
   void release_corners() { std::vector<std::array<float, 9>>().swap(corners_); }
+  /// Each node's rope on each face (Havran's ropes for kd-trees, here for an octree): the node of
+  /// its own level across the face, or the leaf above that cell that covers it (what descend_from
+  /// finds); kNoNode on the root's boundary.
+  std::vector<std::array<uint32_t, 6>> ropes() const;
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
   uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const { return descend_from(0, level, x, y, z); }
   /// The same, found from node `near` (a face neighbor's cell: the search climbs only to the
@@ -84,7 +90,7 @@ inline uint64_t estimated_build_bytes(uint64_t triangles, uint64_t references, u
 /// The regularity constraint (§2.2), with a step: splits leaves until face neighbors differ by
 /// at most `max_step` levels. The paper's 2:1 is a step of 1 (a face has 0, 1 or 4 neighbors);
 /// octrace builds with cell::kMaxLevelStep = 2, the 4:1 balance (0, 1, 4 or 16 neighbors).
-void balance(BuildTree& tree, uint32_t max_step);
+void balance(BuildTree& tree, uint32_t max_step, unsigned threads = 0);
 
 uint64_t count_leaves(const BuildTree& tree);
 

@@ -26,23 +26,18 @@ std::vector<uint32_t> leaves_in_morton_order(const BuildTree& tree) {
   return order;
 }
 
-/// The leaves across `face` of leaf `n`: 1, 4 in quadrant order, or 16 in quadrant order of
-/// quadrant order (entry 4q + s is sub-quadrant s of quadrant q, tables.h; a leaf one level
-/// finer fills its quadrant's four entries). Returns their count.
-int face_neighbors(const BuildTree& tree, uint32_t n, int face, uint32_t out[16]) {
-  const BuildNode& leaf = tree.nodes[n];
-  const int a = face >> 1, b = (a + 1) % 3, c = (a + 2) % 3;
-  uint32_t q[3] = {leaf.x, leaf.y, leaf.z};
-  const uint32_t last = (1u << leaf.level) - 1u;
-  if ((face & 1) ? q[a] == last : q[a] == 0) return 0;
-  q[a] = (face & 1) ? q[a] + 1 : q[a] - 1;
-  const uint32_t m = tree.descend_from(n, leaf.level, q[0], q[1], q[2]);
+/// The leaves across `face` of leaf `n`, whose rope there is `m`: 1, 4 in quadrant order, or 16
+/// in quadrant order of quadrant order (entry 4q + s is sub-quadrant s of quadrant q, tables.h;
+/// a leaf one level finer fills its quadrant's four entries). Returns their count.
+int face_neighbors(const BuildTree& tree, uint32_t m, int face, uint32_t out[16]) {
+  if (m == kNoNode) return 0;
   if (tree.nodes[m].leaf()) {
     out[0] = m;
     return 1;
   }
   // A finer neighbor: the children of m that touch the shared face, and theirs where those
   // are split too. The balance makes them leaves.
+  const int a = face >> 1, b = (a + 1) % 3, c = (a + 2) % 3;
   const int near_side = (face & 1) ? 0 : 1;
   auto touching = [&](uint32_t node, int quadrant) {
     return static_cast<uint32_t>(tree.nodes[node].first_child + (near_side << a | (quadrant & 1) << b | (quadrant >> 1) << c));
@@ -81,6 +76,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   std::vector<std::vector<uint32_t>> neighbor_nodes((leaves + kGrain - 1) / kGrain);
   std::vector<uint32_t> counts(leaves);
   std::vector<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
+  std::vector<std::array<uint32_t, 6>> rope = tree.ropes();
   parallel_for(leaves, kGrain, [&](size_t begin, size_t end) {
     std::vector<uint32_t>& nodes = neighbor_nodes[begin / kGrain];
     uint32_t found[16];
@@ -88,7 +84,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
     for (size_t i = begin; i < end; ++i) {
       uint32_t packed = 0;
       for (int f = 0; f < 6; ++f) {
-        const int k = face_neighbors(tree, order[i], f, found);
+        const int k = face_neighbors(tree, rope[order[i]][f], f, found);
         packed |= static_cast<uint32_t>(k == 16 ? cell::kSixteen : k) << (4 * f);
         nodes.insert(nodes.end(), found, found + k);
       }
@@ -97,6 +93,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       tri_offset[i + 1] = LeafBlock(mesh, tris.data(), static_cast<uint32_t>(tris.size()), scratch).words();
     }
   }, threads);
+  std::vector<std::array<uint32_t, 6>>().swap(rope);
   for (size_t i = 0; i < leaves; ++i) {
     address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
     tri_offset[i + 1] += tri_offset[i];
