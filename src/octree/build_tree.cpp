@@ -79,6 +79,11 @@ void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> t
     }
   // The children on each side of each axis, as bit masks over the Morton child order.
   constexpr uint8_t kSide[3][2] = {{0x55, 0xAA}, {0x33, 0xCC}, {0x0F, 0xF0}};
+  // Each triangle's children are found first and the lists written after, at their final sizes:
+  // no list grows (and copies itself) as it fills.
+  thread_local std::vector<uint8_t> children;
+  children.resize(tris.size());
+  uint32_t count[8] = {};
   for (size_t i = 0; i < tris.size(); ++i) {
     // The corners of a cell's triangles lie all over the array: fetched ahead, their cache
     // misses overlap (a quarter of the subdivision's time otherwise).
@@ -109,8 +114,17 @@ void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> t
       for (unsigned d = doubtful; d; d &= d - 1)
         if (!axes.separated(std::countr_zero(d), 0.5 * size)) overlapped |= 1u << std::countr_zero(d);
     }
-    for (; overlapped; overlapped &= overlapped - 1) lists[std::countr_zero(overlapped)].push_back(t);
+    children[i] = static_cast<uint8_t>(overlapped);
+    for (int k = 0; k < 8; ++k) count[k] += (overlapped >> k) & 1;
   }
+  uint32_t* out[8];
+  for (int k = 0; k < 8; ++k) {
+    const size_t had = lists[k].size();
+    lists[k].resize(had + count[k]);
+    out[k] = lists[k].data() + had;
+  }
+  for (size_t i = 0; i < tris.size(); ++i)
+    for (unsigned m = children[i]; m; m &= m - 1) *out[std::countr_zero(m)]++ = tris[i];
 }
 
 namespace {
