@@ -2,8 +2,8 @@
 // at build and at load (an .oct file does not store it): each leaf's Morton key and record, the
 // reference count, the locator, the triangles' box and k-DOP, each leaf's slab and the bounds map.
 //
-// One pass over the triangles gives the bounds and the slabs: each leaf's run is moved to the
-// local frame once, in double, padded to whole groups of kLanes triangles by repeating the
+// One pass over the triangles gives the bounds and the slabs: each leaf's vertices are moved to
+// the local frame once, in double, padded to whole groups of kLanes vertices by repeating the
 // last one (a repeated vertex changes no minimum or maximum), and every bound is kept per lane,
 // so the loops are elementwise and vectorize. This was half of an .oct's load time.
 #include <algorithm>
@@ -24,32 +24,40 @@ constexpr int kLanes = 8;
 constexpr int kBounds = 3 + kDopDirections;  ///< the box's axes, then the k-DOP's directions
 constexpr double kPad = 1.0 / (1 << 16);     ///< like the cells' (build_tree.h), beyond the walk's rounding
 
-/// A run's coordinates in the local frame (root = [0,1]^3): coordinate c of triangle i at
-/// x[c * stride + i], for i below `stride`, a whole number of lanes.
+/// A leaf's vertices in the local frame (root = [0,1]^3): coordinate a of vertex j at
+/// x[a * stride + j], for j below `stride`, a whole number of lanes. A block's vertices are
+/// exactly its triangles' distinct corners (triangle_run.h), so every bound over the corners is
+/// one over these: a third of the work of taking each reference's three corners.
 struct LocalRun {
   std::vector<double> x;
-  uint32_t n = 0, stride = 0;
+  const TriangleRun* run = nullptr;
+  uint32_t vertices = 0, stride = 0;
 
-  /// local_coordinate() of every coordinate; false if one is outside [0, 1], that is if its
-  /// offset from the root's corner (exact in double) is not in [0, size]: NaN and inf are not.
-  bool assign(const TriangleRun& run, Vec3 root_lo, float root_size, double inv_size) {
-    n = run.n;
-    stride = (n + kLanes - 1) / kLanes * kLanes;
-    x.resize(9 * static_cast<size_t>(stride));
+  /// local_coordinate() of every vertex; false if one is outside [0, 1], that is if its offset
+  /// from the root's corner (exact in double) is not in [0, size]: NaN and inf are not.
+  bool assign(const TriangleRun& r, Vec3 root_lo, float root_size, double inv_size) {
+    run = &r;
+    vertices = r.n == 0 ? 0 : r.prims[-1] & ~leaf_block::kWideLeaf;  // the block's header
+    stride = (vertices + kLanes - 1) / kLanes * kLanes;
+    x.resize(3 * static_cast<size_t>(stride));
     int inside = 1;
-    for (int c = 0; c < 9; ++c) {
-      double* out = x.data() + c * static_cast<size_t>(stride);
-      const double lo = root_lo[c % 3];
-      for (uint32_t i = 0; i < n; ++i) {  // local_coordinate(), with the test beside it
-        const double offset = static_cast<double>(run.coordinate(c, i)) - lo;
+    for (int a = 0; a < 3; ++a) {
+      double* out = x.data() + a * static_cast<size_t>(stride);
+      const double lo = root_lo[a];
+      for (uint32_t j = 0; j < vertices; ++j) {  // local_coordinate(), with the test beside it
+        const double offset = static_cast<double>(r.vertices[3 * j + a]) - lo;
         inside &= (offset >= 0.0) & (offset <= root_size);
-        out[i] = offset * inv_size;
+        out[j] = offset * inv_size;
       }
-      for (uint32_t i = n; i < stride; ++i) out[i] = out[n - 1];
+      for (uint32_t j = vertices; j < stride; ++j) out[j] = out[vertices - 1];  // a repeat changes no bound
     }
     return inside;
   }
-  const double* coordinate(int c) const { return x.data() + c * static_cast<size_t>(stride); }
+  const double* coordinate(int a) const { return x.data() + a * static_cast<size_t>(stride); }
+  /// Coordinate a of corner k of reference i.
+  double corner(uint32_t i, int k, int a) const {
+    return coordinate(a)[static_cast<size_t>(run->vertex(i, k) - run->vertices) / 3];
+  }
 };
 
 /// Minimum and maximum of kBounds values, per lane: merged into one only at the end.
@@ -59,15 +67,13 @@ struct LaneBounds {
     for (int k = 0; k < kBounds; ++k) std::fill(lo[k], lo[k] + kLanes, 1e300), std::fill(hi[k], hi[k] + kLanes, -1e300);
   }
   void add(const LocalRun& r) {
-    for (int vertex = 0; vertex < 3; ++vertex) {
-      const double *px = r.coordinate(3 * vertex), *py = r.coordinate(3 * vertex + 1), *pz = r.coordinate(3 * vertex + 2);
-      for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
-        for (int j = 0; j < kLanes; ++j) {
-          double v[kBounds] = {px[i0 + j], py[i0 + j], pz[i0 + j]};
-          dop_dots(v, v + 3);
-          for (int k = 0; k < kBounds; ++k) lo[k][j] = v[k] < lo[k][j] ? v[k] : lo[k][j], hi[k][j] = v[k] > hi[k][j] ? v[k] : hi[k][j];
-        }
-    }
+    const double *px = r.coordinate(0), *py = r.coordinate(1), *pz = r.coordinate(2);
+    for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
+      for (int j = 0; j < kLanes; ++j) {
+        double v[kBounds] = {px[i0 + j], py[i0 + j], pz[i0 + j]};
+        dop_dots(v, v + 3);
+        for (int k = 0; k < kBounds; ++k) lo[k][j] = v[k] < lo[k][j] ? v[k] : lo[k][j], hi[k][j] = v[k] > hi[k][j] ? v[k] : hi[k][j];
+      }
   }
   void merge(const LaneBounds& b) {
     for (int k = 0; k < kBounds; ++k)
@@ -83,10 +89,10 @@ struct LaneBounds {
 LeafSlab slab_of(const LocalRun& r) {
   const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
   double sum[3] = {0, 0, 0};
-  for (uint32_t i = 0; i < r.n; ++i) {  // in order: the same normal for the same run, always
+  for (uint32_t i = 0; i < r.run->n; ++i) {  // in order: the same normal for the same run, always
     double e[2][3];
     for (int k = 0; k < 2; ++k)
-      for (int a = 0; a < 3; ++a) e[k][a] = r.coordinate(3 * (k + 1) + a)[i] - r.coordinate(a)[i];
+      for (int a = 0; a < 3; ++a) e[k][a] = r.corner(i, k + 1, a) - r.corner(i, 0, a);
     sum[0] += e[0][1] * e[1][2] - e[0][2] * e[1][1];
     sum[1] += e[0][2] * e[1][0] - e[0][0] * e[1][2];
     sum[2] += e[0][0] * e[1][1] - e[0][1] * e[1][0];
@@ -98,14 +104,12 @@ LeafSlab slab_of(const LocalRun& r) {
   const double n[3] = {slab.n[0], slab.n[1], slab.n[2]};
   double lo[kLanes], hi[kLanes];
   std::fill(lo, lo + kLanes, kInf), std::fill(hi, hi + kLanes, -kInf);
-  for (int vertex = 0; vertex < 3; ++vertex) {
-    const double *px = r.coordinate(3 * vertex), *py = r.coordinate(3 * vertex + 1), *pz = r.coordinate(3 * vertex + 2);
-    for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
-      for (int j = 0; j < kLanes; ++j) {
-        const double d = n[0] * px[i0 + j] + n[1] * py[i0 + j] + n[2] * pz[i0 + j];
-        lo[j] = d < lo[j] ? d : lo[j], hi[j] = d > hi[j] ? d : hi[j];
-      }
-  }
+  const double *px = r.coordinate(0), *py = r.coordinate(1), *pz = r.coordinate(2);
+  for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
+    for (int j = 0; j < kLanes; ++j) {
+      const double d = n[0] * px[i0 + j] + n[1] * py[i0 + j] + n[2] * pz[i0 + j];
+      lo[j] = d < lo[j] ? d : lo[j], hi[j] = d > hi[j] ? d : hi[j];
+    }
   slab.lo = std::nextafter(static_cast<float>(*std::min_element(lo, lo + kLanes) - kPad), -kInf);  // one float step below: rounded outwards
   slab.hi = std::nextafter(static_cast<float>(*std::max_element(hi, hi + kLanes) + kPad), kInf);
   return slab;
