@@ -111,7 +111,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   const double mb = 1.0 / (1 << 20);
   out.stats.peak_start = peak_resident_bytes();
   auto t0 = Clock::now();
-  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid);
+  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid, p.options.threads);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   out.stats.subdivide_ms = ms_since(t0);
   out.stats.leaves_unbalanced = count_leaves(tree);
@@ -137,7 +137,7 @@ namespace {
 /// Leaves after build_octree's subdivision, balanced with `max_step` levels (0: not at all).
 uint64_t count_subdivided_leaves(const Mesh& mesh, const OctreeOptions& options, uint32_t max_step) {
   Prepared p = prepare(mesh, options);
-  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid);
+  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid, p.options.threads);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   if (max_step) balance(tree, max_step, p.options.threads);
   return count_leaves(tree);

@@ -14,7 +14,7 @@
 
 namespace octrace {
 
-BuildTree::BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid)
+BuildTree::BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid, unsigned threads)
     : mesh_(mesh), root_lo_(root_lo), root_size_(root_size), corners_(mesh.triangle_count()) {
   parallel_for(corners_.size(), 1 << 16, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i)
@@ -22,7 +22,7 @@ BuildTree::BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std:
         const Vec3 v = mesh.vertex(mesh.indices[3 * i + k]);
         for (int a = 0; a < 3; ++a) corners_[i][3 * k + a] = v[a];
       }
-  });
+  }, threads);
   nodes.emplace_back();
   for (uint32_t i = 0; i < valid.size(); ++i)
     if (valid[i]) nodes[0].tris.push_back(i);

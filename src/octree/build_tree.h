@@ -32,8 +32,8 @@ constexpr double kOverlapPad = 1.0 / (1 << 18);
 class BuildTree {
  public:
   /// The triangles of `mesh` (which must outlive the tree) in the frame of the root cube
-  /// (root_lo, root_size); those with `valid[i] == 0` are left out.
-  BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid);
+  /// (root_lo, root_size); those with `valid[i] == 0` are left out. `threads` copy the corners.
+  BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid, unsigned threads = 0);
 
   std::vector<BuildNode> nodes;  ///< nodes[0] is the root
 
