@@ -56,7 +56,9 @@ float BuildTree::first_at_least(int a, double center, double bound) const {
   return v;
 }
 
-constexpr size_t kPrefetchAhead = 8;
+namespace {
+constexpr size_t kCornersAhead = 8;  // triangles whose corners child_lists fetches ahead
+}  // namespace
 
 void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const {
   const double size = 1.0 / static_cast<double>(1ull << (parent.level + 1));
@@ -87,7 +89,7 @@ void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> t
   for (size_t i = 0; i < tris.size(); ++i) {
     // The corners of a cell's triangles lie all over the array: fetched ahead, their cache
     // misses overlap (a quarter of the subdivision's time otherwise).
-    if (i + kPrefetchAhead < tris.size()) __builtin_prefetch(corners_[tris[i + kPrefetchAhead]].data());
+    if (i + kCornersAhead < tris.size()) __builtin_prefetch(corners_[tris[i + kCornersAhead]].data());
     const uint32_t t = tris[i];
     const std::array<float, 9>& c = corners_[t];
     // `met` holds the children whose slab the bounding box meets on every axis, `beyond[a]`

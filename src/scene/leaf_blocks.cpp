@@ -8,7 +8,7 @@
 namespace octrace {
 
 namespace {
-constexpr uint32_t kPrefetchAhead = 4;
+constexpr uint32_t kIndexTriplesAhead = 4;
 }  // namespace
 
 LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexNumbering& scratch)
@@ -23,7 +23,7 @@ LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexN
   for (uint32_t i = 0; i < n; ++i) {
     // A leaf's triangles lie all over the mesh: their index triples fetched ahead, the cache
     // misses overlap (they were most of the pack's time).
-    if (i + kPrefetchAhead < n) __builtin_prefetch(mesh.indices.data() + 3ull * tris[i + kPrefetchAhead]);
+    if (i + kIndexTriplesAhead < n) __builtin_prefetch(mesh.indices.data() + 3ull * tris[i + kIndexTriplesAhead]);
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = mesh.indices[3ull * tris[i] + k], h = s.slot(v);
       if (s.keys[h] != 0) continue;
