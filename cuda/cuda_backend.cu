@@ -58,23 +58,26 @@ class DeviceBuffer {
   size_t n_ = 0;
 };
 
+/// The triangle ray i skips (TraceOptions::skip_prims), or none when the batch names none.
+__device__ inline int32_t skip_of(const int32_t* skip, uint32_t i) { return skip ? skip[i] : kNoSkip; }
+
 template <Query Q>
-__global__ void octree_kernel(OctreeView v, const Ray* rays, Hit* hits, uint32_t n) {
+__global__ void octree_kernel(OctreeView v, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i < n) hits[i] = trace_octree<Q>(v, rays[i]);
+  if (i < n) hits[i] = trace_octree<Q>(v, rays[i], skip_of(skip, i));
 }
 
 template <Query Q>
-__global__ void bvh_kernel(BvhView v, const Ray* rays, Hit* hits, uint32_t n) {
+__global__ void bvh_kernel(BvhView v, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i < n) hits[i] = trace_bvh<Q>(v, rays[i]);
+  if (i < n) hits[i] = trace_bvh<Q>(v, rays[i], skip_of(skip, i));
 }
 
 /// Aila & Laine 2009, §3: persistent threads. Launched with only as many warps as the device
 /// holds at once; each warp takes the next 32 rays from a global counter until none are left,
 /// so a warp whose rays finish early takes new ones instead of idling.
 template <Query Q>
-__global__ void bvh_persistent_kernel(BvhView v, const Ray* rays, Hit* hits, uint32_t n, uint32_t* next) {
+__global__ void bvh_persistent_kernel(BvhView v, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n, uint32_t* next) {
   const uint32_t lane = threadIdx.x & 31u;
   for (;;) {
     uint32_t base = 0;
@@ -82,7 +85,7 @@ __global__ void bvh_persistent_kernel(BvhView v, const Ray* rays, Hit* hits, uin
     base = __shfl_sync(0xFFFFFFFFu, base, 0);
     if (base >= n) return;
     const uint32_t i = base + lane;
-    if (i < n) hits[i] = trace_bvh<Q>(v, rays[i]);
+    if (i < n) hits[i] = trace_bvh<Q>(v, rays[i], skip_of(skip, i));
   }
 }
 
@@ -148,15 +151,16 @@ class Event {
 /// Rays on the device, ready for a kernel (prepare: the upload is not the kernel's time).
 class DeviceTrace final : public PreparedTrace {
  public:
-  using Launch = void (*)(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, Hit* hits, uint32_t n);
-  DeviceTrace(const void* scene, const CudaLaunch& launch, Launch run, Query q, const Ray* rays, size_t n)
-      : scene_(scene), launch_(launch), run_(run), query_(q), host_rays_(rays), rays_(checked_count(rays, n), n), hits_(n) {}
+  using Launch = void (*)(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n);
+  DeviceTrace(const void* scene, const CudaLaunch& launch, Launch run, const TraceOptions& options, const Ray* rays, size_t n)
+      : scene_(scene), launch_(launch), run_(run), query_(options.query), host_rays_(rays), rays_(checked_count(rays, n), n),
+        skip_(options.skip_prims, options.skip_prims ? n : 0), hits_(n) {}
   /// The kernel alone, waited for: what `bench` times (the upload was prepare's, the download is
   /// hits'), so its figure is the device's; `trace` and trace() time the whole round trip.
   void run() override {
     if (rays_.size() == 0) return;
     check(cudaEventRecord(start_.get()), "cudaEventRecord");
-    run_(scene_, launch_, query_, rays_.get(), hits_.get(), static_cast<uint32_t>(rays_.size()));
+    run_(scene_, launch_, query_, rays_.get(), skip_.size() ? skip_.get() : nullptr, hits_.get(), static_cast<uint32_t>(rays_.size()));
     check(cudaGetLastError(), "kernel launch");
     check(cudaEventRecord(stop_.get()), "cudaEventRecord");
     check(cudaDeviceSynchronize(), "kernel run");
@@ -178,6 +182,7 @@ class DeviceTrace final : public PreparedTrace {
   Query query_;
   const Ray* host_rays_;  ///< the caller's, for the any-hit answers
   DeviceBuffer<Ray> rays_;
+  DeviceBuffer<int32_t> skip_;  ///< empty when the batch skips nothing
   Event start_, stop_;
   double device_ms_ = 0.0;
   DeviceBuffer<Hit> hits_;
@@ -185,17 +190,17 @@ class DeviceTrace final : public PreparedTrace {
 
 uint32_t blocks_for(size_t n, unsigned block) { return static_cast<uint32_t>((n + block - 1) / block); }
 
-void launch_octree(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, Hit* hits, uint32_t n) {
+void launch_octree(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n) {
   const OctreeView& v = static_cast<const DeviceOctree*>(scene)->view;
-  if (q == Query::Any) octree_kernel<Query::Any><<<blocks_for(n, launch.block), launch.block>>>(v, rays, hits, n);
-  else octree_kernel<Query::Closest><<<blocks_for(n, launch.block), launch.block>>>(v, rays, hits, n);
+  if (q == Query::Any) octree_kernel<Query::Any><<<blocks_for(n, launch.block), launch.block>>>(v, rays, skip, hits, n);
+  else octree_kernel<Query::Closest><<<blocks_for(n, launch.block), launch.block>>>(v, rays, skip, hits, n);
 }
 
-void launch_bvh(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, Hit* hits, uint32_t n) {
+void launch_bvh(const void* scene, const CudaLaunch& launch, Query q, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n) {
   const BvhView& v = static_cast<const DeviceBvh*>(scene)->view;
   if (!launch.persistent) {
-    if (q == Query::Any) bvh_kernel<Query::Any><<<blocks_for(n, launch.block), launch.block>>>(v, rays, hits, n);
-    else bvh_kernel<Query::Closest><<<blocks_for(n, launch.block), launch.block>>>(v, rays, hits, n);
+    if (q == Query::Any) bvh_kernel<Query::Any><<<blocks_for(n, launch.block), launch.block>>>(v, rays, skip, hits, n);
+    else bvh_kernel<Query::Closest><<<blocks_for(n, launch.block), launch.block>>>(v, rays, skip, hits, n);
     return;
   }
   int device = 0, sms = 0, per_sm = 0;
@@ -205,7 +210,7 @@ void launch_bvh(const void* scene, const CudaLaunch& launch, Query q, const Ray*
   check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, static_cast<int>(launch.block), 0), "cudaOccupancyMaxActiveBlocksPerMultiprocessor");
   DeviceBuffer<uint32_t> next(1);
   check(cudaMemset(next.get(), 0, sizeof(uint32_t)), "cudaMemset");
-  kernel<<<static_cast<uint32_t>(std::max(1, sms * per_sm)), launch.block>>>(v, rays, hits, n, next.get());
+  kernel<<<static_cast<uint32_t>(std::max(1, sms * per_sm)), launch.block>>>(v, rays, skip, hits, n, next.get());
   check(cudaGetLastError(), "kernel launch");
   check(cudaDeviceSynchronize(), "kernel run");  // `next` must outlive the kernel
 }
@@ -219,13 +224,13 @@ class CudaAccelerator final : public Accelerator {
   Backend backend() const override { return backend_; }
   std::string name() const override { return backend_name(backend_) + (launch_.persistent ? "-persistent" : ""); }
   bool trace_rays(const Ray* rays, Hit* hits, size_t n, const TraceOptions& options, RayStats*) const override {
-    DeviceTrace t(&scene_, launch_, run_, options.query, rays, n);
+    DeviceTrace t(&scene_, launch_, run_, options, rays, n);
     t.run();
     t.hits(hits);
     return false;  // no counters on the device
   }
   std::unique_ptr<PreparedTrace> prepare(const Ray* rays, size_t n, const TraceOptions& options) const override {
-    return std::make_unique<DeviceTrace>(&scene_, launch_, run_, options.query, rays, n);
+    return std::make_unique<DeviceTrace>(&scene_, launch_, run_, options, rays, n);
   }
   std::vector<MemoryUse> memory() const override { return host_memory_; }
   std::vector<std::pair<std::string, double>> build_ms() const override { return build_; }

@@ -21,6 +21,11 @@ struct TraceOptions {
   /// or secondary rays in their pixels' order) gain nothing and pay for the sort (20-40 ms a
   /// million rays). Batches under 4096 rays are traced as given.
   bool reorder = false;
+  /// Per ray, a triangle it ignores (its mesh index, Hit::prim; kNoSkip = -1: none), or null:
+  /// the surface a secondary ray leaves, so that it starts at tmin = 0 on that surface with no
+  /// self-intersection epsilon. skip_prims[i] goes with rays[i]; every backend honours it
+  /// (Embree through an intersection filter, which Embree's own users write for this).
+  const int32_t* skip_prims = nullptr;
 };
 
 enum class Backend {

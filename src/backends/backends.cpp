@@ -63,7 +63,8 @@ class BvhAccelerator final : public Accelerator {
     parallel_for(n, 1024, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) {
         RayStats local;
-        hits[i] = options.query == Query::Any ? trace_bvh<Query::Any>(v, rays[i], local) : trace_bvh<Query::Closest>(v, rays[i], local);
+        const int32_t skip = options.skip_prims ? options.skip_prims[i] : kNoSkip;
+        hits[i] = options.query == Query::Any ? trace_bvh<Query::Any>(v, rays[i], local, skip) : trace_bvh<Query::Closest>(v, rays[i], local, skip);
         if (stats) stats[i] = local;
       }
     }, options.threads);

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "../cpu/parallel.h"
@@ -90,8 +91,25 @@ struct EmbreeScene {
   RTCScene scene = nullptr;  ///< handle's, for the calls
   std::atomic<int64_t> bytes{0};
   double build_ms = 0;
+  bool robust = true, high_quality = true;
 
-  EmbreeScene(const Mesh& mesh, bool robust, bool high_quality) : device(rtcNewDevice(nullptr)) {
+  /// The same geometry in a scene that takes a filter from the call's context
+  /// (RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION): for rays that skip a triangle
+  /// (TraceOptions::skip_prims), built on their first call. The scene the benchmarks time keeps
+  /// Embree's flags as configured; a filter is what an Embree user would write for this.
+  RTCScene filtered() const {
+    std::call_once(filtered_once_, [&] {
+      filtered_.reset(rtcNewScene(device.get()));
+      rtcSetSceneFlags(filtered_.get(), (robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE) | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
+      rtcSetSceneBuildQuality(filtered_.get(), high_quality ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
+      rtcAttachGeometry(filtered_.get(), rtcGetGeometry(scene, 0));  // a geometry may belong to several scenes
+      rtcCommitScene(filtered_.get());
+    });
+    if (rtcGetDeviceError(device.get()) != RTC_ERROR_NONE) throw Error("Embree: the filtered scene's build failed");
+    return filtered_.get();
+  }
+
+  EmbreeScene(const Mesh& mesh, bool robust_flag, bool high) : device(rtcNewDevice(nullptr)), robust(robust_flag), high_quality(high) {
     if (!device) throw Error("Embree: cannot create a device");
     const auto t0 = std::chrono::steady_clock::now();  // the build, not the device's start
     rtcSetDeviceMemoryMonitorFunction(device.get(), count_bytes, &bytes);
@@ -111,7 +129,26 @@ struct EmbreeScene {
     if (rtcGetDeviceError(device.get()) != RTC_ERROR_NONE) throw Error("Embree: scene build failed");
     build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
+
+ private:
+  mutable std::once_flag filtered_once_;
+  mutable SceneHandle filtered_;
 };
+
+/// A call's context with the rays' triangles to skip (Embree's documented way to give a filter
+/// per-call data: a larger struct that begins with the context). Rays carry their batch index
+/// in `id`.
+struct SkipContext {
+  RTCIntersectContext context;
+  const int32_t* skip;
+};
+
+void skip_filter(const RTCFilterFunctionNArguments* args) {
+  const int32_t* skip = reinterpret_cast<const SkipContext*>(args->context)->skip;
+  for (unsigned i = 0; i < args->N; ++i)
+    if (args->valid[i] && static_cast<int32_t>(RTCHitN_primID(args->hit, args->N, i)) == skip[RTCRayN_id(args->ray, args->N, i)])
+      args->valid[i] = 0;
+}
 
 /// The layouts Embree's calls take rays in. Each holds a batch's rays, sets ray i, traces the
 /// rays [begin, end) (begin a multiple of `group`, the rays of one call) and reads ray i's
@@ -123,6 +160,7 @@ struct SingleRays {  // rtcIntersect1 / rtcOccluded1, and rtcIntersect1M streams
   void set(size_t i, const EmbreeRay& e) {
     RTCRayHit& h = r[i];
     h = RTCRayHit{};
+    h.ray.id = static_cast<unsigned>(i);
     h.ray.org_x = e.org[0], h.ray.org_y = e.org[1], h.ray.org_z = e.org[2];
     h.ray.dir_x = e.dir[0], h.ray.dir_y = e.dir[1], h.ray.dir_z = e.dir[2];
     h.ray.tnear = e.tnear, h.ray.tfar = e.tfar;
@@ -191,7 +229,7 @@ struct PacketRays {  // rtcIntersect4/8/16 / rtcOccluded4/8/16: K consecutive ra
     r.org_x[k] = e.org[0], r.org_y[k] = e.org[1], r.org_z[k] = e.org[2];
     r.dir_x[k] = e.dir[0], r.dir_y[k] = e.dir[1], r.dir_z[k] = e.dir[2];
     r.tnear[k] = e.tnear, r.tfar[k] = e.tfar, r.time[k] = 0.0f;
-    r.mask[k] = UINT_MAX, r.id[k] = 0, r.flags[k] = 0;
+    r.mask[k] = UINT_MAX, r.id[k] = static_cast<unsigned>(i), r.flags[k] = 0;
     q.rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
   }
   void call(RTCScene s, RTCIntersectContext* c, bool any, size_t begin, size_t end) {
@@ -218,7 +256,7 @@ struct FieldStreamRays {  // rtcIntersectNp / rtcOccludedNp: `group` rays a call
     org_x[i] = e.org[0], org_y[i] = e.org[1], org_z[i] = e.org[2];
     dir_x[i] = e.dir[0], dir_y[i] = e.dir[1], dir_z[i] = e.dir[2];
     tnear[i] = e.tnear, tfar_[i] = e.tfar, time[i] = 0.0f;
-    mask[i] = UINT_MAX, id[i] = 0, flags[i] = 0;
+    mask[i] = UINT_MAX, id[i] = static_cast<unsigned>(i), flags[i] = 0;
     geom_[i] = RTC_INVALID_GEOMETRY_ID, inst[i] = RTC_INVALID_GEOMETRY_ID;
   }
   void call(RTCScene scene, RTCIntersectContext* c, bool any, size_t begin, size_t end) {
@@ -254,11 +292,14 @@ class EmbreeBatch final : public PreparedTrace {
   }
   void run() override {
     const bool any = options_.query == Query::Any;
+    const RTCScene scene = options_.skip_prims ? scene_->filtered() : scene_->scene;
     parallel_for(n_, task_, [&](size_t begin, size_t end) {
-      RTCIntersectContext ctx;
-      rtcInitIntersectContext(&ctx);
-      if (coherent_) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      layout_.call(scene_->scene, &ctx, any, begin, end);
+      SkipContext ctx;
+      rtcInitIntersectContext(&ctx.context);
+      if (coherent_) ctx.context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      ctx.skip = options_.skip_prims;
+      if (ctx.skip) ctx.context.filter = skip_filter;
+      layout_.call(scene, &ctx.context, any, begin, end);
     }, options_.threads);
   }
   void hits(Hit* out) const override {

@@ -66,11 +66,15 @@ bool trace_sorted_if_asked(const Ray* rays, Hit* hits, size_t n, RayStats* stats
   std::vector<Ray> sorted(n);
   std::vector<Hit> found(n);
   std::vector<RayStats> counted(stats ? n : 0);
+  std::vector<int32_t> skip(options.skip_prims ? n : 0);
   parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
     for (size_t j = begin; j < end; ++j) sorted[j] = rays[order[j]];
+    if (options.skip_prims)
+      for (size_t j = begin; j < end; ++j) skip[j] = options.skip_prims[order[j]];
   }, options.threads);
   TraceOptions as_given = options;
   as_given.reorder = false;
+  if (options.skip_prims) as_given.skip_prims = skip.data();
   trace(sorted.data(), found.data(), n, stats ? counted.data() : nullptr, as_given);
   parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
     for (size_t j = begin; j < end; ++j) {

@@ -13,18 +13,18 @@ namespace {
 constexpr size_t kGrain = 1024;  // rays per chunk: small enough to balance, large enough to amortize
 
 template <Query Q>
-void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, const int32_t* skip, Hit* hits, RayStats* stats, size_t begin, size_t end) {
 #if OCTRACE_WALK_LANES
-  if (lanes) return trace_octree_lanes<Q, kWidestLanes>(v, rays, hits, stats, begin, end);
+  if (lanes) return trace_octree_lanes<Q, kWidestLanes>(v, rays, hits, stats, begin, end, skip);
 #endif
   (void)lanes;
   if (stats) {
     for (size_t i = begin; i < end; ++i) {
       stats[i] = RayStats{};
-      hits[i] = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], stats[i]);
+      hits[i] = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], stats[i], skip ? skip[i] : kNoSkip);
     }
   } else {
-    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q, HostLeaf>(v, rays[i]);
+    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q, HostLeaf>(v, rays[i], skip ? skip[i] : kNoSkip);
   }
 }
 }  // namespace
@@ -36,8 +36,8 @@ void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const
   const OctreeView v = octree.view();
   const bool lanes = walk_lanes_supports(octree.cells().size());
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
-    if (options.query == Query::Any) trace_chunk<Query::Any>(v, lanes, rays, hits, stats, begin, end);
-    else trace_chunk<Query::Closest>(v, lanes, rays, hits, stats, begin, end);
+    if (options.query == Query::Any) trace_chunk<Query::Any>(v, lanes, rays, options.skip_prims, hits, stats, begin, end);
+    else trace_chunk<Query::Closest>(v, lanes, rays, options.skip_prims, hits, stats, begin, end);
   }, options.threads);
 }
 
@@ -45,9 +45,11 @@ void trace_brute_force(const Mesh& mesh, const Ray* rays, Hit* hits, size_t coun
   const std::vector<Triangle> tris = mesh.triangles();
   const auto n = static_cast<uint32_t>(tris.size());
   parallel_for(count, 64, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i)
-      hits[i] = options.query == Query::Any ? octrace::trace_brute_force<Query::Any>(tris.data(), n, rays[i])
-                                            : octrace::trace_brute_force<Query::Closest>(tris.data(), n, rays[i]);
+    for (size_t i = begin; i < end; ++i) {
+      const int32_t skip = options.skip_prims ? options.skip_prims[i] : kNoSkip;
+      hits[i] = options.query == Query::Any ? octrace::trace_brute_force<Query::Any>(tris.data(), n, rays[i], skip)
+                                            : octrace::trace_brute_force<Query::Closest>(tris.data(), n, rays[i], skip);
+    }
   }, options.threads);
 }
 

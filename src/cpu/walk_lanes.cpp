@@ -65,7 +65,7 @@ struct Lanes {
   RayStats stats[kN];  ///< the triangle tests intersect_leaf counts (leaves: `visits`)
   size_t ray[kN];
 
-  void load(int l, const WalkRay& w, const Ray& r, size_t index, const OctreeView& v) {
+  void load(int l, const WalkRay& w, const Ray& r, int32_t skip, size_t index, const OctreeView& v) {
     for (int a = 0; a < 3; ++a) {
       org[a][l] = w.org[a];
       dir[a][l] = w.dir[a];
@@ -83,6 +83,7 @@ struct Lanes {
     exit_row[l] = kExitRows.of[w.corner];
     quadrant_row[l] = kQuadrantRows.of[w.corner];
     best[l] = Nearest{};
+    best[l].skip = skip;
     shear[l] = make_shear(r);
     stats[l] = RayStats{};
     ray[l] = index;
@@ -220,7 +221,7 @@ int settle(Lanes<W>& s, int walking) {
 
 /// trace_octree_lanes with the operations of W.
 template <Query Q, class W>
-void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
   constexpr int kN = W::kWidth;
   // Groups of lanes, stepped one after the other: the steps of a group are one dependent
   // chain of gathers, and the other groups' chains overlap it (docs/results.md: three groups
@@ -250,7 +251,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       const size_t i = ready_from + taken;
       const WalkRay& w = ready[taken++];
       if (w.cell != kNoCell) {
-        g.s.load(l, w, rays[i], i, v);
+        g.s.load(l, w, rays[i], skip ? skip[i] : kNoSkip, i, v);
         g.active |= 1 << l;
         return;
       }
@@ -297,19 +298,19 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
 }  // namespace
 
 template <Query Q, int Width>
-void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
 #if OCTRACE_LANES16
-  if constexpr (Width == 16) return walk<Q, lanes::Ops16>(v, rays, hits, stats, begin, end);
+  if constexpr (Width == 16) return walk<Q, lanes::Ops16>(v, rays, hits, stats, begin, end, skip);
 #endif
   static_assert(Width == 8 || Width == kWidestLanes, "a width this host has");
-  if constexpr (Width == 8) walk<Q, lanes::Ops8>(v, rays, hits, stats, begin, end);
+  if constexpr (Width == 8) walk<Q, lanes::Ops8>(v, rays, hits, stats, begin, end, skip);
 }
 
-template void trace_octree_lanes<Query::Closest, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
-template void trace_octree_lanes<Query::Any, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
+template void trace_octree_lanes<Query::Closest, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
+template void trace_octree_lanes<Query::Any, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
 #if OCTRACE_LANES16
-template void trace_octree_lanes<Query::Closest, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
-template void trace_octree_lanes<Query::Any, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t);
+template void trace_octree_lanes<Query::Closest, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
+template void trace_octree_lanes<Query::Any, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
 #endif
 
 }  // namespace octrace

@@ -36,9 +36,11 @@ constexpr int kWidestLanes = 8;
 
 /// hits[i] for rays[i], i in [begin, end), as trace_octree<Q>() gives them, walked `Width`
 /// rays at a time (8, or 16 where kWidestLanes is 16); when `stats` is not null, stats[i] as
-/// the one-ray walk counts them.
+/// the one-ray walk counts them. `skip`, when not null, names per ray a triangle it ignores
+/// (Nearest::skip).
 template <Query Q, int Width>
-void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end);
+void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end,
+                        const int32_t* skip = nullptr);
 
 }  // namespace octrace
 

@@ -9,8 +9,9 @@
 namespace octrace {
 
 template <Query Q = Query::Closest>
-OCTRACE_HD Hit trace_brute_force(const Triangle* tris, uint32_t count, const Ray& ray) {
+OCTRACE_HD Hit trace_brute_force(const Triangle* tris, uint32_t count, const Ray& ray, int32_t skip = kNoSkip) {
   Nearest best;
+  best.skip = skip;
   if (!is_valid(ray)) return best.hit;
   const RayShear shear = make_shear(ray);
   for (uint32_t i = 0; i < count; ++i)

@@ -34,7 +34,14 @@ static_assert(sizeof(Hit) == 16, "Hit must match the structured .npy layout");
 struct Nearest {
   double t = __builtin_huge_val();
   Hit hit;
+  /// A triangle the ray ignores (its mesh index; kNoSkip: none): the surface a secondary ray
+  /// leaves, named by the hit it leaves from, so that it needs no self-intersection epsilon
+  /// (what Embree users write a filter callback for). Every test reads it: answers are the
+  /// brute force's over the other triangles.
+  int32_t skip = -1;
 };
+
+constexpr int32_t kNoSkip = -1;
 
 /// Tie rule shared by every backend and the brute force: the smallest double t wins and, at
 /// equal t (a ray through an edge shared by two triangles), the smaller triangle index. This

@@ -49,9 +49,11 @@ OCTRACE_HD inline bool slab(const BoxRay& r, const float lo[3], const float hi[3
 
 }  // namespace detail
 
+/// The ray's answer; `skip` names a triangle it ignores (Nearest::skip).
 template <Query Q = Query::Closest, class Stats = NoStats>
-OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
+OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats, int32_t skip = kNoSkip) {
   Nearest best;
+  best.skip = skip;
   if (!is_valid(ray) || v.node_count == 0) return best.hit;
   const RayShear shear = make_shear(ray);
   detail::BoxRay br;
@@ -103,9 +105,9 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, Stats& stats) {
 }
 
 template <Query Q = Query::Closest>
-OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray) {
+OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, int32_t skip = kNoSkip) {
   NoStats none;
-  return trace_bvh<Q>(v, ray, none);
+  return trace_bvh<Q>(v, ray, none, skip);
 }
 
 }  // namespace octrace

@@ -360,9 +360,11 @@ struct PortableLeaf {
   }
 };
 
+/// The ray's answer; `skip` names a triangle it ignores (Nearest::skip).
 template <Query Q = Query::Closest, class Stats = NoStats, class Leaf = PortableLeaf>
-OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
+OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats, int32_t skip = kNoSkip) {
   Nearest best;
+  best.skip = skip;
   const WalkRay w = start_walk(v, ray);
   if (w.cell == kNoCell) return best.hit;
   const RayShear shear = make_shear(ray);
@@ -387,9 +389,9 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats) {
 }
 
 template <Query Q = Query::Closest, class Leaf = PortableLeaf>
-OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray) {
+OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, int32_t skip = kNoSkip) {
   NoStats none;
-  return trace_octree<Q, NoStats, Leaf>(v, ray, none);
+  return trace_octree<Q, NoStats, Leaf>(v, ray, none, skip);
 }
 
 }  // namespace octrace

@@ -78,6 +78,7 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
 /// closer under the shared tie rule, both on the double t (in_window, closer). Returns true
 /// when it replaced it.
 OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float tmin, float tmax, Nearest& best) {
+  if (static_cast<int32_t>(tri.prim) == best.skip) return false;
   double a[3], b[3], c[3];
   for (int k = 0; k < 3; ++k) {
     a[k] = static_cast<double>(tri.v0[k]) - s.org[k];

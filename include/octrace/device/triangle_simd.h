@@ -191,7 +191,7 @@ inline bool intersect_lanes(const RayShear& s, const TriangleBlock& b, uint32_t 
   for (; mask; mask &= mask - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(mask));
     const int32_t prim = static_cast<int32_t>(b.prims[first + l]);
-    if (!closer(td[l], prim, best)) continue;
+    if (prim == best.skip || !closer(td[l], prim, best)) continue;  // a group is tested whole: its skipped triangle too
     best.t = td[l];
     best.hit = {tl[l], prim, bu[l], bv[l]};
     replaced = true;
@@ -207,7 +207,9 @@ template <Query Q, class Stats>
 inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, const Ray& ray, Nearest& best, Stats& stats) {
   using Lanes = simd::WidestTriangleLanes;
   const uint32_t k = block.n;
-  const uint32_t maybe = filter_lanes(shear, ray, block);
+  uint32_t maybe = filter_lanes(shear, ray, block);
+  if (best.skip != kNoSkip)  // the ray's own surface: not tested (Nearest::skip)
+    for (uint32_t j = 0; j < k; ++j) maybe &= static_cast<int32_t>(block.prims[j]) == best.skip ? ~(1u << j) : ~0u;
   for (uint32_t j = 0; j < k; ++j) stats.tri();
   for (uint32_t m = maybe; m; m &= m - 1) stats.exact_test();
   bool found = false;
