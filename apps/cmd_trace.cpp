@@ -46,7 +46,7 @@ void note_odd_rays(const std::vector<Ray>& rays) {
 void add_trace_command(CLI::App& app) {
   struct Args {
     SceneArgs scene;
-    std::string rays, out;
+    std::string rays, out, skip;
     bool any = false, normals = false, faces = false, reorder = false;
     unsigned threads = 0;
   };
@@ -60,6 +60,9 @@ void add_trace_command(CLI::App& app) {
   cmd->add_option("--rays", args->rays, "Input rays (.npy): float32 or float64, (N, 8) or (N, 6) (tmin 0, tmax inf), C or Fortran order")
       ->required();
   cmd->add_option("--out", args->out, "Output hits (.npy)")->required();
+  cmd->add_option("--skip", args->skip,
+                  "Per ray, a triangle it ignores (.npy, int32 or int64, shape (N,); -1: none): the surface a secondary ray leaves, "
+                  "from the prim of the hit it leaves, so it can start at tmin = 0 without an epsilon");
   cmd->add_flag("--any", args->any, "Any-hit (occlusion) query instead of the nearest hit");
   cmd->add_flag("--reorder", args->reorder,
                 "Sort the rays by origin and direction before tracing (the hits stay in the input order): faster for large batches "
@@ -69,12 +72,13 @@ void add_trace_command(CLI::App& app) {
   cmd->callback([args, cmd] {
     check_scene_args(cmd, args->scene);
     io::check_writable(args->out);
-    refuse_overwrite(args->out, {args->rays, args->scene.input});
+    refuse_overwrite(args->out, {args->rays, args->scene.input, args->skip});
     std::string converted;
     const std::vector<Ray> rays = io::read_rays_npy(args->rays, &converted);
     if (!converted.empty()) note(fmt::format("{}: {} rays, {}", args->rays, rays.size(), converted));
     note_odd_rays(rays);
     const LoadedScene scene = load_scene(args->scene);
+    const std::vector<int32_t> skip = args->skip.empty() ? std::vector<int32_t>{} : io::read_prims_npy(args->skip, rays.size(), scene.mesh.triangle_count());
     std::vector<Hit> hits(rays.size());
     Stopwatch clock;
     // In slices of 2^20 rays, so that a long trace reports its progress (on a terminal).
@@ -82,6 +86,7 @@ void add_trace_command(CLI::App& app) {
     options.reorder = args->reorder;
     const size_t slice = size_t(1) << 20;
     for (size_t begin = 0; begin < rays.size(); begin += slice) {
+      options.skip_prims = skip.empty() ? nullptr : skip.data() + begin;
       scene.accel->trace(rays.data() + begin, hits.data() + begin, std::min(slice, rays.size() - begin), options);
       if (isatty(2) && rays.size() > slice)
         fmt::print(stderr, "\r  traced {} of {} rays ({:.0f} s)   ", std::min(rays.size(), begin + slice), rays.size(), clock.ms() / 1e3);

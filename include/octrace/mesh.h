@@ -30,6 +30,9 @@ struct Mesh {
   }
   /// The geometry that triangle `prim` belongs to (0 for a mesh of one).
   uint32_t geometry_of(uint32_t prim) const;
+  /// The triangles [first, first + count) made from face `face` of geometry `geometry` (count 1
+  /// for a triangle, more for a polygon); false when there is no such geometry or face.
+  bool face_triangles(uint32_t geometry, uint32_t face, uint32_t& first, uint32_t& count) const;
   /// Appends `other`'s triangles as a new geometry, its faces counted from 0 again; returns the
   /// new geometry's index.
   uint32_t append_geometry(const Mesh& other);

@@ -31,6 +31,9 @@ struct RayRows {
   size_t count = 0;
   int columns = 8;
   float tnear = __builtin_nanf(""), tfar = __builtin_nanf("");
+  /// Per row, the scene triangle the ray ignores (TraceOptions::skip_prims), or null; made
+  /// from faces by Scene::skipped_triangles().
+  const int32_t* skip = nullptr;
   RayRows() = default;
   RayRows(const Ray* rays, size_t n) : data(reinterpret_cast<const float*>(rays)), count(n) {}
   RayRows(const float* rows, size_t n, int row_floats) : data(rows), count(n), columns(row_floats) {}
@@ -90,6 +93,12 @@ class Scene {
   /// The nearest hit of each ray (tmin <= t <= tmax; invalid rays miss). The rays are read and
   /// the answers written a few thousand at a time on each core, with no copy of the batch.
   void cast_rays(const RayRows& rays, const CastResult& out, unsigned threads = 0);
+  /// The scene triangle of each (geometry, face) pair, for RayRows::skip: the face a secondary
+  /// ray leaves, as cast_rays() named it; kInvalidId in either (a miss) skips nothing.
+  /// `geometry_ids` may be null in a scene of one geometry. Throws ArgumentError naming
+  /// skip_geometry_ids or skip_primitive_ids and the row for a geometry or face the scene does
+  /// not have, or a face of several triangles (a polygon: only triangles are skipped).
+  std::vector<int32_t> skipped_triangles(const uint32_t* geometry_ids, const uint32_t* primitive_ids, size_t n) const;
   /// True where a ray hits anything in [tmin, tmax].
   void test_occlusions(const RayRows& rays, bool* occluded, unsigned threads = 0);
   /// Triangles each ray meets in [tmin, tmax], each once (a polygon's triangles apart).

@@ -50,6 +50,28 @@ def _as_rays(rays: Any) -> Tuple[np.ndarray, Tuple[int, ...]]:
     return np.ascontiguousarray(a.reshape(-1, a.shape[-1]), dtype=np.float32), lead
 
 
+_NONE = np.empty(0, np.uint32)
+
+
+def _as_ids(ids: Any, lead: Tuple[int, ...], name: str) -> np.ndarray:
+    """Face or geometry ids, one per ray (the rays' leading shape), as C-ordered uint32; None
+    gives an empty array (none given). INVALID_ID (or -1) skips nothing."""
+    if ids is None:
+        return _NONE
+    a = np.asarray(ids)
+    if a.shape != lead:
+        raise ValueError(f"{name}: expected shape {lead}, one per ray, got {a.shape}")
+    if not np.issubdtype(a.dtype, np.integer):
+        raise ValueError(f"{name}: expected integers, got dtype {a.dtype}")
+    if np.issubdtype(a.dtype, np.signedinteger):
+        if a.size and a.min() < -1:
+            raise ValueError(f"{name}: negative ids other than -1 (none)")
+        a = np.where(a == -1, INVALID_ID, a)
+    if a.size and a.max() > INVALID_ID:
+        raise ValueError(f"{name}: ids above 2^32 - 1")
+    return np.ascontiguousarray(a.reshape(-1), dtype=np.uint32)
+
+
 def _window(value: Optional[float]) -> float:
     return float("nan") if value is None else float(value)
 
@@ -173,13 +195,21 @@ class RaycastingScene:
     def _threads_for(self, nthreads: int) -> int:
         return nthreads if nthreads else self._options["threads"]
 
-    def cast_rays(self, rays: Any, nthreads: int = 0) -> Dict[str, np.ndarray]:
+    def cast_rays(self, rays: Any, nthreads: int = 0, skip_primitive_ids: Any = None,
+                  skip_geometry_ids: Any = None) -> Dict[str, np.ndarray]:
         """The nearest hit of each ray: a dict of ``t_hit`` (..., float32, inf on a miss),
         ``geometry_ids`` and ``primitive_ids`` (..., uint32, INVALID_ID on a miss; a primitive is
         the face in its geometry's own list, so a polygon is one primitive), ``primitive_uvs``
         (..., 2, float32: the barycentric weights of the triangle's second and third vertices)
-        and ``primitive_normals`` (..., 3, float32: the triangle's unit normal, in its winding)."""
+        and ``primitive_normals`` (..., 3, float32: the triangle's unit normal, in its winding).
+
+        ``skip_primitive_ids`` (and, in a scene of several geometries, ``skip_geometry_ids``),
+        one per ray, name a face each ray ignores: the surface a secondary ray leaves, as the
+        hit it leaves from named it, so that it can start there (tmin 0) without an offset.
+        INVALID_ID or -1 skips nothing; a polygon face cannot be skipped (ValueError)."""
         r, lead = _as_rays(rays)
+        skip_p = _as_ids(skip_primitive_ids, lead, "skip_primitive_ids")
+        skip_g = _as_ids(skip_geometry_ids, lead, "skip_geometry_ids")
         n = r.shape[0]
         out = {
             "t_hit": np.empty(n, np.float32),
@@ -189,15 +219,20 @@ class RaycastingScene:
             "primitive_normals": np.empty((n, 3), np.float32),
         }
         self._scene.cast_rays(r, out["t_hit"], out["geometry_ids"], out["primitive_ids"], out["primitive_uvs"],
-                              out["primitive_normals"], self._threads_for(nthreads))
+                              out["primitive_normals"], self._threads_for(nthreads), skip_g, skip_p)
         return {k: v.reshape(lead + v.shape[1:]) for k, v in out.items()}
 
-    def test_occlusions(self, rays: Any, tnear: Optional[float] = None, tfar: Optional[float] = None, nthreads: int = 0) -> np.ndarray:
+    def test_occlusions(self, rays: Any, tnear: Optional[float] = None, tfar: Optional[float] = None, nthreads: int = 0,
+                        skip_primitive_ids: Any = None, skip_geometry_ids: Any = None) -> np.ndarray:
         """True where a ray hits anything with ``tnear <= t <= tfar`` (bool, ...). The window
-        defaults to [0, inf) for (..., 6) rays and to their own tmin and tmax for (..., 8)."""
+        defaults to [0, inf) for (..., 6) rays and to their own tmin and tmax for (..., 8).
+        ``skip_primitive_ids`` and ``skip_geometry_ids`` as in cast_rays: a shadow ray from a
+        surface need not be offset from it."""
         r, lead = _as_rays(rays)
+        skip_p = _as_ids(skip_primitive_ids, lead, "skip_primitive_ids")
+        skip_g = _as_ids(skip_geometry_ids, lead, "skip_geometry_ids")
         out = np.empty(r.shape[0], np.bool_)
-        self._scene.test_occlusions(r, out, self._threads_for(nthreads), _window(tnear), _window(tfar))
+        self._scene.test_occlusions(r, out, self._threads_for(nthreads), _window(tnear), _window(tfar), skip_g, skip_p)
         return out.reshape(lead)
 
     def count_intersections(self, rays: Any, nthreads: int = 0) -> np.ndarray:

@@ -41,6 +41,15 @@ void expect_rows(const A& a, size_t rows, const char* name) {
   if (a.shape(0) != rows) throw ArgumentError(std::string(name) + ": " + std::to_string(a.shape(0)) + " rows for " + std::to_string(rows) + " rays");
 }
 
+/// The scene triangle each ray skips (Scene::skipped_triangles), from the faces the Python layer
+/// passes as uint32 arrays: empty `primitive` skips nothing, empty `geometry` means geometry 0.
+std::vector<int32_t> skips_of(const Scene& s, const In<uint32_t, -1>& geometry, const In<uint32_t, -1>& primitive, size_t rows) {
+  if (primitive.shape(0) == 0) return {};
+  expect_rows(primitive, rows, "skip_primitive_ids");
+  if (geometry.shape(0) != 0) expect_rows(geometry, rows, "skip_geometry_ids");
+  return s.skipped_triangles(geometry.shape(0) ? geometry.data() : nullptr, primitive.data(), rows);
+}
+
 /// A vector handed to NumPy without a copy: the array owns it through a capsule.
 template <class T>
 nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, size_t columns = 1) {
@@ -142,9 +151,11 @@ NB_MODULE(_core, m) {
       })
       .def("cast_rays",
            [](Scene& s, Rays rays, Out<float, -1> t, Out<uint32_t, -1> geometry, Out<uint32_t, -1> primitive,
-              Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads) {
-             const RayRows rows = rows_of(rays);
+              Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads, In<uint32_t, -1> skip_geometry, In<uint32_t, -1> skip_primitive) {
+             RayRows rows = rows_of(rays);
              const size_t n = rows.count;
+             const std::vector<int32_t> skip = skips_of(s, skip_geometry, skip_primitive, n);
+             rows.skip = skip.empty() ? nullptr : skip.data();
              expect_rows(t, n, "t_hit");
              expect_rows(geometry, n, "geometry_ids");
              expect_rows(primitive, n, "primitive_ids");
@@ -153,9 +164,19 @@ NB_MODULE(_core, m) {
              nb::gil_scoped_release unlocked;
              s.cast_rays(rows, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
            },
-           "rays"_a, "t_hit"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a, "threads"_a = 0)
-      .def("test_occlusions", per_ray<bool>(&Scene::test_occlusions, "occluded"), "rays"_a, "occluded"_a, "threads"_a = 0,
-           "tnear"_a = NAN, "tfar"_a = NAN)
+           "rays"_a, "t_hit"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a, "threads"_a,
+           "skip_geometry_ids"_a, "skip_primitive_ids"_a)
+      .def("test_occlusions",
+           [](Scene& s, Rays rays, Out<bool, -1> out, unsigned threads, float tnear, float tfar, In<uint32_t, -1> skip_geometry,
+              In<uint32_t, -1> skip_primitive) {
+             RayRows rows = rows_of(rays, tnear, tfar);
+             expect_rows(out, rows.count, "occluded");
+             const std::vector<int32_t> skip = skips_of(s, skip_geometry, skip_primitive, rows.count);
+             rows.skip = skip.empty() ? nullptr : skip.data();
+             nb::gil_scoped_release unlocked;
+             s.test_occlusions(rows, out.data(), threads);
+           },
+           "rays"_a, "occluded"_a, "threads"_a, "tnear"_a, "tfar"_a, "skip_geometry_ids"_a, "skip_primitive_ids"_a)
       .def("count_intersections", per_ray<int32_t>(&Scene::count_intersections, "counts"), "rays"_a, "counts"_a, "threads"_a = 0,
            "tnear"_a = NAN, "tfar"_a = NAN)
       .def("list_intersections",

@@ -31,10 +31,11 @@ def random_rays(count, seed, lo=-0.2, hi=1.2):
     return np.hstack([origins, targets - origins]).astype(np.float32)
 
 
-def brute_force(vertices, triangles, rays):
+def brute_force(vertices, triangles, rays, skip=None):
     """Nearest hit of every ray in float64 (Moller-Trumbore), ties to the smaller triangle, and the
     margin of each answer: how far its hit lies from an edge of its triangle (in barycentric units),
-    or from being a hit at all, so that tests compare only rays that float64 decides."""
+    or from being a hit at all, so that tests compare only rays that float64 decides. ``skip``
+    (one triangle per ray, -1 for none) leaves that triangle out for that ray."""
     v = vertices.astype(np.float64)[triangles]
     a, e1, e2 = v[:, 0], v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
     o, d = rays[:, None, 0:3].astype(np.float64), rays[:, None, 3:6].astype(np.float64)
@@ -49,6 +50,10 @@ def brute_force(vertices, triangles, rays):
         t = np.einsum("tk,rtk->rt", e2, q) * inv
     margin = np.minimum(np.minimum(u, w), 1.0 - u - w)
     hit = (np.abs(det) > 0) & (margin >= 0) & (t >= 0)
+    if skip is not None:
+        rows = np.flatnonzero(skip >= 0)
+        hit[rows, skip[rows]] = False
+        margin[rows, skip[rows]] = -1.0  # an excluded triangle decides nothing
     t_hit = np.where(hit, t, np.inf)
     prim = np.argmin(t_hit, axis=1)
     best = t_hit[np.arange(len(rays)), prim]

@@ -126,6 +126,39 @@ def test_backends_agree(soup):
     assert same.mean() > 0.999  # Embree rounds in float
 
 
+def test_rays_skip_the_face_they_leave(soup):
+    # Secondary rays from primary hits, at tmin 0 and no offset: without the skip many hit their
+    # own face again; with it none does, and the answers are the brute force's without that face.
+    v, f = soup
+    scene = octrace.RaycastingScene(v, f)
+    rays = random_rays(3000, 21)
+    first = scene.cast_rays(rays)
+    hit = np.isfinite(first["t_hit"])
+    points = rays[hit, :3] + first["t_hit"][hit, None] * rays[hit, 3:]
+    second = np.hstack([points, np.random.default_rng(3).normal(size=points.shape)]).astype(np.float32)
+    own = first["primitive_ids"][hit]
+    plain = scene.cast_rays(second)
+    skipped = scene.cast_rays(second, skip_primitive_ids=own)
+    assert np.mean(plain["primitive_ids"] == own) > 0.2
+    assert not np.any(skipped["primitive_ids"] == own)
+    best, prim, sure = brute_force(v, f, second, skip=own.astype(np.int64))
+    got = np.where(skipped["primitive_ids"] == octrace.INVALID_ID, -1, skipped["primitive_ids"].astype(np.int64))
+    assert sure.mean() > 0.9
+    np.testing.assert_array_equal(got[sure], prim[sure])
+    occluded = scene.test_occlusions(second, skip_primitive_ids=own)
+    np.testing.assert_array_equal(occluded, np.isfinite(skipped["t_hit"]))
+    # A miss's ids (INVALID_ID) and -1 skip nothing; the ids keep the rays' shape.
+    np.testing.assert_array_equal(scene.cast_rays(second, skip_primitive_ids=np.full(len(second), -1))["t_hit"], plain["t_hit"])
+    grid = scene.cast_rays(second[:6].reshape(2, 3, 6), skip_primitive_ids=own[:6].reshape(2, 3))
+    np.testing.assert_array_equal(grid["primitive_ids"].reshape(-1), skipped["primitive_ids"][:6])
+    with pytest.raises(ValueError, match="skip_primitive_ids"):
+        scene.cast_rays(second, skip_primitive_ids=own[:-1])
+    with pytest.raises(ValueError, match="skip_primitive_ids: row 0"):
+        scene.cast_rays(second[:1], skip_primitive_ids=[len(f)])
+    with pytest.raises(ValueError, match="skip_geometry_ids"):
+        scene.cast_rays(second[:1], skip_primitive_ids=[0], skip_geometry_ids=[1])
+
+
 def test_geometries_and_polygon_faces(tmp_path):
     # An OBJ with a triangle (face 0) and a hexagon (face 1, four triangles), then a second mesh.
     obj = tmp_path / "hexagon.obj"
@@ -151,6 +184,14 @@ def test_geometries_and_polygon_faces(tmp_path):
         for key in answers:
             np.testing.assert_array_equal(again[key], answers[key])
         assert other.geometry_count == 2
+    # Skipping names a face in its geometry; a polygon cannot be skipped, a triangle can.
+    down = np.array([[5.2, 5.2, 1, 0, 0, -1], [0.1, 0.1, 1, 0, 0, -1]], np.float32)
+    np.testing.assert_array_equal(scene.cast_rays(down, skip_primitive_ids=[0, 3], skip_geometry_ids=[0, 1])["t_hit"],
+                                  [np.inf, 1.0])
+    with pytest.raises(ValueError, match="polygon of 4 triangles"):
+        scene.cast_rays(down, skip_primitive_ids=[0, 1], skip_geometry_ids=[0, 0])
+    with pytest.raises(ValueError, match="skip_geometry_ids: needed"):
+        scene.cast_rays(down, skip_primitive_ids=[0, 1])
 
 
 def test_pickle_keeps_options_and_answers(soup):

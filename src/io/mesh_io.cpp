@@ -74,6 +74,23 @@ uint32_t Mesh::geometry_of(uint32_t prim) const {
   return after == geometry_first.begin() ? 0 : static_cast<uint32_t>(after - geometry_first.begin() - 1);
 }
 
+bool Mesh::face_triangles(uint32_t geometry, uint32_t face, uint32_t& first, uint32_t& count) const {
+  const size_t geometries = geometry_first.empty() ? 1 : geometry_first.size();
+  if (triangle_count() == 0 || geometry >= geometries) return false;
+  const size_t begin = geometry_first.empty() ? 0 : geometry_first[geometry];
+  const size_t end = geometry + 1 < geometries ? geometry_first[geometry + 1] : triangle_count();
+  if (faces.empty()) {  // triangle i of the geometry is its face i
+    if (face >= end - begin) return false;
+    first = static_cast<uint32_t>(begin + face), count = 1;
+    return true;
+  }
+  // A geometry's faces are in file order, each one's triangles together.
+  const auto lo = std::lower_bound(faces.begin() + begin, faces.begin() + end, face), hi = std::upper_bound(lo, faces.begin() + end, face);
+  if (lo == hi) return false;
+  first = static_cast<uint32_t>(lo - faces.begin()), count = static_cast<uint32_t>(hi - lo);
+  return true;
+}
+
 uint32_t Mesh::append_geometry(const Mesh& other) {
   const size_t first_vertex = vertex_count(), first_triangle = triangle_count();
   if (first_vertex + other.vertex_count() > UINT32_MAX || first_triangle + other.triangle_count() >= UINT32_MAX)

@@ -1,6 +1,7 @@
 // The .npy format (NumPy NEP 1): magic, version, a Python-literal header dict, raw data.
 #include "octrace/npy.h"
 
+#include <cstdint>
 #include <cstring>
 
 #include "octrace/file_io.h"
@@ -46,14 +47,16 @@ std::string write_npy(const std::string& descr, const std::string& shape, const 
   return out;
 }
 
-}  // namespace
+/// A .npy file's header, checked: the array's dtype, order and shape, and where its data begin.
+struct NpyArray {
+  std::string descr;          ///< e.g. '<f4', quotes included
+  bool fortran = false;
+  std::vector<size_t> shape;  ///< empty for a scalar
+  const char* data = nullptr;
+  size_t data_bytes = 0;
+};
 
-std::vector<Ray> read_rays_npy(const std::string& path, std::string* converted) {
-  return parse_rays_npy(path, read_file_bytes(path), converted);
-}
-
-std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& bytes, std::string* converted) {
-  if (converted) converted->clear();
+NpyArray parse_npy(const std::string& path, const std::string& bytes) {
   auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
   if (bytes.size() < 10 || std::memcmp(bytes.data(), "\x93NUMPY", 6) != 0) fail("not a .npy file (bad magic)");
   const int major = static_cast<unsigned char>(bytes[6]);
@@ -72,35 +75,64 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
   }
   if (header_len > bytes.size() - offset) fail("truncated .npy header");
   const std::string header = bytes.substr(offset, header_len);
-  const std::string descr = header_field(header, "descr");
-  const bool doubles = descr == "'<f8'";
-  if (descr != "'<f4'" && !doubles)
-    fail("rays must be float32 or float64, little-endian ('<f4', '<f8'), found dtype " + (descr.empty() ? "?" : descr));
+  NpyArray a;
+  a.descr = header_field(header, "descr");
   const std::string order = header_field(header, "fortran_order");
-  const bool fortran = order.find("True") != std::string::npos;
-  if (!fortran && order.find("False") == std::string::npos) fail("no fortran_order in the header");
+  a.fortran = order.find("True") != std::string::npos;
+  if (!a.fortran && order.find("False") == std::string::npos) fail("no fortran_order in the header");
+  // The shape reads "(N, M)", "(N,)" or "()": numbers, each but the last followed by a comma.
   const std::string shape = header_field(header, "shape");
-  // The shape must read "(N, 8)" or "(N, 6)", spaces allowed around the numbers.
-  std::string digits[2];
-  int field = -1;
   bool ok = !shape.empty() && shape.front() == '(' && shape.back() == ')';
+  std::string digits;
+  auto take = [&] {
+    if (digits.size() > 15) fail("absurd size in shape " + shape);
+    a.shape.push_back(std::stoull(digits));
+    digits.clear();
+  };
   for (size_t i = 1; ok && i + 1 < shape.size(); ++i) {
     const char c = shape[i];
-    if (c == ' ') continue;
-    if (c == ',') ok = ++field == 0;
-    else if (c >= '0' && c <= '9') digits[field + 1] += c;
-    else ok = false;
+    if (c >= '0' && c <= '9') digits += c;
+    else if (c == ',' && !digits.empty()) take();
+    else ok = c == ' ';
   }
-  ok = ok && field == 0 && !digits[0].empty() && (digits[1] == "8" || digits[1] == "6");
-  if (!ok) fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax, or (N, 6): ox oy oz dx dy dz; found shape " + shape);
-  if (digits[0].size() > 15) fail("absurd ray count in shape " + shape);
-  const size_t n = std::stoull(digits[0]), columns = digits[1] == "8" ? 8 : 6, width = doubles ? 8 : 4;
-  const size_t data = offset + header_len;
-  if ((bytes.size() - data) / (columns * width) != n || (bytes.size() - data) % (columns * width) != 0)
-    fail("shape " + shape + " needs " + std::to_string(n * columns * width) + " data bytes, file has " + std::to_string(bytes.size() - data));
+  if (ok && !digits.empty()) take();
+  if (!ok) fail("unreadable shape " + shape + " in the header");
+  a.data = bytes.data() + offset + header_len;
+  a.data_bytes = bytes.size() - offset - header_len;
+  return a;
+}
+
+/// Whether the array holds exactly `count` elements of `width` bytes (no overflow: sizes are
+/// below 10^15 each, and checked as a quotient).
+bool holds(const NpyArray& a, size_t count, size_t width) { return a.data_bytes % width == 0 && a.data_bytes / width == count; }
+
+std::string shape_text(const NpyArray& a) {
+  std::string s = "(";
+  for (size_t i = 0; i < a.shape.size(); ++i) s.append(i ? ", " : "").append(std::to_string(a.shape[i]));
+  return s + (a.shape.size() == 1 ? ",)" : ")");
+}
+
+}  // namespace
+
+std::vector<Ray> read_rays_npy(const std::string& path, std::string* converted) {
+  return parse_rays_npy(path, read_file_bytes(path), converted);
+}
+
+std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& bytes, std::string* converted) {
+  if (converted) converted->clear();
+  auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
+  const NpyArray a = parse_npy(path, bytes);
+  const bool doubles = a.descr == "'<f8'", fortran = a.fortran;
+  if (a.descr != "'<f4'" && !doubles)
+    fail("rays must be float32 or float64, little-endian ('<f4', '<f8'), found dtype " + (a.descr.empty() ? "?" : a.descr));
+  if (a.shape.size() != 2 || (a.shape[1] != 8 && a.shape[1] != 6))
+    fail("rays must have shape (N, 8): ox oy oz tmin dx dy dz tmax, or (N, 6): ox oy oz dx dy dz; found shape " + shape_text(a));
+  const size_t n = a.shape[0], columns = a.shape[1], width = doubles ? 8 : 4;
+  if (n > (size_t{1} << 50) || !holds(a, n * columns, width))
+    fail("shape " + shape_text(a) + " needs " + std::to_string(n * columns * width) + " data bytes, file has " + std::to_string(a.data_bytes));
   std::vector<Ray> rays(n);
   if (n == 0) return rays;
-  const char* p = bytes.data() + data;
+  const char* p = a.data;
   if (!doubles && !fortran && columns == 8) {
     std::memcpy(rays.data(), p, n * sizeof(Ray));
     return rays;
@@ -133,6 +165,31 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
     *converted = what;
   }
   return rays;
+}
+
+std::vector<int32_t> read_prims_npy(const std::string& path, size_t count, size_t triangles) {
+  const std::string bytes = read_file_bytes(path);
+  auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
+  const NpyArray a = parse_npy(path, bytes);
+  const bool wide = a.descr == "'<i8'";
+  if (a.descr != "'<i4'" && !wide) fail("triangle indices must be int32 or int64, little-endian ('<i4', '<i8'), found dtype " + (a.descr.empty() ? "?" : a.descr));
+  if (a.shape.size() != 1 || a.shape[0] != count) fail("needs shape (" + std::to_string(count) + ",), one per ray; found shape " + shape_text(a));
+  if (!holds(a, count, wide ? 8 : 4)) fail("shape " + shape_text(a) + " but " + std::to_string(a.data_bytes) + " data bytes");
+  std::vector<int32_t> prims(count);
+  for (size_t i = 0; i < count; ++i) {
+    int64_t x;
+    if (wide) {
+      std::memcpy(&x, a.data + 8 * i, 8);
+    } else {
+      int32_t y;
+      std::memcpy(&y, a.data + 4 * i, 4);
+      x = y;
+    }
+    if (x < -1 || x >= static_cast<int64_t>(triangles))
+      fail("entry " + std::to_string(i) + " is " + std::to_string(x) + ": a triangle index below " + std::to_string(triangles) + ", or -1 for none");
+    prims[i] = static_cast<int32_t>(x);
+  }
+  return prims;
 }
 
 void write_hits_npy(const std::string& path, const std::vector<Hit>& hits, const HitFields& fields) {

@@ -104,7 +104,9 @@ void Scene::trace_in_slices(const RayRows& rays, Query query, unsigned threads, 
     std::vector<Ray> r(end - begin);
     std::vector<Hit> h(end - begin);
     for (size_t i = begin; i < end; ++i) r[i - begin] = rays[i];
-    accel_->trace(r.data(), h.data(), r.size(), TraceOptions{query, device ? threads : 1});
+    TraceOptions options{query, device ? threads : 1};
+    options.skip_prims = rays.skip ? rays.skip + begin : nullptr;
+    accel_->trace(r.data(), h.data(), r.size(), options);
     answer(begin, h.data(), h.size());
   }, device ? 1 : threads);
 }
@@ -129,6 +131,25 @@ void Scene::cast_rays(const RayRows& rays, const CastResult& out, unsigned threa
       }
     }
   });
+}
+
+std::vector<int32_t> Scene::skipped_triangles(const uint32_t* geometry_ids, const uint32_t* primitive_ids, size_t n) const {
+  if (!geometry_ids && geometry_count() > 1)
+    throw ArgumentError("skip_geometry_ids: needed beside skip_primitive_ids in a scene of " + std::to_string(geometry_count()) + " geometries");
+  std::vector<int32_t> skip(n, kNoSkip);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t g = geometry_ids ? geometry_ids[i] : 0, face = primitive_ids[i];
+    if (g == kInvalidId || face == kInvalidId) continue;
+    uint32_t first = 0, count = 0;
+    if (!mesh_.face_triangles(g, face, first, count))
+      throw ArgumentError(std::string(g >= geometry_count() ? "skip_geometry_ids" : "skip_primitive_ids") + ": row " + std::to_string(i) +
+                          " names face " + std::to_string(face) + " of geometry " + std::to_string(g) + ", which the scene does not have");
+    if (count != 1)
+      throw ArgumentError("skip_primitive_ids: row " + std::to_string(i) + " names face " + std::to_string(face) + " of geometry " +
+                          std::to_string(g) + ", a polygon of " + std::to_string(count) + " triangles: only triangle faces can be skipped");
+    skip[i] = static_cast<int32_t>(first);
+  }
+  return skip;
 }
 
 void Scene::test_occlusions(const RayRows& rays, bool* occluded, unsigned threads) {

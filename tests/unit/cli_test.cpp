@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -59,6 +60,73 @@ TEST(Cli, TraceWritesTheSameHitsAsTheLibrary) {
       }
     }
   }
+}
+
+/// A .npy file of one int32 (or int64) per entry, as NumPy writes it.
+template <class Int>
+void write_ints_npy(const std::string& path, const std::vector<Int>& values) {
+  std::string dict = std::string("{'descr': '<i") + (sizeof(Int) == 8 ? "8" : "4") + "', 'fortran_order': False, 'shape': (" + std::to_string(values.size()) + ",), }";
+  dict.append((64 - (10 + dict.size() + 1) % 64) % 64, ' ');
+  dict += '\n';
+  std::string bytes("\x93NUMPY\x01\x00", 8);
+  bytes.push_back(static_cast<char>(dict.size() & 0xFF));
+  bytes.push_back(static_cast<char>(dict.size() >> 8));
+  bytes += dict;
+  bytes.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(Int));
+  io::write_file_atomic(path, bytes);
+}
+
+TEST(Cli, TraceSkipsTheTriangleEachRayNames) {
+  ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("skip_blob.ply")).code, 0);
+  const Mesh mesh = load_mesh(tmp("skip_blob.ply"));
+  // Rays leaving points of the triangles at tmin = 0, each skipping its own (some none).
+  std::vector<Ray> rays;
+  std::vector<int32_t> skip;
+  for (uint32_t i = 0; i < 3000; ++i) {
+    const uint32_t p = (i * 2654435761u) % static_cast<uint32_t>(mesh.triangle_count());
+    const Triangle t = mesh.triangle(p);
+    const Vec3 o = (t.v0 + t.v1 + t.v2) * (1.0f / 3.0f);
+    const Vec3 d{std::sin(1.0f * i), std::cos(1.7f * i), std::sin(2.3f * i + 1.0f)};
+    rays.push_back({o, 0.0f, d, kInf});
+    skip.push_back(i % 10 == 0 ? -1 : static_cast<int32_t>(p));
+  }
+  io::write_rays_npy(tmp("skip_rays.npy"), rays);
+  write_ints_npy(tmp("skip.npy"), skip);
+  std::vector<int64_t> wide(skip.begin(), skip.end());
+  write_ints_npy(tmp("skip64.npy"), wide);
+  const auto tris = triangles_of(mesh);
+  for (const char* file : {"skip.npy", "skip64.npy"}) {
+    std::filesystem::remove(tmp("skip_hits.npy"));
+    const CliResult r = run("trace " + tmp("skip_blob.ply") + " --rays " + tmp("skip_rays.npy") + " --skip " + tmp(file) + " --out " + tmp("skip_hits.npy"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    const std::string bytes = io::read_file_bytes(tmp("skip_hits.npy"));
+    std::vector<Hit> hits(rays.size());
+    std::memcpy(hits.data(), bytes.data() + bytes.size() - hits.size() * sizeof(Hit), hits.size() * sizeof(Hit));
+    size_t own = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const Hit ref = trace_brute_force(tris.data(), static_cast<uint32_t>(tris.size()), rays[i], skip[i]);
+      ASSERT_EQ(hits[i].prim, ref.prim) << file << " ray " << i;
+      ASSERT_TRUE(!ref.hit() || hits[i].t == ref.t) << file << " ray " << i;
+      own += skip[i] >= 0 && hits[i].prim == skip[i];
+    }
+    EXPECT_EQ(own, 0u) << file;
+  }
+  // A skip file that does not fit the rays is refused with the file and the entry named.
+  auto refused = [&](const std::string& file, const std::string& says) {
+    const CliResult r = run("trace " + tmp("skip_blob.ply") + " --rays " + tmp("skip_rays.npy") + " --skip " + tmp(file) + " --out " + tmp("never.npy"));
+    EXPECT_EQ(r.code, 1) << file;
+    EXPECT_NE(r.out.find(tmp(file)), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(says), std::string::npos) << r.out;
+  };
+  write_ints_npy(tmp("skip_short.npy"), std::vector<int32_t>(10, -1));
+  refused("skip_short.npy", "needs shape (3000,)");
+  std::vector<int32_t> beyond = skip;
+  beyond[17] = static_cast<int32_t>(mesh.triangle_count());
+  write_ints_npy(tmp("skip_beyond.npy"), beyond);
+  refused("skip_beyond.npy", "entry 17");
+  io::write_rays_npy(tmp("skip_floats.npy"), rays);
+  refused("skip_floats.npy", "int32 or int64");
+  EXPECT_FALSE(std::filesystem::exists(tmp("never.npy")));
 }
 
 TEST(Cli, RefusesToOverwriteInputsAndLeavesNoPartialOutput) {
