@@ -129,9 +129,6 @@ void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> t
     for (unsigned m = children[i]; m; m &= m - 1) *out[std::countr_zero(m)]++ = tris[i];
 }
 
-namespace {
-/// Makes leaf `node` an inner node whose 8 children, leaves holding `lists`, are
-/// nodes[first .. first + 8), already allocated.
 void attach_children(BuildTree& tree, uint32_t node, size_t first, std::array<std::vector<uint32_t>, 8>& lists) {
   BuildNode& parent = tree.nodes[node];
   parent.first_child = static_cast<int64_t>(first);
@@ -146,7 +143,6 @@ void attach_children(BuildTree& tree, uint32_t node, size_t first, std::array<st
     child.tris = std::move(lists[c]);
   }
 }
-}  // namespace
 
 void BuildTree::split(uint32_t node) {
   OCTRACE_CHECK(nodes[node].leaf() && corners_.size() == mesh_.triangle_count());
@@ -196,78 +192,6 @@ std::vector<std::array<uint32_t, 6>> BuildTree::ropes() const {
       }
   }
   return rope;
-}
-
-void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget) {
-  // Nodes are split in pieces of at most kPiece triangles, so that the top levels, with a few
-  // nodes of many triangles, keep every core busy too; a node's pieces are joined in order.
-  constexpr size_t kPiece = 1 << 14;
-  struct Piece {
-    uint32_t split;  // index into to_split
-    uint32_t begin, end;
-  };
-  std::vector<uint32_t> frontier = {0};
-  const uint64_t triangles = tree.nodes[0].tris.size();
-  uint64_t references = triangles;  // in the leaves so far
-  const auto start = std::chrono::steady_clock::now();
-  // Room for the nodes a typical tree ends with (2 for every leaf_size triangles; the pages are
-  // touched only as nodes come), so that the levels do not move the ones made before (12 ms
-  // a level on the Dragon).
-  tree.nodes.reserve(static_cast<size_t>(std::min<uint64_t>(16 * triangles / std::max(leaf_size, 1u) + 1024, uint64_t{1} << 28)));
-  for (uint32_t level = 0; level < max_depth && !frontier.empty(); ++level) {
-    std::vector<uint32_t> to_split;
-    std::vector<Piece> pieces;
-    for (uint32_t n : frontier) {
-      const size_t count = tree.nodes[n].tris.size();
-      if (count <= leaf_size) continue;
-      for (size_t b = 0; b < count; b += kPiece)
-        pieces.push_back({static_cast<uint32_t>(to_split.size()), static_cast<uint32_t>(b), static_cast<uint32_t>(std::min(count, b + kPiece))});
-      to_split.push_back(n);
-    }
-    std::vector<std::array<std::vector<uint32_t>, 8>> lists(pieces.size());
-    // References grow as nodes split; each worker adds what it made, and the level stops as
-    // soon as the estimate passes the budget (before the memory is really gone).
-    std::atomic<uint64_t> grown{references};
-    const size_t first_child = tree.nodes.size();
-    const uint64_t nodes_after = first_child + 8 * to_split.size();
-    parallel_for(pieces.size(), 4, [&](size_t begin, size_t end) {
-      for (size_t i = begin; i < end; ++i) {
-        const BuildNode& node = tree.nodes[to_split[pieces[i].split]];
-        tree.child_lists(node, std::span<const uint32_t>(node.tris).subspan(pieces[i].begin, pieces[i].end - pieces[i].begin), lists[i]);
-        uint64_t added = 0;
-        for (int c = 0; c < 8; ++c) added += lists[i][c].size();
-        const uint64_t now = grown.fetch_add(added) + added;
-        if (estimated_build_bytes(triangles, now, nodes_after) > budget)
-          throw Error("the octree would need more than " + std::to_string(budget >> 20) + " MiB (--max-memory) at level " +
-                      std::to_string(level + 1) + ": lower --max-depth or raise --leaf-size");
-      }
-    }, threads);
-    // A node's pieces are consecutive: the first one collects the others' lists.
-    for (size_t i = 1; i < pieces.size(); ++i) {
-      if (pieces[i].begin == 0) continue;
-      size_t head = i;
-      while (pieces[head].begin != 0) --head;
-      for (int c = 0; c < 8; ++c) lists[head][c].insert(lists[head][c].end(), lists[i][c].begin(), lists[i][c].end());
-      lists[i] = {};
-    }
-    // The split nodes' lists go, their children's stay.
-    references = grown.load();
-    for (uint32_t n : to_split) references -= tree.nodes[n].tris.size();
-    tree.nodes.resize(nodes_after);
-    std::vector<size_t> head_of(to_split.size());
-    for (size_t i = 0; i < pieces.size(); ++i)
-      if (pieces[i].begin == 0) head_of[pieces[i].split] = i;
-    parallel_for(to_split.size(), 256, [&](size_t begin, size_t end) {
-      for (size_t k = begin; k < end; ++k) attach_children(tree, to_split[k], first_child + 8 * k, lists[head_of[k]]);
-    }, threads);
-    frontier.resize(8 * to_split.size());
-    for (size_t i = 0; i < frontier.size(); ++i) frontier[i] = static_cast<uint32_t>(first_child + i);
-    if (progress && isatty(2)) {
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "\r  subdivide: level %u, %zu nodes split, %.1f s   ", level + 1, to_split.size(), s);
-    }
-  }
-  if (progress && isatty(2)) std::fprintf(stderr, "\n");
 }
 
 void balance(BuildTree& tree, uint32_t max_step, unsigned threads) {

@@ -40,6 +40,10 @@ class BuildTree {
   /// Triangle i in the local frame (root = [0,1]^3), computed from its float corners when asked
   /// rather than kept: 72 bytes a triangle were 720 MB of a 10M-triangle build's peak.
   TriangleD local(uint32_t i) const;
+  /// Triangle i's corners, x y z of each (valid until release_corners()).
+  const std::array<float, 9>& corners(uint32_t i) const { return corners_[i]; }
+  Vec3 root_lo() const { return root_lo_; }
+  float root_size() const { return static_cast<float>(root_size_); }
   /// Appends to lists[c] the triangles of `tris` (some of `parent`'s) that overlap its child c
   /// (Morton order).
   void child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const;
@@ -76,10 +80,23 @@ class BuildTree {
   std::vector<std::array<float, 9>> corners_;
 };
 
+/// Makes leaf `node` an inner node whose 8 children, leaves holding `lists`, are
+/// nodes[first .. first + 8), already allocated.
+void attach_children(BuildTree& tree, uint32_t node, size_t first, std::array<std::vector<uint32_t>, 8>& lists);
+
+/// Levels above which subdivide() sorts the triangles that lie well inside one cell instead of
+/// testing them level by level (subdivide.cpp): 8^5 cells of 1/32 of the root, offsets of
+/// 128 KiB. Measured on the Dragon at 2 threads (subdivide, ms, 5 runs): none 208-281, 4
+/// levels 203-265, 5 levels 205-248, 6 levels 216-303, 7 levels 231-282; at 1 thread none
+/// 327-352, 5 levels 290-318 (median 343 -> 307); 2M built-in triangles 479 -> 407.
+constexpr uint32_t kSortedLevels = 5;
+
 /// Paper §2.2: splits nodes level by level while shallower than max_depth and holding more
-/// than leaf_size triangles, in parallel over the nodes of a level.
+/// than leaf_size triangles, in parallel over the nodes of a level; the first `sorted_levels`
+/// levels by a sort for most triangles, with the same result (0: level by level throughout).
 /// Stops with octrace::Error when the tree's estimated final memory would pass `budget` bytes.
-void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget);
+void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned threads, bool progress, uint64_t budget,
+               uint32_t sorted_levels = kSortedLevels);
 
 /// Bytes a build holds at its peak for this many triangles, references and nodes (the build
 /// tree's lists and nodes, and the packed arrays), generously rounded up.

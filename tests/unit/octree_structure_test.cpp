@@ -164,6 +164,42 @@ TEST(OctreeStructure, ChildListsDecideAsTheOverlapTest) {
   EXPECT_LT(undecided, listed / 20);
 }
 
+// subdivide()'s sorted top levels (subdivide.cpp) make the tree the level-by-level tests make:
+// the same nodes, the same lists in the same order, on meshes whose triangles are small, large
+// (across many cells), on cell faces (a grid in the plane z = 0.5 of its bounds), and clustered.
+TEST(OctreeStructure, SortedTopLevelsMakeTheSameTree) {
+  struct Case {
+    Mesh mesh;
+    Vec3 root_lo;
+    float root_size;
+  };
+  std::vector<Case> cases;
+  for (Mesh mesh : {make_procedural_scene({20000, 5}), random_soup(3000, 8), random_soup(400, 9, 0.9f)}) {
+    Vec3 lo, hi;
+    mesh.bounds(lo, hi);
+    const float size = 1.01f * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+    cases.push_back({std::move(mesh), lo - Vec3{0.005f, 0.005f, 0.005f} * size, size});
+  }
+  // A grid on the root's mid-plane, its border on faces of level-7 cells: triangles on faces.
+  cases.push_back({flat_grid(64, 2), Vec3{-64.0f, -64.0f, -64.0f}, 128.0f});
+  for (const Case& c : cases) {
+    const std::vector<uint8_t> valid(c.mesh.triangle_count(), 1);
+    std::vector<BuildTree> trees;
+    for (uint32_t sorted : {0u, 3u, kSortedLevels}) {
+      trees.emplace_back(c.mesh, c.root_lo, c.root_size, valid);
+      subdivide(trees.back(), 9, 4, 2, false, uint64_t{1} << 40, sorted);
+    }
+    for (size_t k = 1; k < trees.size(); ++k) {
+      ASSERT_EQ(trees[k].nodes.size(), trees[0].nodes.size()) << c.mesh.name;
+      for (size_t n = 0; n < trees[0].nodes.size(); ++n) {
+        const BuildNode &a = trees[0].nodes[n], &b = trees[k].nodes[n];
+        ASSERT_TRUE(a.x == b.x && a.y == b.y && a.z == b.z && a.level == b.level && a.first_child == b.first_child) << c.mesh.name << " node " << n;
+        ASSERT_EQ(a.tris, b.tris) << c.mesh.name << " node " << n;
+      }
+    }
+  }
+}
+
 TEST(OctreeStructure, CorruptLinksAreRejected) {
   const Mesh mesh = random_soup(500, 7);
   const Octree good = build_octree(mesh);
