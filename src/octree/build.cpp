@@ -1,8 +1,10 @@
 // build_octree: frame, subdivision, balance, links, arrays -- each stage timed.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
 #include <unistd.h>
 
 #include "../cpu/clock.h"
@@ -34,25 +36,47 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   const auto n = static_cast<uint32_t>(mesh.triangle_count());
   p.valid.assign(n, 0);
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (uint32_t i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k)
-      if (mesh.indices[3 * i + k] >= mesh.vertex_count())
-        throw Error(mesh.name + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(mesh.indices[3 * i + k]) +
-                    " of " + std::to_string(mesh.vertex_count()));
-    const Triangle t = mesh.triangle(i);
-    // A triangle with a NaN or infinite vertex cannot be hit; it is left out of the structure
-    // (and the brute force never hits it either, since every edge test fails on NaN).
-    if (!is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2)) {
-      ++p.skipped;
-      continue;
-    }
-    p.valid[i] = 1;
-    for (const Vec3& v : {t.v0, t.v1, t.v2})
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], static_cast<double>(v[a]));
-        hi[a] = std::max(hi[a], static_cast<double>(v[a]));
+  // On every core, each chunk with its own bounds, merged after (min and max in any order); the
+  // first triangle with an index out of range is the one named.
+  std::atomic<uint32_t> bad{n};
+  std::atomic<uint64_t> skipped{0};
+  std::mutex merging;
+  parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
+    double l[3] = {1e300, 1e300, 1e300}, h[3] = {-1e300, -1e300, -1e300};
+    uint64_t left_out = 0;
+    for (size_t i = begin; i < end; ++i) {
+      bool in_range = true;
+      for (int k = 0; k < 3; ++k) in_range &= mesh.indices[3 * i + k] < mesh.vertex_count();
+      if (!in_range) {
+        uint32_t was = bad.load();
+        while (i < was && !bad.compare_exchange_weak(was, static_cast<uint32_t>(i))) {
+        }
+        continue;
       }
-  }
+      const Triangle t = mesh.triangle(static_cast<uint32_t>(i));
+      // A triangle with a NaN or infinite vertex cannot be hit; it is left out of the structure
+      // (and the brute force never hits it either, since every edge test fails on NaN).
+      if (!is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2)) {
+        ++left_out;
+        continue;
+      }
+      p.valid[i] = 1;
+      for (const Vec3& v : {t.v0, t.v1, t.v2})
+        for (int a = 0; a < 3; ++a) {
+          l[a] = std::min(l[a], static_cast<double>(v[a]));
+          h[a] = std::max(h[a], static_cast<double>(v[a]));
+        }
+    }
+    skipped += left_out;
+    const std::lock_guard<std::mutex> hold(merging);
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], l[a]), hi[a] = std::max(hi[a], h[a]);
+  }, options.threads);
+  if (const uint32_t i = bad.load(); i < n)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.indices[3ull * i + k] >= mesh.vertex_count())
+        throw Error(mesh.name + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(mesh.indices[3ull * i + k]) +
+                    " of " + std::to_string(mesh.vertex_count()));
+  p.skipped = skipped.load();
   if (p.skipped == n) {  // empty scene: a unit root with no triangles; every ray misses
     for (int a = 0; a < 3; ++a) lo[a] = hi[a] = 0.0;
   }

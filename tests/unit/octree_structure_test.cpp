@@ -28,6 +28,20 @@ TEST(OctreeStructure, BuiltTreesAreValid) {
     }
 }
 
+// A triangle naming a vertex the mesh does not have stops the build, naming the first such
+// triangle (the check runs on every core, over chunks of 65536 triangles).
+TEST(OctreeStructure, AnIndexOutOfRangeNamesTheFirstTriangle) {
+  Mesh mesh = random_soup(200000, 3);
+  mesh.indices[3 * 150000 + 1] = 9999999;
+  mesh.indices[3 * 70001 + 2] = static_cast<uint32_t>(mesh.vertex_count());
+  try {
+    build_octree(mesh);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("triangle 70001 uses vertex 600000 of 600000"), std::string::npos) << e.what();
+  }
+}
+
 /// Every leaf lists exactly the triangles it overlaps, and its block (triangle_run.h) gives back
 /// each one's vertices bit for bit, on a soup (every leaf wide: no vertex shared) and on a grid
 /// whose leaves share vertices.
