@@ -173,8 +173,8 @@ uint32_t BuildTree::descend_from(uint32_t near, uint32_t level, uint32_t x, uint
 // parent's rope in one step: that node itself if it is a leaf (or none), or its child across
 // from this one. Parents come before their children in `nodes`, so one pass in order makes
 // them all, without a search through the tree.
-std::vector<std::array<uint32_t, 6>> BuildTree::ropes() const {
-  std::vector<std::array<uint32_t, 6>> rope(nodes.size());
+Ropes BuildTree::ropes() const {
+  Ropes rope(nodes.size());
   rope[0].fill(kNoNode);
   for (uint32_t p = 0; p < nodes.size(); ++p) {
     const BuildNode& parent = nodes[p];
@@ -207,7 +207,7 @@ void balance(BuildTree& tree, uint32_t max_step, unsigned threads) {
   // The first round, over every leaf, reads the neighbors from the ropes (the same nodes
   // descend_from finds, in one pass over the tree); the later ones, over the few leaves made
   // or asked since, search.
-  std::vector<std::array<uint32_t, 6>> rope = tree.ropes();
+  Ropes rope = tree.ropes();
   while (!work.empty()) {
     std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found((work.size() + kGrain - 1) / kGrain);  // (coarse, fine)
     parallel_for(work.size(), kGrain, [&](size_t begin, size_t end) {
@@ -238,7 +238,7 @@ void balance(BuildTree& tree, uint32_t max_step, unsigned threads) {
         next.push_back(fine);
       }
     work.swap(next);
-    std::vector<std::array<uint32_t, 6>>().swap(rope);
+    Ropes().swap(rope);
   }
 }
 

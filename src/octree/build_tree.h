@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "octrace/large_array.h"
 #include "octrace/mesh.h"
 
 #include "triangle_box.h"
@@ -12,6 +13,9 @@
 namespace octrace {
 
 constexpr uint32_t kNoNode = 0xFFFFFFFFu;
+
+/// Six node indices per node (BuildTree::ropes), in 2 MiB pages like the nodes.
+using Ropes = LargeArray<std::array<uint32_t, 6>>;
 
 struct BuildNode {
   uint32_t x = 0, y = 0, z = 0;  ///< integer coordinates of the cell at its level
@@ -35,7 +39,9 @@ class BuildTree {
   /// (root_lo, root_size); those with `valid[i] == 0` are left out. `threads` copy the corners.
   BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid, unsigned threads = 0);
 
-  std::vector<BuildNode> nodes;  ///< nodes[0] is the root
+  /// nodes[0] is the root. In 2 MiB pages (large_array.h): the levels fill a reserved range,
+  /// and each 4 KiB page's first touch cost about 3 microseconds, 8 ms for the Dragon's level 7.
+  LargeArray<BuildNode> nodes;
 
   /// Triangle i in the local frame (root = [0,1]^3), computed from its float corners when asked
   /// rather than kept: 72 bytes a triangle were 720 MB of a 10M-triangle build's peak.
@@ -51,11 +57,11 @@ class BuildTree {
   void split(uint32_t node);
   /// Frees the triangles' corners once the tree's shape is final (no split() after it): 36 bytes
   /// a triangle that the pack's peak need not hold.
-  void release_corners() { std::vector<std::array<float, 9>>().swap(corners_); }
+  void release_corners() { LargeArray<std::array<float, 9>>().swap(corners_); }
   /// Each node's rope on each face (Havran's ropes for kd-trees, here for an octree): the node of
   /// its own level across the face, or the leaf above that cell that covers it (what descend_from
   /// finds); kNoNode on the root's boundary.
-  std::vector<std::array<uint32_t, 6>> ropes() const;
+  Ropes ropes() const;
   /// The node at `level` with coordinates (x,y,z), or the leaf above it that covers it.
   uint32_t descend(uint32_t level, uint32_t x, uint32_t y, uint32_t z) const { return descend_from(0, level, x, y, z); }
   /// The same, found from node `near` (a face neighbor's cell: the search climbs only to the
@@ -77,7 +83,7 @@ class BuildTree {
   double root_size_;
   /// Each triangle's 3 vertices in one record: a cell's triangles are read one record each
   /// instead of an index and three vertices from all over the mesh.
-  std::vector<std::array<float, 9>> corners_;
+  LargeArray<std::array<float, 9>> corners_;
 };
 
 /// Makes leaf `node` an inner node whose 8 children, leaves holding `lists`, are

@@ -67,16 +67,16 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   const std::vector<uint32_t> order = leaves_in_morton_order(tree);
   const size_t leaves = order.size();
   OCTRACE_CHECK(leaves < 0xFFFFFFFFull);
-  std::vector<uint32_t> leaf_of(tree.nodes.size(), kNoCell);
+  LargeArray<uint32_t> leaf_of(tree.nodes.size(), kNoCell);
   for (uint32_t i = 0; i < leaves; ++i) leaf_of[order[i]] = i;
 
   // Pass 1: each leaf's neighbors (kept per chunk of leaves, as nodes, until their addresses
   // are known) and its triangle block's size, hence record sizes and addresses.
   constexpr size_t kGrain = 4096;  // parallel_for's chunk c is leaves [c kGrain, (c + 1) kGrain)
   std::vector<std::vector<uint32_t>> neighbor_nodes((leaves + kGrain - 1) / kGrain);
-  std::vector<uint32_t> counts(leaves);
-  std::vector<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
-  std::vector<std::array<uint32_t, 6>> rope = tree.ropes();
+  LargeArray<uint32_t> counts(leaves);
+  LargeArray<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
+  Ropes rope = tree.ropes();
   parallel_for(leaves, kGrain, [&](size_t begin, size_t end) {
     std::vector<uint32_t>& nodes = neighbor_nodes[begin / kGrain];
     uint32_t found[16];
@@ -93,7 +93,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       tri_offset[i + 1] = LeafBlock(mesh, tris.data(), static_cast<uint32_t>(tris.size()), scratch).words();
     }
   }, threads);
-  std::vector<std::array<uint32_t, 6>>().swap(rope);
+  Ropes().swap(rope);
   for (size_t i = 0; i < leaves; ++i) {
     address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
     tri_offset[i + 1] += tri_offset[i];

@@ -75,7 +75,7 @@ SortedTop sort_top(BuildTree& tree, uint32_t top, unsigned threads) {
   const Vec3 lo_root = tree.root_lo();
   const float inv = 1.0f / tree.root_size();
   constexpr uint32_t kNone = ~0u;
-  std::vector<uint32_t> code(root.size());
+  LargeArray<uint32_t> code(root.size());
   parallel_for(root.size(), 1 << 14, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       const std::array<float, 9>& c = tree.corners(root[i]);
@@ -148,7 +148,7 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
         pieces.push_back({static_cast<uint32_t>(k), static_cast<uint32_t>(b), static_cast<uint32_t>(std::min(size, b + kPiece))});
       if (size == 0) pieces.push_back({static_cast<uint32_t>(k), 0, 0});  // a node of sorted triangles only
     }
-    std::vector<std::array<std::vector<uint32_t>, 8>> lists(pieces.size());
+    LargeArray<std::array<std::vector<uint32_t>, 8>> lists(pieces.size());
     // References grow as nodes split; each worker adds what it made, and the level stops as
     // soon as the estimate passes the budget (before the memory is really gone).
     std::atomic<uint64_t> grown{references};
