@@ -18,6 +18,8 @@ std::vector<Ray> parse_rays_npy(const std::string& name, const std::string& byte
 /// Reads one triangle index per ray (`count` of them): int32 or int64, shape (count,), each
 /// -1 (none) or below `triangles`; what `trace --skip` reads (TraceOptions::skip_prims).
 std::vector<int32_t> read_prims_npy(const std::string& path, size_t count, size_t triangles);
+/// The same over bytes already in memory; `name` is used in messages.
+std::vector<int32_t> parse_prims_npy(const std::string& name, const std::string& bytes, size_t count, size_t triangles);
 /// Optional fields of each hit, after t, prim, u, v: the geometric normal ('nx', 'ny', 'nz',
 /// unit length, zero on a miss) and the file's face ('face', -1 on a miss).
 struct HitFields {

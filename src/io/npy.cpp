@@ -168,7 +168,10 @@ std::vector<Ray> parse_rays_npy(const std::string& path, const std::string& byte
 }
 
 std::vector<int32_t> read_prims_npy(const std::string& path, size_t count, size_t triangles) {
-  const std::string bytes = read_file_bytes(path);
+  return parse_prims_npy(path, read_file_bytes(path), count, triangles);
+}
+
+std::vector<int32_t> parse_prims_npy(const std::string& path, const std::string& bytes, size_t count, size_t triangles) {
   auto fail = [&](const std::string& what) -> void { throw Error(path + ": " + what); };
   const NpyArray a = parse_npy(path, bytes);
   const bool wide = a.descr == "'<i8'";
