@@ -4,6 +4,7 @@
 // threads form, on random, hard (axis-parallel, through leaf faces, edges and corners, grazing,
 // from inside) and Stanford-mesh rays. Without a CUDA device the whole program reports itself
 // skipped (exit code 77, ctest's SKIP_RETURN_CODE), never passed.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -17,12 +18,13 @@ namespace {
 
 const char* const kGpuBackends[] = {"cuda-octree", "cuda-bvh", "cuda-bvh-persistent"};
 
-void expect_gpu_matches_cpu(const Mesh& mesh, const std::vector<Ray>& rays, const std::string& label) {
+void expect_gpu_matches_cpu(const Mesh& mesh, const std::vector<Ray>& rays, const std::string& label, const int32_t* skip = nullptr) {
   const auto cpu = make_accelerator(Backend::Octree, mesh);
   for (const char* name : kGpuBackends) {
     const auto gpu = make_accelerator(name, mesh);
     for (const Query q : {Query::Closest, Query::Any}) {
-      const TraceOptions options{q, 0};
+      TraceOptions options{q, 0};
+      options.skip_prims = skip;
       std::vector<Hit> want(rays.size()), got(rays.size());
       cpu->trace(rays.data(), want.data(), rays.size(), options);
       gpu->trace(rays.data(), got.data(), rays.size(), options);
@@ -47,6 +49,20 @@ TEST(Gpu, RandomSoupWithDegenerates) {
   expect_gpu_matches_cpu(mesh, random_rays(mesh, 50000, 73), "soup, random rays");
   const Octree o = build_octree(mesh);
   expect_gpu_matches_cpu(mesh, hard_rays(mesh, o, 30000, 74), "soup, hard rays");
+}
+
+// Rays from points of the triangles at tmin = 0, each skipping its own (TraceOptions::skip_prims).
+TEST(Gpu, RaysThatSkipTheirSurface) {
+  const Mesh mesh = make_procedural_scene({50000, 2});
+  std::vector<Ray> rays;
+  std::vector<int32_t> skip;
+  for (uint32_t i = 0; i < 40000; ++i) {
+    const uint32_t p = (i * 2654435761u) % static_cast<uint32_t>(mesh.triangle_count());
+    const Triangle t = mesh.triangle(p);
+    rays.push_back({(t.v0 + t.v1 + t.v2) * (1.0f / 3.0f), 0.0f, {std::sin(1.0f * i), std::cos(1.3f * i), std::sin(0.7f * i + 2.0f)}, kInf});
+    skip.push_back(i % 9 == 0 ? kNoSkip : static_cast<int32_t>(p));
+  }
+  expect_gpu_matches_cpu(mesh, rays, "rays leaving the surface, skipping it", skip.data());
 }
 
 TEST(Gpu, BuiltInScene) {
