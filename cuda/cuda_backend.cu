@@ -58,9 +58,6 @@ class DeviceBuffer {
   size_t n_ = 0;
 };
 
-/// The triangle ray i skips (TraceOptions::skip_prims), or none when the batch names none.
-__device__ inline int32_t skip_of(const int32_t* skip, uint32_t i) { return skip ? skip[i] : kNoSkip; }
-
 template <Query Q>
 __global__ void octree_kernel(OctreeView v, const Ray* rays, const int32_t* skip, Hit* hits, uint32_t n) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;

@@ -41,13 +41,16 @@ void expect_rows(const A& a, size_t rows, const char* name) {
   if (a.shape(0) != rows) throw ArgumentError(std::string(name) + ": " + std::to_string(a.shape(0)) + " rows for " + std::to_string(rows) + " rays");
 }
 
-/// The scene triangle each ray skips (Scene::skipped_triangles), from the faces the Python layer
-/// passes as uint32 arrays: empty `primitive` skips nothing, empty `geometry` means geometry 0.
-std::vector<int32_t> skips_of(const Scene& s, const In<uint32_t, -1>& geometry, const In<uint32_t, -1>& primitive, size_t rows) {
+/// The scene triangle each of `rows` skips (Scene::skipped_triangles), from the faces the Python
+/// layer passes as uint32 arrays (empty `primitive`: none skipped; empty `geometry`: geometry
+/// 0), pointed to by rows.skip; the caller keeps the returned vector while tracing.
+std::vector<int32_t> attach_skips(const Scene& s, RayRows& rows, const In<uint32_t, -1>& geometry, const In<uint32_t, -1>& primitive) {
   if (primitive.shape(0) == 0) return {};
-  expect_rows(primitive, rows, "skip_primitive_ids");
-  if (geometry.shape(0) != 0) expect_rows(geometry, rows, "skip_geometry_ids");
-  return s.skipped_triangles(geometry.shape(0) ? geometry.data() : nullptr, primitive.data(), rows);
+  expect_rows(primitive, rows.count, "skip_primitive_ids");
+  if (geometry.shape(0) != 0) expect_rows(geometry, rows.count, "skip_geometry_ids");
+  std::vector<int32_t> skip = s.skipped_triangles(geometry.shape(0) ? geometry.data() : nullptr, primitive.data(), rows.count);
+  rows.skip = skip.data();
+  return skip;
 }
 
 /// A vector handed to NumPy without a copy: the array owns it through a capsule.
@@ -154,8 +157,7 @@ NB_MODULE(_core, m) {
               Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads, In<uint32_t, -1> skip_geometry, In<uint32_t, -1> skip_primitive) {
              RayRows rows = rows_of(rays);
              const size_t n = rows.count;
-             const std::vector<int32_t> skip = skips_of(s, skip_geometry, skip_primitive, n);
-             rows.skip = skip.empty() ? nullptr : skip.data();
+             const std::vector<int32_t> skip = attach_skips(s, rows, skip_geometry, skip_primitive);
              expect_rows(t, n, "t_hit");
              expect_rows(geometry, n, "geometry_ids");
              expect_rows(primitive, n, "primitive_ids");
@@ -171,8 +173,7 @@ NB_MODULE(_core, m) {
               In<uint32_t, -1> skip_primitive) {
              RayRows rows = rows_of(rays, tnear, tfar);
              expect_rows(out, rows.count, "occluded");
-             const std::vector<int32_t> skip = skips_of(s, skip_geometry, skip_primitive, rows.count);
-             rows.skip = skip.empty() ? nullptr : skip.data();
+             const std::vector<int32_t> skip = attach_skips(s, rows, skip_geometry, skip_primitive);
              nb::gil_scoped_release unlocked;
              s.test_occlusions(rows, out.data(), threads);
            },

@@ -63,7 +63,7 @@ class BvhAccelerator final : public Accelerator {
     parallel_for(n, 1024, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) {
         RayStats local;
-        const int32_t skip = options.skip_prims ? options.skip_prims[i] : kNoSkip;
+        const int32_t skip = skip_of(options.skip_prims, i);
         hits[i] = options.query == Query::Any ? trace_bvh<Query::Any>(v, rays[i], local, skip) : trace_bvh<Query::Closest>(v, rays[i], local, skip);
         if (stats) stats[i] = local;
       }

@@ -21,10 +21,10 @@ void trace_chunk(const OctreeView& v, bool lanes, const Ray* rays, const int32_t
   if (stats) {
     for (size_t i = begin; i < end; ++i) {
       stats[i] = RayStats{};
-      hits[i] = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], stats[i], skip ? skip[i] : kNoSkip);
+      hits[i] = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], stats[i], skip_of(skip, i));
     }
   } else {
-    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q, HostLeaf>(v, rays[i], skip ? skip[i] : kNoSkip);
+    for (size_t i = begin; i < end; ++i) hits[i] = trace_octree<Q, HostLeaf>(v, rays[i], skip_of(skip, i));
   }
 }
 }  // namespace
@@ -46,7 +46,7 @@ void trace_brute_force(const Mesh& mesh, const Ray* rays, Hit* hits, size_t coun
   const auto n = static_cast<uint32_t>(tris.size());
   parallel_for(count, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      const int32_t skip = options.skip_prims ? options.skip_prims[i] : kNoSkip;
+      const int32_t skip = skip_of(options.skip_prims, i);
       hits[i] = options.query == Query::Any ? octrace::trace_brute_force<Query::Any>(tris.data(), n, rays[i], skip)
                                             : octrace::trace_brute_force<Query::Closest>(tris.data(), n, rays[i], skip);
     }

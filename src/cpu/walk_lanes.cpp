@@ -251,7 +251,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       const size_t i = ready_from + taken;
       const WalkRay& w = ready[taken++];
       if (w.cell != kNoCell) {
-        g.s.load(l, w, rays[i], skip ? skip[i] : kNoSkip, i, v);
+        g.s.load(l, w, rays[i], skip_of(skip, i), i, v);
         g.active |= 1 << l;
         return;
       }

@@ -22,6 +22,7 @@ namespace {
 constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
 
 struct Prepared {
+  Corners corners;  ///< triangle_corners(), handed to the build tree
   std::vector<uint8_t> valid;
   Vec3 root_lo{0, 0, 0};
   float root_size = 1.0f;
@@ -34,48 +35,35 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
   if (mesh.triangle_count() > 0x7FFFFFFFull) throw Error(mesh.name + ": more than 2^31 triangles");
   Prepared p;
   const auto n = static_cast<uint32_t>(mesh.triangle_count());
+  p.corners = triangle_corners(mesh, options.threads);  // one pass over the mesh; it checks the indices
   p.valid.assign(n, 0);
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  // On every core, each chunk with its own bounds, merged after (min and max in any order); the
-  // first triangle with an index out of range is the one named.
-  std::atomic<uint32_t> bad{n};
+  // On every core, each chunk with its own bounds, merged after (min and max in any order).
   std::atomic<uint64_t> skipped{0};
   std::mutex merging;
   parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
     double l[3] = {1e300, 1e300, 1e300}, h[3] = {-1e300, -1e300, -1e300};
     uint64_t left_out = 0;
     for (size_t i = begin; i < end; ++i) {
-      bool in_range = true;
-      for (int k = 0; k < 3; ++k) in_range &= mesh.indices[3 * i + k] < mesh.vertex_count();
-      if (!in_range) {
-        uint32_t was = bad.load();
-        while (i < was && !bad.compare_exchange_weak(was, static_cast<uint32_t>(i))) {
-        }
-        continue;
-      }
-      const Triangle t = mesh.triangle(static_cast<uint32_t>(i));
+      const std::array<float, 9>& c = p.corners[i];
       // A triangle with a NaN or infinite vertex cannot be hit; it is left out of the structure
       // (and the brute force never hits it either, since every edge test fails on NaN).
-      if (!is_finite(t.v0) || !is_finite(t.v1) || !is_finite(t.v2)) {
+      bool finite = true;
+      for (float x : c) finite &= is_finite_f(x);
+      if (!finite) {
         ++left_out;
         continue;
       }
       p.valid[i] = 1;
-      for (const Vec3& v : {t.v0, t.v1, t.v2})
-        for (int a = 0; a < 3; ++a) {
-          l[a] = std::min(l[a], static_cast<double>(v[a]));
-          h[a] = std::max(h[a], static_cast<double>(v[a]));
-        }
+      for (int k = 0; k < 9; ++k) {
+        l[k % 3] = std::min(l[k % 3], static_cast<double>(c[k]));
+        h[k % 3] = std::max(h[k % 3], static_cast<double>(c[k]));
+      }
     }
     skipped += left_out;
     const std::lock_guard<std::mutex> hold(merging);
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], l[a]), hi[a] = std::max(hi[a], h[a]);
   }, options.threads);
-  if (const uint32_t i = bad.load(); i < n)
-    for (int k = 0; k < 3; ++k)
-      if (mesh.indices[3ull * i + k] >= mesh.vertex_count())
-        throw Error(mesh.name + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(mesh.indices[3ull * i + k]) +
-                    " of " + std::to_string(mesh.vertex_count()));
   p.skipped = skipped.load();
   if (p.skipped == n) {  // empty scene: a unit root with no triangles; every ray misses
     for (int a = 0; a < 3; ++a) lo[a] = hi[a] = 0.0;
@@ -135,7 +123,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   const double mb = 1.0 / (1 << 20);
   out.stats.peak_start = peak_resident_bytes();
   auto t0 = Clock::now();
-  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid, p.options.threads);
+  BuildTree tree(std::move(p.corners), p.root_lo, p.root_size, p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   out.stats.subdivide_ms = ms_since(t0);
   out.stats.leaves_unbalanced = count_leaves(tree);
@@ -161,7 +149,7 @@ namespace {
 /// Leaves after build_octree's subdivision, balanced with `max_step` levels (0: not at all).
 uint64_t count_subdivided_leaves(const Mesh& mesh, const OctreeOptions& options, uint32_t max_step) {
   Prepared p = prepare(mesh, options);
-  BuildTree tree(mesh, p.root_lo, p.root_size, p.valid, p.options.threads);
+  BuildTree tree(std::move(p.corners), p.root_lo, p.root_size, p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
   if (max_step) balance(tree, max_step, p.options.threads);
   return count_leaves(tree);

@@ -14,15 +14,36 @@
 
 namespace octrace {
 
-BuildTree::BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid, unsigned threads)
-    : mesh_(mesh), root_lo_(root_lo), root_size_(root_size), corners_(mesh.triangle_count()) {
-  parallel_for(corners_.size(), 1 << 16, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i)
+Corners triangle_corners(const Mesh& mesh, unsigned threads) {
+  const size_t n = mesh.triangle_count();
+  Corners corners(n);
+  std::atomic<size_t> bad{n};  // the first triangle with an index out of range
+  parallel_for(n, 1 << 16, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      bool in_range = true;
+      for (int k = 0; k < 3; ++k) in_range &= mesh.indices[3 * i + k] < mesh.vertex_count();
+      if (!in_range) {
+        size_t was = bad.load();
+        while (i < was && !bad.compare_exchange_weak(was, i)) {
+        }
+        continue;
+      }
       for (int k = 0; k < 3; ++k) {
         const Vec3 v = mesh.vertex(mesh.indices[3 * i + k]);
-        for (int a = 0; a < 3; ++a) corners_[i][3 * k + a] = v[a];
+        for (int a = 0; a < 3; ++a) corners[i][3 * k + a] = v[a];
       }
+    }
   }, threads);
+  if (const size_t i = bad.load(); i < n)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.indices[3 * i + k] >= mesh.vertex_count())
+        throw Error(mesh.name + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(mesh.indices[3 * i + k]) + " of " +
+                    std::to_string(mesh.vertex_count()));
+  return corners;
+}
+
+BuildTree::BuildTree(Corners corners, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid)
+    : root_lo_(root_lo), root_size_(root_size), corners_(std::move(corners)) {
   nodes.emplace_back();
   for (uint32_t i = 0; i < valid.size(); ++i)
     if (valid[i]) nodes[0].tris.push_back(i);
@@ -145,7 +166,7 @@ void attach_children(BuildTree& tree, uint32_t node, size_t first, std::array<st
 }
 
 void BuildTree::split(uint32_t node) {
-  OCTRACE_CHECK(nodes[node].leaf() && corners_.size() == mesh_.triangle_count());
+  OCTRACE_CHECK(nodes[node].leaf() && !corners_.empty());  // not after release_corners()
   std::array<std::vector<uint32_t>, 8> lists;
   child_lists(nodes[node], nodes[node].tris, lists);
   const size_t first = nodes.size();

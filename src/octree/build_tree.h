@@ -33,11 +33,19 @@ struct BuildNode {
 /// root sizes (start_walk also moves the walk's origin to the root's surface).
 constexpr double kOverlapPad = 1.0 / (1 << 18);
 
+/// Each triangle's 3 vertices, x y z of each, in one record: a cell's triangles are read one
+/// record each instead of an index and three vertices from all over the mesh.
+using Corners = LargeArray<std::array<float, 9>>;
+
+/// The corners of every triangle of `mesh`, on `threads`; throws octrace::Error naming the
+/// first triangle that names a vertex the mesh does not have.
+Corners triangle_corners(const Mesh& mesh, unsigned threads = 0);
+
 class BuildTree {
  public:
-  /// The triangles of `mesh` (which must outlive the tree) in the frame of the root cube
-  /// (root_lo, root_size); those with `valid[i] == 0` are left out. `threads` copy the corners.
-  BuildTree(const Mesh& mesh, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid, unsigned threads = 0);
+  /// The triangles of triangle_corners() in the frame of the root cube (root_lo, root_size);
+  /// those with `valid[i] == 0` are left out.
+  BuildTree(Corners corners, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid);
 
   /// nodes[0] is the root. In 2 MiB pages (large_array.h): the levels fill a reserved range,
   /// and each 4 KiB page's first touch cost about 3 microseconds, 8 ms for the Dragon's level 7.
@@ -57,7 +65,7 @@ class BuildTree {
   void split(uint32_t node);
   /// Frees the triangles' corners once the tree's shape is final (no split() after it): 36 bytes
   /// a triangle that the pack's peak need not hold.
-  void release_corners() { LargeArray<std::array<float, 9>>().swap(corners_); }
+  void release_corners() { Corners().swap(corners_); }
   /// Each node's rope on each face (Havran's ropes for kd-trees, here for an octree): the node of
   /// its own level across the face, or the leaf above that cell that covers it (what descend_from
   /// finds); kNoNode on the root's boundary.
@@ -78,12 +86,9 @@ class BuildTree {
   float last_at_most(int a, double center, double bound) const;
   float first_at_least(int a, double center, double bound) const;
 
-  const Mesh& mesh_;
   Vec3 root_lo_;
   double root_size_;
-  /// Each triangle's 3 vertices in one record: a cell's triangles are read one record each
-  /// instead of an index and three vertices from all over the mesh.
-  LargeArray<std::array<float, 9>> corners_;
+  Corners corners_;
 };
 
 /// Makes leaf `node` an inner node whose 8 children, leaves holding `lists`, are

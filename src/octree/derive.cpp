@@ -56,7 +56,7 @@ struct LocalRun {
   const double* coordinate(int a) const { return x.data() + a * static_cast<size_t>(stride); }
   /// Coordinate a of corner k of reference i.
   double corner(uint32_t i, int k, int a) const {
-    return coordinate(a)[static_cast<size_t>(run->vertex(i, k) - run->vertices) / 3];
+    return coordinate(a)[run->vertex_number(i, k)];
   }
 };
 

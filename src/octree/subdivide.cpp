@@ -22,19 +22,12 @@
 
 #include "../cpu/parallel.h"
 #include "build_tree.h"
+#include "octrace/device/octree_view.h"
 #include "octrace/error.h"
 
 namespace octrace {
 
 namespace {
-
-/// The Morton code of cell (x, y, z) of level `level`: at each level, from the root down, the
-/// child index of BuildNode's order (bit 0 x, bit 1 y, bit 2 z).
-uint64_t cell_code(uint32_t x, uint32_t y, uint32_t z, uint32_t level) {
-  uint64_t code = 0;
-  for (uint32_t b = level; b-- > 0;) code = code << 3 | ((x >> b) & 1u) | ((y >> b) & 1u) << 1 | ((z >> b) & 1u) << 2;
-  return code;
-}
 
 /// The triangles that lie well inside one cell of level `top`, sorted by that cell.
 struct SortedTop {
@@ -46,7 +39,7 @@ struct SortedTop {
   std::pair<uint32_t, uint32_t> range(const BuildNode& n) const {
     if (top == 0 || n.level > top) return {0, 0};
     const uint32_t shift = 3 * (top - n.level);
-    const uint64_t code = cell_code(n.x, n.y, n.z, n.level);
+    const uint64_t code = morton3(n.x, n.y, n.z);  // the cell's path of child indices from the root
     return {offsets[code << shift], offsets[(code + 1) << shift]};
   }
   uint32_t count(const BuildNode& n) const {
@@ -87,7 +80,7 @@ SortedTop sort_top(BuildTree& tree, uint32_t top, unsigned threads) {
         inside &= first == last && first >= 0.0f && first < res;
         cell[a] = inside ? static_cast<uint32_t>(first) : 0u;
       }
-      code[i] = inside ? static_cast<uint32_t>(cell_code(cell[0], cell[1], cell[2], top)) : kNone;
+      code[i] = inside ? static_cast<uint32_t>(morton3(cell[0], cell[1], cell[2])) : kNone;
     }
   }, threads);
   const size_t cells = size_t{1} << (3 * top);
@@ -142,8 +135,10 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
     }, threads);
     if (level == top) sorted = SortedTop{};
     std::vector<Piece> pieces;
+    std::vector<size_t> head_of(to_split.size());  // each split node's first piece
     for (size_t k = 0; k < to_split.size(); ++k) {
       const size_t size = tree.nodes[to_split[k]].tris.size();
+      head_of[k] = pieces.size();
       for (size_t b = 0; b < size; b += kPiece)
         pieces.push_back({static_cast<uint32_t>(k), static_cast<uint32_t>(b), static_cast<uint32_t>(std::min(size, b + kPiece))});
       if (size == 0) pieces.push_back({static_cast<uint32_t>(k), 0, 0});  // a node of sorted triangles only
@@ -166,11 +161,10 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
                       std::to_string(level + 1) + ": lower --max-depth or raise --leaf-size");
       }
     }, threads);
-    // A node's pieces are consecutive: the first one collects the others' lists.
-    for (size_t i = 1; i < pieces.size(); ++i) {
-      if (pieces[i].begin == 0) continue;
-      size_t head = i;
-      while (pieces[head].begin != 0) --head;
+    // A node's first piece collects its other pieces' lists, in order.
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      const size_t head = head_of[pieces[i].split];
+      if (i == head) continue;
       for (int c = 0; c < 8; ++c) lists[head][c].insert(lists[head][c].end(), lists[i][c].begin(), lists[i][c].end());
       lists[i] = {};
     }
@@ -178,9 +172,6 @@ void subdivide(BuildTree& tree, uint32_t max_depth, uint32_t leaf_size, unsigned
     references = grown.load();
     for (uint32_t n : to_split) references -= tree.nodes[n].tris.size();
     tree.nodes.resize(nodes_after);
-    std::vector<size_t> head_of(to_split.size());
-    for (size_t i = 0; i < pieces.size(); ++i)
-      if (pieces[i].begin == 0) head_of[pieces[i].split] = i;
     parallel_for(to_split.size(), 256, [&](size_t begin, size_t end) {
       for (size_t k = begin; k < end; ++k) attach_children(tree, to_split[k], first_child + 8 * k, lists[head_of[k]]);
     }, threads);

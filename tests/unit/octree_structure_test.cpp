@@ -152,7 +152,7 @@ TEST(OctreeStructure, ChildListsDecideAsTheOverlapTest) {
     for (int k = 0; k < 3; ++k) mesh.indices.push_back(add_vertex(p[k]));
   }
   const std::vector<uint8_t> valid(mesh.triangle_count(), 1);
-  BuildTree tree(mesh, root_lo, root_size, valid);
+  BuildTree tree(triangle_corners(mesh), root_lo, root_size, valid);
   const BuildNode parent{cell[0], cell[1], cell[2], level, -1, 0, tree.nodes[0].tris};
   std::array<std::vector<uint32_t>, 8> lists;
   tree.child_lists(parent, parent.tris, lists);
@@ -200,7 +200,7 @@ TEST(OctreeStructure, SortedTopLevelsMakeTheSameTree) {
     const std::vector<uint8_t> valid(c.mesh.triangle_count(), 1);
     std::vector<BuildTree> trees;
     for (uint32_t sorted : {0u, 3u, kSortedLevels}) {
-      trees.emplace_back(c.mesh, c.root_lo, c.root_size, valid);
+      trees.emplace_back(triangle_corners(c.mesh), c.root_lo, c.root_size, valid);
       subdivide(trees.back(), 9, 4, 2, false, uint64_t{1} << 40, sorted);
     }
     for (size_t k = 1; k < trees.size(); ++k) {

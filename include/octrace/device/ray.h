@@ -1,6 +1,7 @@
 // Rays and hits in the layout of the `.npy` interface (README, "The command line"): a ray is
 // `ox oy oz tmin dx dy dz tmax` (32 bytes), a hit is `t prim u v` (16 bytes).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 
 #include "config.h"
@@ -31,6 +32,11 @@ static_assert(sizeof(Hit) == 16, "Hit must match the structured .npy layout");
 /// it, in double, before rounding to float. The window test and the tie rule compare this t:
 /// two triangles whose t round to one float are told apart, and a t just below tmin that rounds
 /// up to it stays outside the window, in every backend alike (README, "Answers you can rely on").
+constexpr int32_t kNoSkip = -1;
+
+/// The triangle ray i skips: skip[i] where the batch names them (TraceOptions::skip_prims), else none.
+OCTRACE_HD inline int32_t skip_of(const int32_t* skip, size_t i) { return skip ? skip[i] : kNoSkip; }
+
 struct Nearest {
   double t = __builtin_huge_val();
   Hit hit;
@@ -38,10 +44,8 @@ struct Nearest {
   /// leaves, named by the hit it leaves from, so that it needs no self-intersection epsilon
   /// (what Embree users write a filter callback for). Every test reads it: answers are the
   /// brute force's over the other triangles.
-  int32_t skip = -1;
+  int32_t skip = kNoSkip;
 };
-
-constexpr int32_t kNoSkip = -1;
 
 /// Tie rule shared by every backend and the brute force: the smallest double t wins and, at
 /// equal t (a ray through an edge shared by two triangles), the smaller triangle index. This

@@ -38,11 +38,12 @@ struct TriangleRun {
   const float* vertices = nullptr;    ///< 3 floats per vertex
   uint32_t n = 0;
 
-  /// Vertex k (0, 1, 2) of reference i: three floats, followed by at least one more word.
-  OCTRACE_HD const float* vertex(uint32_t i, int k) const {
-    const uint32_t v = corners ? (read_only(corners + i) >> (leaf_block::kCornerBits * k)) & leaf_block::kCornerMask : 3 * i + k;
-    return vertices + 3 * v;
+  /// The number, among the leaf's vertices, of vertex k (0, 1, 2) of reference i.
+  OCTRACE_HD uint32_t vertex_number(uint32_t i, int k) const {
+    return corners ? (read_only(corners + i) >> (leaf_block::kCornerBits * k)) & leaf_block::kCornerMask : 3 * i + k;
   }
+  /// Vertex k of reference i: three floats, followed by at least one more word.
+  OCTRACE_HD const float* vertex(uint32_t i, int k) const { return vertices + 3 * vertex_number(i, k); }
   OCTRACE_HD uint32_t prim(uint32_t i) const { return read_only(prims + i); }
   /// Coordinate c (0..8 = v0.xyz v1.xyz v2.xyz) of reference i.
   OCTRACE_HD float coordinate(int c, uint32_t i) const { return read_only(vertex(i, c / 3) + c % 3); }
