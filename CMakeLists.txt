@@ -8,7 +8,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-option(OCTRACE_NATIVE "Optimize for this machine's CPU (-march=native)" ON)
+# Off: one binary for every x86-64, its traversal kernels compiled for each instruction set
+# and chosen at run time (src/cpu/kernels.h). On: everything for this machine's CPU alone.
+option(OCTRACE_NATIVE "Optimize for this machine's CPU alone (-march=native)" OFF)
 # Tests, the command line and the benchmarks are built when octrace is the project being built,
 # not when another project adds it with add_subdirectory() or FetchContent.
 option(OCTRACE_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
@@ -45,7 +47,8 @@ add_library(octrace STATIC
   src/scene/procedural.cpp src/scene/scene.cpp src/scene/leaf_blocks.cpp
   src/octree/build_tree.cpp src/octree/subdivide.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
-  src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
+  src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/kernel_choice.cpp
+  src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp)
 target_include_directories(octrace PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
                            PRIVATE src ${XXHASH_INCLUDE_DIR})
@@ -53,6 +56,29 @@ target_include_directories(octrace PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR
 # headers must round as the library does.
 target_compile_options(octrace PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
+# The traversal kernels once more for each x86-64 level above the baseline, each in its own
+# namespace (OCTRACE_ISA, device/config.h), chosen by cpuid at run time (src/cpu/kernels.h).
+set(OCTRACE_KERNEL_SOURCES src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp)
+set(OCTRACE_KERNEL_LEVELS "")
+if(NOT OCTRACE_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(OCTRACE_KERNEL_LEVELS avx2 avx512)
+endif()
+set(OCTRACE_ARCH_avx2 x86-64-v3)    # AVX2, FMA (never fused: -ffp-contract=off), BMI1/2, LZCNT, MOVBE
+set(OCTRACE_ARCH_avx512 x86-64-v4)  # and AVX-512 F, BW, CD, DQ, VL
+foreach(isa IN LISTS OCTRACE_KERNEL_LEVELS)
+  add_library(octrace_kernels_${isa} OBJECT ${OCTRACE_KERNEL_SOURCES})
+  target_include_directories(octrace_kernels_${isa} PRIVATE include src)
+  target_compile_options(octrace_kernels_${isa} PRIVATE -march=${OCTRACE_ARCH_${isa}} -ffp-contract=off)
+  target_compile_definitions(octrace_kernels_${isa} PRIVATE OCTRACE_ISA=isa_${isa} OCTRACE_ISA_ENTRY=${isa}_kernels
+                             OCTRACE_ISA_NAME="${isa}")
+  set_target_properties(octrace_kernels_${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON UNITY_BUILD OFF)
+  target_sources(octrace PRIVATE $<TARGET_OBJECTS:octrace_kernels_${isa}>)
+endforeach()
+if(OCTRACE_KERNEL_LEVELS)
+  target_compile_definitions(octrace PRIVATE OCTRACE_HAVE_ISA_KERNELS)
+elseif(OCTRACE_NATIVE)
+  set_source_files_properties(src/cpu/kernels.cpp PROPERTIES COMPILE_DEFINITIONS OCTRACE_ISA_NAME="native")
+endif()
 if(embree_FOUND)
   target_link_libraries(octrace PRIVATE embree)
   target_compile_definitions(octrace PRIVATE OCTRACE_HAVE_EMBREE)
@@ -82,7 +108,10 @@ if(OCTRACE_APPS)
   if(benchmark_FOUND)
     add_executable(octrace_micro bench/micro.cpp)
     target_link_libraries(octrace_micro PRIVATE octrace_apps benchmark::benchmark)
-    target_compile_definitions(octrace_micro PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
+    # A developer's tool, never shipped: its own inline copies of the walk's pieces for this
+    # machine's CPU, in a namespace of their own (device/config.h).
+    target_compile_definitions(octrace_micro PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes" OCTRACE_ISA=isa_micro)
+    target_compile_options(octrace_micro PRIVATE -march=native)
   else()
     message(STATUS "octrace: Google Benchmark not found (apt-get install libbenchmark-dev): no micro benchmarks")
   endif()

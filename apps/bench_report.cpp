@@ -72,6 +72,7 @@ Machine this_machine(unsigned threads) {
   m.cores = std::max(1u, std::thread::hardware_concurrency());
   m.threads = threads ? threads : m.cores;
   m.compiler = "g++ " __VERSION__;
+  m.kernels = cpu_kernels();
   const std::time_t now = std::time(nullptr);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -80,9 +81,9 @@ Machine this_machine(unsigned threads) {
 }
 
 std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vector<BenchRecord>& records, const Machine& machine) {
-  std::string md = fmt::format("# octrace bench, {}\n\nMachine: {}, {} cores, {} threads; {}. Every backend's answers were checked "
-                               "ray by ray against the octree's before timing.\n\n",
-                               machine.date, machine.cpu, machine.cores, machine.threads, machine.compiler);
+  std::string md = fmt::format("# octrace bench, {}\n\nMachine: {}, {} cores, {} threads; {}; CPU kernels {}. Every backend's answers "
+                               "were checked ray by ray against the octree's before timing.\n\n",
+                               machine.date, machine.cpu, machine.cores, machine.threads, machine.compiler, machine.kernels);
   md += "## Table 1: leaves without / with the 2:1 constraint (the paper's), and with octrace's 4:1\n\n"
         "| mesh | triangles | without | with 2:1 | ratio | with 4:1 | ratio |\n|---|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& m : meshes) {
@@ -204,8 +205,9 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
 }
 
 void write_json(const std::string& path, const std::vector<BenchRecord>& records, const Machine& machine) {
-  const std::string machine_json = fmt::format(R"({{"cpu": {}, "cores": {}, "threads": {}, "compiler": {}, "date": {}}})", json_string(machine.cpu),
-                                               machine.cores, machine.threads, json_string(machine.compiler), json_string(machine.date));
+  const std::string machine_json =
+      fmt::format(R"({{"cpu": {}, "cores": {}, "threads": {}, "compiler": {}, "kernels": {}, "date": {}}})", json_string(machine.cpu), machine.cores,
+                  machine.threads, json_string(machine.compiler), json_string(machine.kernels), json_string(machine.date));
   std::string out = "[\n";
   for (size_t i = 0; i < records.size(); ++i) {
     const BenchRecord& r = records[i];

@@ -44,6 +44,7 @@ struct BenchMesh {
 
 struct Machine {
   std::string cpu, compiler, date;
+  std::string kernels;  ///< the CPU kernels' instruction set (cpu_kernels())
   unsigned cores = 0, threads = 0;
 };
 

@@ -7,6 +7,15 @@
 
 namespace octrace::cli {
 
+namespace {
+/// Which kernels a trace here runs, and what else OCTRACE_ISA may pick.
+void print_cpu_kernels() {
+  std::string others;
+  for (const std::string& k : runnable_cpu_kernels()) others += (others.empty() ? "" : ", ") + k;
+  fmt::print("CPU kernels:          {} (this CPU runs: {}; OCTRACE_ISA picks one)\n", cpu_kernels(), others);
+}
+}  // namespace
+
 void add_info_command(CLI::App& app) {
   auto args = std::make_shared<SceneArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Print the octree's statistics: leaves, depths, triangles and neighbors per leaf, memory");
@@ -24,6 +33,7 @@ void add_info_command(CLI::App& app) {
       fmt::print(" total {:.2f}\nbuild time (ms):     ", total / 1e6);
       for (const auto& [stage, ms] : scene.accel->build_ms()) fmt::print(" {} {:.0f}", stage, ms);
       fmt::print("\n");
+      print_cpu_kernels();
       return;
     }
     const Octree o = load_octree_scene(*args);
@@ -62,6 +72,7 @@ void add_info_command(CLI::App& app) {
                  mib(o.stats().peak_start), mib(o.stats().peak_subdivide), mib(o.stats().peak_balance), mib(o.stats().peak_pack));
     else
       fmt::print("peak memory (MiB):    not recorded (an .oct file keeps no build memory)\n");
+    print_cpu_kernels();
   });
 }
 

@@ -1,7 +1,10 @@
 // octrace: ray casting through a leaf-linked octree walked with Plücker signs.
 #include <fmt/core.h>
 
+#include <cstdlib>
+
 #include "commands.h"
+#include "octrace/backend.h"
 #include "octrace/error.h"
 
 int main(int argc, char** argv) {
@@ -18,6 +21,7 @@ int main(int argc, char** argv) {
   octrace::cli::add_scene_command(app);
   octrace::cli::add_bench_command(app);
   try {
+    if (std::getenv("OCTRACE_ISA")) octrace::cpu_kernels();  // a set this CPU lacks: said before any work
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

@@ -1,16 +1,17 @@
 // Google Benchmark micro cases of the walk's pieces (they report; they assert nothing): the
 // triangle test, the exit-face step, the neighbor step, one leaf visit, one leaf's triangles in
-// lanes, eight rays set up at once, a full walk (one ray, and eight lanes as trace() runs it),
-// and the BVH's full traversal beside it. Scene: the Stanford bunny when ../shared/meshes has it,
-// the built-in scene (100k triangles) otherwise.
+// lanes, and the BVH's full traversal, as this file compiles them: for this machine's CPU alone
+// (-march=native, in a namespace of its own: CMakeLists.txt); then, for every set of kernels this
+// CPU runs (src/cpu/kernels.h), a lane's worth of rays set up at once and the full walk, in
+// lanes and ray by ray. Scene: the Stanford bunny when ../shared/meshes has it, the built-in
+// scene (100k triangles) otherwise.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 #include <random>
 
 #include "cpu/host_leaf.h"
-#include "cpu/start_lanes.h"
-#include "cpu/walk_lanes.h"
+#include "cpu/kernels.h"
 #include "octrace/bvh.h"
 #include "octrace/device/traverse_bvh.h"
 #include "octrace/device/traverse_octree.h"
@@ -143,30 +144,29 @@ void BM_LeafTriangles(benchmark::State& state) {
   state.counters["tris_per_leaf"] = benchmark::Counter(static_cast<double>(tris) / state.iterations());
 }
 
-#if OCTRACE_WALK_LANES
-/// Eight rays set up for the walk at once (start_lanes.h).
-void BM_StartEightRays(benchmark::State& state) {
+/// Rays set up for the walk in one set's lanes at once (start_lanes.h).
+void start_lanes(benchmark::State& state, const Kernels* k) {
   const Fixture& f = fixture();
   const OctreeView v = f.octree.view();
+  const auto n = static_cast<uint32_t>(k->lanes);
   size_t i = 0;
   for (auto _ : state) {
-    WalkRay w[8];
+    WalkRay w[16];
     uint32_t guess = 0;
-    start_walk_lanes<8>(v, f.rays.data() + i, 8, w, guess);
+    k->start_lanes(v, f.rays.data() + i, n, w, guess);
     benchmark::DoNotOptimize(w);
-    i = i + 16 > f.rays.size() ? 0 : i + 8;
+    i = i + 2 * n > f.rays.size() ? 0 : i + n;
   }
-  state.SetItemsProcessed(8 * state.iterations());
+  state.SetItemsProcessed(n * state.iterations());
 }
 
-/// The whole frame through the lane walk, `Width` lanes (trace() runs the widest), one thread.
-template <int Width>
-void BM_FullWalkLanes(benchmark::State& state) {
+/// The whole frame through one set's octree walk, in its lanes or ray by ray, one thread.
+void full_walk(benchmark::State& state, const Kernels* k, bool in_lanes) {
   const Fixture& f = fixture();
   const OctreeView v = f.octree.view();
   std::vector<Hit> hits(f.rays.size());
   std::vector<RayStats> stats(f.rays.size());
-  for (auto _ : state) trace_octree_lanes<Query::Closest, Width>(v, f.rays.data(), hits.data(), stats.data(), 0, f.rays.size());
+  for (auto _ : state) k->octree(v, Query::Closest, in_lanes, f.rays.data(), nullptr, hits.data(), stats.data(), 0, f.rays.size());
   uint64_t cells = 0, tris = 0;
   for (const RayStats& s : stats) cells += s.cells, tris += s.tris;
   const double rays = static_cast<double>(f.rays.size());
@@ -175,12 +175,18 @@ void BM_FullWalkLanes(benchmark::State& state) {
   state.counters["cells_per_ray"] = benchmark::Counter(cells / rays);
   state.counters["tris_per_ray"] = benchmark::Counter(tris / rays);
 }
-BENCHMARK(BM_StartEightRays);
-BENCHMARK(BM_FullWalkLanes<8>)->Unit(benchmark::kMillisecond);
-#if OCTRACE_LANES16
-BENCHMARK(BM_FullWalkLanes<16>)->Unit(benchmark::kMillisecond);
-#endif
-#endif
+
+/// The cases of every set of kernels this CPU runs, named after it.
+void register_kernel_cases() {
+  for (const Kernels* k : runnable_kernels()) {
+    const std::string name = k->name;
+    if (k->lanes) {
+      benchmark::RegisterBenchmark(("BM_StartLanes/" + name).c_str(), start_lanes, k);
+      benchmark::RegisterBenchmark(("BM_FullWalkLanes/" + name).c_str(), full_walk, k, true)->Unit(benchmark::kMillisecond);
+    }
+    benchmark::RegisterBenchmark(("BM_FullWalkOneRay/" + name).c_str(), full_walk, k, false)->Unit(benchmark::kMillisecond);
+  }
+}
 
 template <class Trace>
 void full_trace(benchmark::State& state, Trace trace) {
@@ -201,6 +207,7 @@ void full_trace(benchmark::State& state, Trace trace) {
   state.counters["tris_per_ray"] = benchmark::Counter(static_cast<double>(tris) / rays);
 }
 
+/// The one-ray walk as this file compiles it (for this machine: OCTRACE_ISA=isa_micro, CMakeLists.txt).
 void BM_FullWalkOctree(benchmark::State& state) {
   const OctreeView v = fixture().octree.view();
   full_trace(state, [&](const Ray& r, RayStats& s) { return trace_octree<Query::Closest, RayStats, HostLeaf>(v, r, s); });
@@ -222,4 +229,11 @@ BENCHMARK(BM_FullTraversalBvh);
 }  // namespace
 }  // namespace octrace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  octrace::register_kernel_cases();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

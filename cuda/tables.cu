@@ -3,9 +3,13 @@
 // nothing to upload at run time.
 #include "octrace/device/tables.h"
 
-namespace octrace::tables {
+namespace octrace {
+OCTRACE_ISA_BEGIN
+namespace tables {
 
 __constant__ ExitTable kExitDevice = make_exit_table();
 __constant__ QuadrantTable kQuadrantDevice = make_quadrant_table();
 
-}  // namespace octrace::tables
+}  // namespace tables
+OCTRACE_ISA_END
+}  // namespace octrace

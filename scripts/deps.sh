@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Installs (as root) or names (otherwise) the Debian packages octrace builds with.
+# Installs (as root) or names (otherwise) the Debian packages octrace builds with; with --tests,
+# also those only the tests use (qemu-user: the binary run on an x86-64 without AVX).
 set -euo pipefail
 packages=(cmake g++ make pkg-config zlib1g-dev libfmt-dev libcli11-dev libstb-dev libtinyobjloader-dev libtinygltf-dev libxxhash-dev libgtest-dev libbenchmark-dev libembree-dev clang libclang-rt-14-dev)
+if [ "${1:-}" = --tests ]; then packages+=(qemu-user); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

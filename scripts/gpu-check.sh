@@ -22,7 +22,7 @@ case "${1:-}" in
     # Without Embree: its 44 MB library would not fit the 64 MiB that travels, and the GPU bench
     # compares the kernels with the CPU octree.
     cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DOCTRACE_NATIVE=OFF -DCMAKE_DISABLE_FIND_PACKAGE_embree=ON \
-      -DCMAKE_CXX_FLAGS="-march=x86-64-v3" -DCMAKE_CUDA_ARCHITECTURES="80-real;90" >/dev/null
+      -DCMAKE_CUDA_ARCHITECTURES="80-real;90" >/dev/null
     cmake --build build-gpu -j"$(nproc)" --target octrace_cli octrace_gpu_tests
     rm -rf "$bundle" && mkdir -p "$bundle/lib" "$bundle/meshes"
     cp build-gpu/octrace build-gpu/tests/octrace_gpu_tests "$bundle/"

@@ -5,6 +5,7 @@
 # suite again under AddressSanitizer and UndefinedBehaviorSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+scripts/deps.sh --tests
 scripts/build.sh
 ctest --test-dir build --output-on-failure -j"$(nproc)"
 scripts/cpp-package.sh

@@ -4,7 +4,7 @@ add_executable(octrace_tests
   unit/octree_file_test.cpp unit/procedural_test.cpp unit/cli_test.cpp unit/cli_input_test.cpp unit/stl_off_test.cpp unit/gltf_test.cpp unit/walk_step_test.cpp unit/fuzz_regression_test.cpp unit/ray_order_test.cpp unit/triangle_filter_test.cpp unit/reference_test.cpp
   property/traverse_random_test.cpp property/traverse_degenerate_test.cpp property/real_mesh_test.cpp property/embree_test.cpp property/concurrency_test.cpp
   property/walk_lanes_test.cpp property/slab_test.cpp property/bounds_map_test.cpp property/dop_test.cpp property/sixteen_test.cpp
-  property/contract_test.cpp property/reorder_test.cpp property/scene_test.cpp property/skip_test.cpp)
+  property/contract_test.cpp property/reorder_test.cpp property/scene_test.cpp property/skip_test.cpp property/kernels_test.cpp)
 target_include_directories(octrace_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(octrace_tests PRIVATE octrace_apps fmt::fmt GTest::gtest GTest::gtest_main)
 target_compile_definitions(octrace_tests PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes"
@@ -27,3 +27,16 @@ target_link_libraries(octrace_gpu_tests PRIVATE octrace_apps GTest::gtest)
 target_compile_definitions(octrace_gpu_tests PRIVATE OCTRACE_MESH_DIR="${PROJECT_SOURCE_DIR}/../shared/meshes")
 add_test(NAME gpu COMMAND octrace_gpu_tests)
 set_tests_properties(gpu PROPERTIES LABELS gpu SKIP_RETURN_CODE 77)
+
+# The kernels of each instruction set stay apart from the rest of the binary (tests/isa_symbols.sh):
+# on the objects each set is compiled into and on the linked programs.
+if(OCTRACE_KERNEL_LEVELS)
+  set(isa_objects "")
+  foreach(isa IN LISTS OCTRACE_KERNEL_LEVELS)
+    list(APPEND isa_objects --isa ${isa} $<TARGET_OBJECTS:octrace_kernels_${isa}>)
+  endforeach()
+  foreach(program IN ITEMS octrace_cli octrace_tests)
+    add_test(NAME isa_symbols_${program} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/isa_symbols.sh $<TARGET_FILE:${program}> ${isa_objects})
+    set_tests_properties(isa_symbols_${program} PROPERTIES LABELS unit)
+  endforeach()
+endif()

@@ -13,8 +13,10 @@ struct CliResult {
   std::string out;  ///< stdout and stderr together
 };
 
-inline CliResult run(const std::string& args) {
-  const std::string cmd = std::string(OCTRACE_CLI) + " " + args + " 2>&1";
+/// `prefix`: what the shell puts before the program: environment assignments ("NAME=value"),
+/// or a program that runs it (an emulator).
+inline CliResult run(const std::string& args, const std::string& prefix = "") {
+  const std::string cmd = (prefix.empty() ? "" : prefix + " ") + std::string(OCTRACE_CLI) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   CliResult r{-1, ""};
   char buf[4096];

@@ -72,6 +72,14 @@ Backend parse_backend(const std::string& name);
 bool backend_available(Backend b, std::string* why = nullptr);
 std::vector<Backend> available_backends();
 
+/// The instruction set of the kernels the CPU backends run on this machine: "avx512", "avx2" or
+/// "x86-64" (elsewhere "portable"; "native" in a build for one machine), the widest this CPU
+/// runs, or the one the environment variable OCTRACE_ISA names. Throws octrace::Error when
+/// OCTRACE_ISA names one this binary or this CPU lacks.
+std::string cpu_kernels();
+/// Every set this binary holds and this CPU runs, widest first: what OCTRACE_ISA may name.
+std::vector<std::string> runnable_cpu_kernels();
+
 struct MemoryUse {
   std::string array;
   uint64_t bytes;

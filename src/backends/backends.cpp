@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../cpu/kernels.h"
 #include "../cpu/parallel.h"
 #include "../cpu/ray_sort.h"
 #include "../cpu/trace.h"
@@ -10,7 +11,6 @@
 #include "embree_backend.h"
 #include "octrace/backend.h"
 #include "octrace/bvh.h"
-#include "octrace/device/traverse_bvh.h"
 #include "octrace/error.h"
 #include "octrace/statistics.h"
 
@@ -60,13 +60,9 @@ class BvhAccelerator final : public Accelerator {
                               [&](const Ray* r, Hit* h, size_t k, RayStats* s, const TraceOptions& o) { trace_rays(r, h, k, o, s); }))
       return true;
     const BvhView v = bvh_.view();
+    const Kernels& k = kernels();
     parallel_for(n, 1024, [&](size_t begin, size_t end) {
-      for (size_t i = begin; i < end; ++i) {
-        RayStats local;
-        const int32_t skip = skip_of(options.skip_prims, i);
-        hits[i] = options.query == Query::Any ? trace_bvh<Query::Any>(v, rays[i], local, skip) : trace_bvh<Query::Closest>(v, rays[i], local, skip);
-        if (stats) stats[i] = local;
-      }
+      k.bvh(v, options.query, rays, options.skip_prims, hits, stats, begin, end);
     }, options.threads);
     return true;
   }

@@ -14,6 +14,7 @@
 #endif
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 #if OCTRACE_WALK_SSE
 /// leaf_exit() in SSE: the same IEEE operations in the same order on four lanes (the
@@ -63,4 +64,5 @@ struct HostLeaf {
   }
 };
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -14,7 +14,9 @@
 
 #include "octrace/device/triangle_simd.h"
 
-namespace octrace::lanes {
+namespace octrace {
+OCTRACE_ISA_BEGIN
+namespace lanes {
 
 /// Eight lanes, AVX2.
 struct Ops8 {
@@ -149,6 +151,8 @@ struct Ops16 {
 #define OCTRACE_LANES16 0
 #endif
 
-}  // namespace octrace::lanes
+}  // namespace lanes
+OCTRACE_ISA_END
+}  // namespace octrace
 
 #endif

@@ -5,6 +5,7 @@
 #if !defined(__CUDACC__) && defined(__AVX2__)
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 namespace {
 
@@ -250,16 +251,21 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint3
 template <int Width>
 void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess) {
 #if OCTRACE_LANES16
-  if constexpr (Width == 16) return start<lanes::Ops16>(v, rays, n, out, locate_guess);
+  static_assert(Width == 16, "the width of this instruction set");
+  start<lanes::Ops16>(v, rays, n, out, locate_guess);
+#else
+  static_assert(Width == 8, "the width of this instruction set");
+  start<lanes::Ops8>(v, rays, n, out, locate_guess);
 #endif
-  if constexpr (Width == 8) start<lanes::Ops8>(v, rays, n, out, locate_guess);
 }
 
-template void start_walk_lanes<8>(const OctreeView&, const Ray*, uint32_t, WalkRay*, uint32_t&);
 #if OCTRACE_LANES16
 template void start_walk_lanes<16>(const OctreeView&, const Ray*, uint32_t, WalkRay*, uint32_t&);
+#else
+template void start_walk_lanes<8>(const OctreeView&, const Ray*, uint32_t, WalkRay*, uint32_t&);
 #endif
 
+OCTRACE_ISA_END
 }  // namespace octrace
 
 #endif

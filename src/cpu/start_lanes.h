@@ -15,6 +15,7 @@
 #include "octrace/device/traverse_octree.h"
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 /// out[l] = start_walk(v, rays[l]) for l < n (n <= Width; Width 8, or 16 where the host has
 /// AVX-512). `locate_guess`: the leaf index the last ray from inside started in, kept by the
@@ -22,6 +23,7 @@ namespace octrace {
 template <int Width>
 void start_walk_lanes(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess);
 
+OCTRACE_ISA_END
 }  // namespace octrace
 
 #endif

@@ -6,6 +6,7 @@
 #include "start_lanes.h"
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 namespace {
 
@@ -299,20 +300,18 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
 
 template <Query Q, int Width>
 void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
+  static_assert(Width == kWidestLanes, "the width of this instruction set");
 #if OCTRACE_LANES16
-  if constexpr (Width == 16) return walk<Q, lanes::Ops16>(v, rays, hits, stats, begin, end, skip);
+  walk<Q, lanes::Ops16>(v, rays, hits, stats, begin, end, skip);
+#else
+  walk<Q, lanes::Ops8>(v, rays, hits, stats, begin, end, skip);
 #endif
-  static_assert(Width == 8 || Width == kWidestLanes, "a width this host has");
-  if constexpr (Width == 8) walk<Q, lanes::Ops8>(v, rays, hits, stats, begin, end, skip);
 }
 
-template void trace_octree_lanes<Query::Closest, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
-template void trace_octree_lanes<Query::Any, 8>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
-#if OCTRACE_LANES16
-template void trace_octree_lanes<Query::Closest, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
-template void trace_octree_lanes<Query::Any, 16>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
-#endif
+template void trace_octree_lanes<Query::Closest, kWidestLanes>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
+template void trace_octree_lanes<Query::Any, kWidestLanes>(const OctreeView&, const Ray*, Hit*, RayStats*, size_t, size_t, const int32_t*);
 
+OCTRACE_ISA_END
 }  // namespace octrace
 
 #endif

@@ -23,11 +23,9 @@
 #define OCTRACE_WALK_LANES 1
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
-/// Whether the lanes can address this octree: gathers take signed 32-bit word indices.
-inline bool walk_lanes_supports(size_t cell_words) { return cell_words < (size_t{1} << 31); }
-
-/// The widths this host runs; the widest is what trace() uses.
+/// The lanes of this compilation's instruction set: sixteen with AVX-512, else eight.
 #if OCTRACE_LANES16
 constexpr int kWidestLanes = 16;
 #else
@@ -35,18 +33,16 @@ constexpr int kWidestLanes = 8;
 #endif
 
 /// hits[i] for rays[i], i in [begin, end), as trace_octree<Q>() gives them, walked `Width`
-/// rays at a time (8, or 16 where kWidestLanes is 16); when `stats` is not null, stats[i] as
-/// the one-ray walk counts them. `skip`, when not null, names per ray a triangle it ignores
-/// (Nearest::skip).
+/// (kWidestLanes) rays at a time; when `stats` is not null, stats[i] as the one-ray walk counts
+/// them. `skip`, when not null, names per ray a triangle it ignores (Nearest::skip). The octree's
+/// cells must be addressable by gathers: fewer than 2^31 words.
 template <Query Q, int Width>
 void trace_octree_lanes(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end,
                         const int32_t* skip = nullptr);
 
+OCTRACE_ISA_END
 }  // namespace octrace
 
 #else
 #define OCTRACE_WALK_LANES 0
-namespace octrace {
-inline bool walk_lanes_supports(size_t) { return false; }  // no lanes on this host
-}  // namespace octrace
 #endif

@@ -81,7 +81,7 @@ namespace {
 constexpr size_t kCornersAhead = 8;  // triangles whose corners child_lists fetches ahead
 }  // namespace
 
-void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const {
+OCTRACE_AVX2_CLONES void BuildTree::child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const {
   const double size = 1.0 / static_cast<double>(1ull << (parent.level + 1));
   const uint32_t cell[3] = {parent.x, parent.y, parent.z};
   const double split[3] = {(2.0 * cell[0] + 1) * size, (2.0 * cell[1] + 1) * size, (2.0 * cell[2] + 1) * size};

@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "cpu/clones.h"
 #include "octrace/large_array.h"
 #include "octrace/mesh.h"
 
@@ -60,7 +61,7 @@ class BuildTree {
   float root_size() const { return static_cast<float>(root_size_); }
   /// Appends to lists[c] the triangles of `tris` (some of `parent`'s) that overlap its child c
   /// (Morton order).
-  void child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const;
+  OCTRACE_AVX2_CLONES void child_lists(const BuildNode& parent, std::span<const uint32_t> tris, std::array<std::vector<uint32_t>, 8>& lists) const;
   /// Turns leaf `node` into an inner node with 8 leaf children.
   void split(uint32_t node);
   /// Frees the triangles' corners once the tree's shape is final (no split() after it): 36 bytes

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <vector>
 
+#include "../cpu/clones.h"
 #include "../cpu/parallel.h"
 #include "bounds_map.h"
 #include "octrace/error.h"
@@ -35,7 +36,7 @@ struct LocalRun {
 
   /// local_coordinate() of every vertex; false if one is outside [0, 1], that is if its offset
   /// from the root's corner (exact in double) is not in [0, size]: NaN and inf are not.
-  bool assign(const TriangleRun& r, Vec3 root_lo, float root_size, double inv_size) {
+  OCTRACE_CLONE_INLINE bool assign(const TriangleRun& r, Vec3 root_lo, float root_size, double inv_size) {
     run = &r;
     vertices = r.n == 0 ? 0 : r.prims[-1] & ~leaf_block::kWideLeaf;  // the block's header
     stride = (vertices + kLanes - 1) / kLanes * kLanes;
@@ -66,7 +67,7 @@ struct LaneBounds {
   LaneBounds() {
     for (int k = 0; k < kBounds; ++k) std::fill(lo[k], lo[k] + kLanes, 1e300), std::fill(hi[k], hi[k] + kLanes, -1e300);
   }
-  void add(const LocalRun& r) {
+  OCTRACE_CLONE_INLINE void add(const LocalRun& r) {
     const double *px = r.coordinate(0), *py = r.coordinate(1), *pz = r.coordinate(2);
     for (uint32_t i0 = 0; i0 < r.stride; i0 += kLanes)
       for (int j = 0; j < kLanes; ++j) {
@@ -86,7 +87,7 @@ struct LaneBounds {
 /// The slab of a leaf's triangles (LeafSlab): n is their area-weighted mean normal, and the
 /// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
 /// (leaf_misses_slab). Computed in double, rounded outwards.
-LeafSlab slab_of(const LocalRun& r) {
+OCTRACE_CLONE_INLINE LeafSlab slab_of(const LocalRun& r) {
   const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
   double sum[3] = {0, 0, 0};
   for (uint32_t i = 0; i < r.run->n; ++i) {  // in order: the same normal for the same run, always
@@ -113,6 +114,21 @@ LeafSlab slab_of(const LocalRun& r) {
   slab.lo = std::nextafter(static_cast<float>(*std::min_element(lo, lo + kLanes) - kPad), -kInf);  // one float step below: rounded outwards
   slab.hi = std::nextafter(static_cast<float>(*std::max_element(hi, hi + kLanes) + kPad), kInf);
   return slab;
+}
+
+/// The slabs of leaves [begin, end) into o.leaf_slabs, and their vertices' bounds into `part`:
+/// false when a vertex lies outside the root.
+OCTRACE_AVX2_CLONES bool derive_leaves(OctreeData& o, size_t begin, size_t end, double inv_size, LaneBounds& part) {
+  LocalRun local;
+  bool inside = true;
+  for (size_t leaf = begin; leaf < end; ++leaf) {
+    const uint32_t at = o.leaf_cells[leaf];
+    const TriangleRun run = triangle_run(o.triangles.data(), o.cells[at + cell::kTriOffset], o.cells[at + cell::kTriCount]);
+    inside &= local.assign(run, o.root_lo, o.root_size, inv_size);
+    if (run.n > 0) part.add(local);
+    o.leaf_slabs[leaf] = slab_of(local);
+  }
+  return inside;
 }
 
 }  // namespace
@@ -156,15 +172,7 @@ bool OctreeData::derive_from_index() {
   std::mutex merging;
   parallel_for(n, 4096, [&](size_t begin, size_t end) {
     LaneBounds part;
-    LocalRun local;
-    bool part_inside = true;
-    for (size_t leaf = begin; leaf < end; ++leaf) {
-      const uint32_t at = leaf_cells[leaf];
-      const TriangleRun run = triangle_run(triangles.data(), cells[at + cell::kTriOffset], cells[at + cell::kTriCount]);
-      part_inside &= local.assign(run, root_lo, root_size, inv_size);
-      if (run.n > 0) part.add(local);
-      leaf_slabs[leaf] = slab_of(local);
-    }
+    const bool part_inside = derive_leaves(*this, begin, end, inv_size, part);
     const std::lock_guard<std::mutex> lock(merging);
     all.merge(part);
     inside &= part_inside;

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cpu/clones.h"
+
 namespace octrace {
 
 struct TriangleD {
@@ -58,7 +60,7 @@ class ChildSeparation {
  public:
   /// `tri` in the local frame, `parent_center` the split point, `half` a child's padded
   /// half side.
-  ChildSeparation(const TriangleD& tri, const double parent_center[3], double half) {
+  OCTRACE_CLONE_INLINE ChildSeparation(const TriangleD& tri, const double parent_center[3], double half) {
     double w[3][3];
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a) w[k][a] = tri.v[k][a] - parent_center[a];
@@ -89,7 +91,7 @@ class ChildSeparation {
 
   /// Whether one of the 10 axes separates the triangle from child `c` (Morton order: bit 0 is
   /// x's high half), whose center lies `quarter` from the parent's on each axis.
-  bool separated(int c, double quarter) const {
+  OCTRACE_CLONE_INLINE bool separated(int c, double quarter) const {
     const double s[3] = {c & 1 ? quarter : -quarter, c & 2 ? quarter : -quarter, c & 4 ? quarter : -quarter};
     for (int i = 0; i < count_; ++i) {
       const double shift = axes_[i][0] * s[0] + axes_[i][1] * s[1] + axes_[i][2] * s[2];

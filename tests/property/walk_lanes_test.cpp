@@ -1,15 +1,14 @@
-// The lane walk (src/cpu/walk_lanes), at every width the host has, against the host's one-ray
-// walk it transposes: for every ray the same hit, bit for bit, and the same leaves and
-// triangles counted, for both queries. The portable one-ray walk the device runs must agree with
-// the host's: the same nearest hit and counts, and for any-hit a hit on the same rays in the
-// same leaf (which hit may differ: the host takes eight triangles at a time). Rays that miss the root, invalid rays and chunks shorter than the
-// lanes are mixed in so that lanes finish and refill at every point of the walk. (trace() runs
-// the widest lanes whenever the host has AVX2; the brute-force property tests check them too.)
+// The lane walk (src/cpu/walk_lanes), in every set of kernels this CPU runs (src/cpu/kernels.h:
+// eight lanes in AVX2, sixteen in AVX-512), against the same set's one-ray walk it transposes:
+// for every ray the same hit, bit for bit, and the same leaves and triangles counted, for both
+// queries. Each set's one-ray walk must agree with the portable walk the device runs: the same
+// nearest hit and counts, and for any-hit a hit on the same rays in the same leaf (which hit
+// may differ: the AVX sets take eight triangles at a time). Rays that miss the root, invalid
+// rays and chunks shorter than the lanes are mixed in so that lanes finish and refill at every
+// point of the walk. (trace() runs the widest set; the brute-force property tests check it too.)
 #include <filesystem>
 
-#include "cpu/host_leaf.h"
-#include "cpu/start_lanes.h"
-#include "cpu/walk_lanes.h"
+#include "cpu/kernels.h"
 #include "helpers.h"
 #include "octrace/device/traverse_octree.h"
 #include "render/camera.h"
@@ -17,78 +16,76 @@
 namespace octrace::test {
 namespace {
 
-/// One way of running the lanes: hits and, when asked for, counters.
-struct LaneRun {
+/// One way of running a walk: hits and, when asked for, counters.
+struct WalkRun {
   std::string name;
   std::vector<Hit> hits;
   std::vector<RayStats> stats;  ///< empty: run without counters
 };
 
-template <Query Q>
-std::vector<LaneRun> run_lanes(const Octree& octree, const std::vector<Ray>& rays) {
-  std::vector<LaneRun> runs;
-  auto add = [&](std::string name, bool counted) -> LaneRun& {
-    runs.push_back({std::move(name), std::vector<Hit>(rays.size()), std::vector<RayStats>(counted ? rays.size() : 0)});
-    return runs.back();
-  };
-  LaneRun& counted = add("trace()", true);
-  trace(octree, rays.data(), counted.hits.data(), rays.size(), {Q, 2}, counted.stats.data());
-  LaneRun& plain = add("trace() without counters", false);
-  trace(octree, rays.data(), plain.hits.data(), rays.size(), {Q, 2});
-#if OCTRACE_WALK_LANES
-  // Each width the host has, over the whole array in one chunk.
-  const OctreeView v = octree.view();
-  LaneRun& eight = add("8 lanes", true);
-  trace_octree_lanes<Q, 8>(v, rays.data(), eight.hits.data(), eight.stats.data(), 0, rays.size());
-#if OCTRACE_LANES16
-  LaneRun& sixteen = add("16 lanes", true);
-  trace_octree_lanes<Q, 16>(v, rays.data(), sixteen.hits.data(), sixteen.stats.data(), 0, rays.size());
-#endif
-#endif
-  return runs;
+/// Set k's walk, in lanes or ray by ray, over the whole array in one chunk.
+WalkRun run_walk(const Kernels& k, const OctreeView& v, Query q, bool in_lanes, bool counted, const std::vector<Ray>& rays) {
+  WalkRun run{std::string(k.name) + (in_lanes ? " lanes" : " one-ray walk") + (counted ? "" : " without counters"),
+              std::vector<Hit>(rays.size()), std::vector<RayStats>(counted ? rays.size() : 0)};
+  k.octree(v, q, in_lanes, rays.data(), nullptr, run.hits.data(), counted ? run.stats.data() : nullptr, 0, rays.size());
+  return run;
+}
+
+/// Bit-identical hits and, where `run` counted, identical counts.
+void expect_same_walk(const WalkRun& want, const WalkRun& run, const std::vector<Ray>& rays, const std::string& label) {
+  size_t wrong = 0, hit = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Hit& h = want.hits[i];
+    hit += h.hit();
+    const bool counted = !run.stats.empty();
+    const RayStats& one = want.stats[i];
+    const bool same = std::memcmp(&h, &run.hits[i], sizeof(Hit)) == 0 &&
+                      (!counted || (one.cells == run.stats[i].cells && one.tris == run.stats[i].tris && one.exact == run.stats[i].exact));
+    if (!same && ++wrong <= 5)
+      ADD_FAILURE() << label << run.name << ", ray " << i << ": " << want.name << " prim " << h.prim << " t " << h.t << " cells "
+                    << one.cells << ", here prim " << run.hits[i].prim << " t " << run.hits[i].t << " cells "
+                    << (counted ? run.stats[i].cells : 0);
+  }
+  EXPECT_EQ(wrong, 0u) << label << run.name;
+  if (rays.size() >= 100) {
+    EXPECT_GT(hit, rays.size() / 10) << label << ": too few hits to exercise the walk";
+  }
 }
 
 template <Query Q>
 void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
   const OctreeView v = octree.view();
-  const std::string query = Q == Query::Any ? " any " : " closest ";
-  size_t device_wrong = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    RayStats host, device;
-    const Hit h = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], host), d = trace_octree<Q>(v, rays[i], device);
-    const bool same = Q == Query::Closest ? std::memcmp(&h, &d, sizeof(Hit)) == 0 && host.tris == device.tris && host.exact == device.exact
-                                          : h.hit() == d.hit() && (!d.hit() || (d.t >= rays[i].tmin && d.t <= rays[i].tmax));
-    if ((!same || host.cells != device.cells) && ++device_wrong <= 5)
-      ADD_FAILURE() << label << query << "portable walk, ray " << i << ": host prim " << h.prim << " t " << h.t << ", portable prim " << d.prim
-                    << " t " << d.t;
-  }
-  EXPECT_EQ(device_wrong, 0u) << label << query << "portable walk";
-  for (const LaneRun& run : run_lanes<Q>(octree, rays)) {
-    size_t wrong = 0, hit = 0;
+  const std::string query = Q == Query::Any ? " any, " : " closest, ";
+  for (const Kernels* k : runnable_kernels()) {
+    const WalkRun one = run_walk(*k, v, Q, false, true, rays);
+    size_t device_wrong = 0;
     for (size_t i = 0; i < rays.size(); ++i) {
-      RayStats one;
-      const Hit h = trace_octree<Q, RayStats, HostLeaf>(v, rays[i], one);
-      hit += h.hit();
-      const bool counted = !run.stats.empty();
-      const bool same = std::memcmp(&h, &run.hits[i], sizeof(Hit)) == 0 &&
-                        (!counted || (one.cells == run.stats[i].cells && one.tris == run.stats[i].tris && one.exact == run.stats[i].exact));
-      if (!same && ++wrong <= 5)
-        ADD_FAILURE() << label << query << run.name << ", ray " << i << ": one-ray walk prim " << h.prim << " t " << h.t << " cells "
-                      << one.cells << ", lanes prim " << run.hits[i].prim << " t " << run.hits[i].t << " cells "
-                      << (counted ? run.stats[i].cells : 0);
+      RayStats device;
+      const Hit& h = one.hits[i];
+      const Hit d = trace_octree<Q>(v, rays[i], device);
+      const RayStats& host = one.stats[i];
+      const bool same = Q == Query::Closest ? std::memcmp(&h, &d, sizeof(Hit)) == 0 && host.tris == device.tris && host.exact == device.exact
+                                            : h.hit() == d.hit() && (!d.hit() || (d.t >= rays[i].tmin && d.t <= rays[i].tmax));
+      if ((!same || host.cells != device.cells) && ++device_wrong <= 5)
+        ADD_FAILURE() << label << query << one.name << " against the portable walk, ray " << i << ": prim " << h.prim << " t " << h.t
+                      << ", portable prim " << d.prim << " t " << d.t;
     }
-    EXPECT_EQ(wrong, 0u) << label << query << run.name;
-    if (rays.size() >= 100) {
-      EXPECT_GT(hit, rays.size() / 10) << label << ": too few hits to exercise the walk";
-    }
+    EXPECT_EQ(device_wrong, 0u) << label << query << one.name << " against the portable walk";
+    if (k->lanes == 0) continue;
+    for (bool counted : {true, false}) expect_same_walk(one, run_walk(*k, v, Q, true, counted, rays), rays, label + query);
+  }
+  // trace(): the chosen set over chunks on two threads.
+  const WalkRun one = run_walk(kernels(), v, Q, false, true, rays);
+  for (bool counted : {true, false}) {
+    WalkRun traced{std::string("trace()") + (counted ? "" : " without counters"), std::vector<Hit>(rays.size()),
+                   std::vector<RayStats>(counted ? rays.size() : 0)};
+    trace(octree, rays.data(), traced.hits.data(), rays.size(), {Q, 2}, counted ? traced.stats.data() : nullptr);
+    expect_same_walk(one, traced, rays, label + query);
   }
 }
 
 /// Both queries.
 void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
-#if !OCTRACE_WALK_LANES
-  GTEST_SKIP() << "this build has no AVX2: trace() runs the one-ray walk only";
-#endif
   expect_lanes_match_one_ray_walk<Query::Closest>(octree, rays, label);
   expect_lanes_match_one_ray_walk<Query::Any>(octree, rays, label);
 }
@@ -118,9 +115,8 @@ std::vector<Ray> awkward_rays(const Mesh& mesh, size_t count, uint32_t seed) {
   return rays;
 }
 
-#if OCTRACE_WALK_LANES
-template <int Width>
-void expect_start_of_lanes_is_start_of_each() {
+void expect_start_of_lanes_is_start_of_each(const Kernels& k) {
+  const uint32_t width = static_cast<uint32_t>(k.lanes);
   Mesh mesh = random_soup(2000, 47);
   const Octree octree = build_octree(mesh);
   const OctreeView v = octree.view();
@@ -137,14 +133,14 @@ void expect_start_of_lanes_is_start_of_each() {
   for (size_t i = 1; i < rays.size(); i += 10) rays[i].dir = rays[i].dir * (i % 20 == 1 ? 1e34f : 1e-36f), rays[i].tmax = kInf;
   size_t entered = 0;
   uint32_t guess = 0;  // kept from group to group, and now and then spoiled: it cannot change an answer
-  for (size_t i = 0; i < rays.size(); i += Width) {
-    const auto n = static_cast<uint32_t>(std::min<size_t>(Width, rays.size() - i) - (i / Width % 5 == 0));  // some short groups
-    WalkRay lanes[Width];
-    if (i / Width % 7 == 3) guess = static_cast<uint32_t>(i * 2654435761u) % (octree.leaf_count() + 2);
-    start_walk_lanes<Width>(v, rays.data() + i, n, lanes, guess);
+  for (size_t i = 0; i < rays.size(); i += width) {
+    const auto n = static_cast<uint32_t>(std::min<size_t>(width, rays.size() - i) - (i / width % 5 == 0));  // some short groups
+    WalkRay lanes[16];
+    if (i / width % 7 == 3) guess = static_cast<uint32_t>(i * 2654435761u) % (octree.leaf_count() + 2);
+    k.start_lanes(v, rays.data() + i, n, lanes, guess);
     for (uint32_t l = 0; l < n; ++l) {
       const WalkRay one = start_walk(v, rays[i + l]);
-      ASSERT_EQ(one.cell, lanes[l].cell) << Width << " lanes, ray " << i + l;
+      ASSERT_EQ(one.cell, lanes[l].cell) << k.name << " lanes, ray " << i + l;
       if (one.cell == kNoCell) continue;
       ++entered;
       const WalkRay& w = lanes[l];
@@ -152,12 +148,11 @@ void expect_start_of_lanes_is_start_of_each() {
                         std::memcmp(one.high, w.high, sizeof one.high) == 0 && std::memcmp(one.sign, w.sign, sizeof one.sign) == 0 && std::memcmp(one.inv, w.inv, sizeof one.inv) == 0 &&
                         one.corner == w.corner && std::memcmp(&one.t_start, &w.t_start, sizeof(double)) == 0 &&
                         std::memcmp(&one.scale, &w.scale, sizeof(double)) == 0 && std::memcmp(&one.tau_end, &w.tau_end, sizeof(float)) == 0;
-      ASSERT_TRUE(same) << Width << " lanes, ray " << i + l;
+      ASSERT_TRUE(same) << k.name << " lanes, ray " << i + l;
     }
   }
   EXPECT_GT(entered, rays.size() / 2);
 }
-#endif
 
 // The leaf of a point from a guess is the search's, whatever the guess: right, a neighbour in
 // Morton order, far, the last leaf, or no leaf at all; points on leaf faces and corners too.
@@ -186,14 +181,10 @@ TEST(PropertyWalkLanes, LocateWithAGuessIsTheSearch) {
 }
 
 TEST(PropertyWalkLanes, StartOfLanesIsTheStartOfEach) {
-#if !OCTRACE_WALK_LANES
-  GTEST_SKIP() << "this build has no AVX2";
-#else
-  expect_start_of_lanes_is_start_of_each<8>();
-#if OCTRACE_LANES16
-  expect_start_of_lanes_is_start_of_each<16>();
-#endif
-#endif
+  int sets = 0;
+  for (const Kernels* k : runnable_kernels())
+    if (k->lanes) expect_start_of_lanes_is_start_of_each(*k), ++sets;
+  if (sets == 0) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
 }
 
 TEST(PropertyWalkLanes, RandomSoupWithDegenerates) {

@@ -76,6 +76,70 @@ void write_ints_npy(const std::string& path, const std::vector<Int>& values) {
   io::write_file_atomic(path, bytes);
 }
 
+// OCTRACE_ISA picks the kernels of one instruction set among those this CPU runs
+// (src/cpu/kernels.h); each gives the same bytes. One it cannot run is refused, naming them.
+TEST(Cli, EveryInstructionSetTracesTheSameHits) {
+  ASSERT_EQ(run("scene --triangles 20000 -o " + tmp("isa_blob.ply")).code, 0);
+  const Mesh mesh = load_mesh(tmp("isa_blob.ply"));
+  io::write_rays_npy(tmp("isa_rays.npy"), random_rays(mesh, 20000, 71));
+  const std::vector<std::string> sets = runnable_cpu_kernels();
+  ASSERT_FALSE(sets.empty());
+  std::string first;
+  for (const std::string& set : sets) {
+    for (const char* backend : {"octree", "bvh"}) {
+      std::filesystem::remove(tmp("isa_hits.npy"));
+      const CliResult r = run("trace " + tmp("isa_blob.ply") + " --backend " + backend + " --rays " + tmp("isa_rays.npy") + " --out " +
+                                  tmp("isa_hits.npy"),
+                              "OCTRACE_ISA=" + set);
+      ASSERT_EQ(r.code, 0) << set << ": " << r.out;
+      const std::string bytes = io::read_file_bytes(tmp("isa_hits.npy"));
+      if (first.empty()) first = bytes;
+      EXPECT_EQ(bytes, first) << set << ", " << backend << ": other hits than " << sets.front() << "'s octree";
+    }
+    const CliResult info = run("info " + tmp("isa_blob.ply"), "OCTRACE_ISA=" + set);
+    EXPECT_NE(info.out.find("CPU kernels:          " + set + " "), std::string::npos) << info.out;
+  }
+  const CliResult plain = run("info " + tmp("isa_blob.ply"));
+  EXPECT_NE(plain.out.find("CPU kernels:          " + sets.front() + " "), std::string::npos) << "the widest by default: " << plain.out;
+  for (const std::string bad : {"pentium", "avx512", "avx2"}) {
+    if (std::find(sets.begin(), sets.end(), bad) != sets.end()) continue;  // this CPU runs it
+    const CliResult r = run("trace " + tmp("isa_blob.ply") + " --rays " + tmp("isa_rays.npy") + " --out " + tmp("never.npy"), "OCTRACE_ISA=" + bad);
+    EXPECT_EQ(r.code, 1) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("OCTRACE_ISA=" + bad + ": not a set of kernels"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("it runs: " + sets.front()), std::string::npos) << r.out;
+  }
+}
+
+// One binary for every x86-64: on a CPU without AVX (QEMU's Nehalem, when qemu-user is
+// installed) the program runs the baseline kernels and the build's baseline clones
+// (src/cpu/clones.h), and answers as on this machine, byte for byte.
+TEST(Cli, RunsTheSameOnAnX86_64WithoutAvx) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "not an x86-64 build";
+#endif
+  if (std::system("command -v qemu-x86_64 >/dev/null 2>&1") != 0) GTEST_SKIP() << "qemu-x86_64 not installed (apt-get install qemu-user)";
+  const std::string old_cpu = "qemu-x86_64 -cpu Nehalem";
+  const CliResult info = run("info builtin --triangles 10000", old_cpu);
+  ASSERT_EQ(info.code, 0) << info.out;
+  EXPECT_NE(info.out.find("CPU kernels:          x86-64 (this CPU runs: x86-64;"), std::string::npos) << info.out;
+  ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("old_cpu.ply")).code, 0);
+  const Mesh mesh = load_mesh(tmp("old_cpu.ply"));
+  io::write_rays_npy(tmp("old_cpu_rays.npy"), random_rays(mesh, 5000, 72));
+  for (const char* backend : {"octree", "bvh"}) {
+    std::string hits[2];
+    for (int emulated = 0; emulated < 2; ++emulated) {
+      // Built there and traced there: the clones of the build and the kernels of the trace.
+      std::filesystem::remove(tmp("old_cpu_hits.npy"));
+      const CliResult r = run(std::string("trace ") + tmp("old_cpu.ply") + " --backend " + backend + " --rays " + tmp("old_cpu_rays.npy") +
+                                  " --out " + tmp("old_cpu_hits.npy"),
+                              emulated ? old_cpu : "");
+      ASSERT_EQ(r.code, 0) << backend << (emulated ? " on Nehalem: " : ": ") << r.out;
+      hits[emulated] = io::read_file_bytes(tmp("old_cpu_hits.npy"));
+    }
+    EXPECT_EQ(hits[0], hits[1]) << backend << ": other hits on a CPU without AVX";
+  }
+}
+
 TEST(Cli, TraceSkipsTheTriangleEachRayNames) {
   ASSERT_EQ(run("scene --triangles 10000 -o " + tmp("skip_blob.ply")).code, 0);
   const Mesh mesh = load_mesh(tmp("skip_blob.ply"));

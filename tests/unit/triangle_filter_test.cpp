@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "cpu/kernels.h"
 #include "octrace/device/triangle_filter.h"
-#include "octrace/device/triangle_simd.h"
 #include "octrace/mesh.h"
 #include "scene/leaf_blocks.h"
 
@@ -100,8 +100,11 @@ TEST(TriangleFilter, HugeCoordinatesGetNoVerdict) {
   EXPECT_FALSE(surely_missed(make_shear(r), r, run, 0));
 }
 
-#if OCTRACE_TRIANGLE_SIMD
 TEST(TriangleFilter, EightLanesDecideAsOne) {
+  std::vector<const Kernels*> sets;
+  for (const Kernels* k : runnable_kernels())
+    if (k->filter) sets.push_back(k);
+  if (sets.empty()) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
   std::mt19937 rng(12);
   for (int round = 0; round < 2000; ++round) {
     Triangle tris[8];
@@ -144,13 +147,9 @@ TEST(TriangleFilter, EightLanesDecideAsOne) {
     const RayShear s = make_shear(first.ray);
     uint32_t scalar = 0;
     for (uint32_t i = 0; i < n; ++i) scalar |= (surely_missed(s, first.ray, run, i) ? 0u : 1u) << i;
-    const TriangleBlock block(run, 0, n);
-    for (uint32_t i = 0; i < n; ++i)
-      for (int c = 0; c < 9; ++c) ASSERT_EQ(block.c[c][i], run.coordinate(c, i)) << "round " << round;
-    ASSERT_EQ(filter_lanes(s, first.ray, block), scalar) << "round " << round;
+    for (const Kernels* k : sets) ASSERT_EQ(k->filter(first.ray, run, 0, n), scalar) << k->name << ", round " << round;
   }
 }
-#endif
 
 }  // namespace
 }  // namespace octrace

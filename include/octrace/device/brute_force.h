@@ -7,6 +7,7 @@
 #include "triangle.h"
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 template <Query Q = Query::Closest>
 OCTRACE_HD Hit trace_brute_force(const Triangle* tris, uint32_t count, const Ray& ray, int32_t skip = kNoSkip) {
@@ -19,4 +20,5 @@ OCTRACE_HD Hit trace_brute_force(const Triangle* tris, uint32_t count, const Ray
   return best.hit;
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -13,6 +13,7 @@
 #include "triangle_run.h"
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 /// Tests the run's triangles one at a time; true when `best` changed (for any-hit: as soon as
 /// a hit is found).
@@ -29,4 +30,5 @@ OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& 
   return found;
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -15,6 +15,7 @@ namespace octrace {
 /// nCount packs the neighbor count of face f in bits [4f, 4f+4): 0, 1, 4, or kSixteen for
 /// sixteen; the neighbor addresses follow face by face, four in quadrant order, sixteen in
 /// quadrant order within quadrant order (tables.h).
+OCTRACE_ISA_BEGIN
 namespace cell {
 constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3;
 constexpr uint32_t kHeaderWords = 4;
@@ -38,6 +39,7 @@ OCTRACE_HD inline uint32_t neighbor_offset(uint32_t counts, int face) {
 }
 OCTRACE_HD inline uint32_t total_neighbors(uint32_t counts) { return neighbor_offset(counts, 6); }
 }  // namespace cell
+OCTRACE_ISA_END
 
 /// Axis-aligned box of a leaf in the local frame, where the root is [0,1]^3: corners and
 /// sizes are dyadic (k / 2^level) and so exact in float.
@@ -47,6 +49,7 @@ struct LeafBox {
 };
 static_assert(sizeof(LeafBox) == 16, "serialized box record");
 
+OCTRACE_ISA_BEGIN
 /// A leaf's box, in one 16-byte read-only load on the device (read_only, config.h).
 OCTRACE_HD inline LeafBox load_box(const LeafBox* p) {
 #if defined(__CUDA_ARCH__)
@@ -56,6 +59,7 @@ OCTRACE_HD inline LeafBox load_box(const LeafBox* p) {
   return *p;
 #endif
 }
+OCTRACE_ISA_END
 
 /// The slab that holds a leaf's triangles, in the local frame: every vertex of every triangle
 /// the leaf references has lo <= n . p <= hi (n of unit length, the bounds padded for the
@@ -67,10 +71,12 @@ struct LeafSlab {
   float lo, hi;
 };
 
+OCTRACE_ISA_BEGIN
 OCTRACE_HD inline LeafSlab load_slab(const LeafSlab* p) {
   const float* f = &p->n[0];
   return {{read_only(f), read_only(f + 1), read_only(f + 2)}, read_only(f + 3), read_only(f + 4)};
 }
+OCTRACE_ISA_END
 
 constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 
@@ -83,6 +89,7 @@ constexpr int kDopDirections = 10;
 /// n_k . p for the ten directions (1,1,0) (1,-1,0) (1,0,1) (1,0,-1) (0,1,1) (0,1,-1) (1,1,1)
 /// (1,1,-1) (1,-1,1) (-1,1,1), in this order of operations (the lanes repeat it): in float for
 /// the walk, in double for the derived bounds.
+OCTRACE_ISA_BEGIN
 template <class T>
 OCTRACE_HD inline void dop_dots(const T p[3], T out[kDopDirections]) {
   out[0] = p[0] + p[1];
@@ -96,6 +103,7 @@ OCTRACE_HD inline void dop_dots(const T p[3], T out[kDopDirections]) {
   out[8] = out[1] + p[2];
   out[9] = out[4] - p[0];
 }
+OCTRACE_ISA_END
 
 /// One face of the scene-bounds map (OctreeView::bounds_map): the texels of a grid of
 /// 2^bounds_level per root side that meet the face, row by row along c, starting from texel
@@ -143,11 +151,12 @@ struct OctreeView {
   float root_size = 1.0f;
 
   /// The triangles of the leaf whose record is `rec`.
-  OCTRACE_HD TriangleRun leaf_triangles(const uint32_t* rec) const {
+  OCTRACE_HD_INLINE TriangleRun leaf_triangles(const uint32_t* rec) const {
     return triangle_run(triangles, read_only(rec + cell::kTriOffset), read_only(rec + cell::kTriCount));
   }
 };
 
+OCTRACE_ISA_BEGIN
 /// Interleaves the low 21 bits of x, y and z (x in bit 0): the Morton order of the leaves.
 OCTRACE_HD inline uint64_t morton3(uint32_t x, uint32_t y, uint32_t z) {
   auto spread = [](uint64_t v) {
@@ -161,5 +170,6 @@ OCTRACE_HD inline uint64_t morton3(uint32_t x, uint32_t y, uint32_t z) {
   };
   return spread(x) | spread(y) << 1 | spread(z) << 2;
 }
+OCTRACE_ISA_END
 
 }  // namespace octrace

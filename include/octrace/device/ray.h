@@ -24,9 +24,11 @@ struct Hit {
   int32_t prim = -1; ///< index of the triangle in the input mesh, -1 on a miss
   float u = 0.0f;    ///< barycentric weight of vertex 1: p = (1-u-v) v0 + u v1 + v v2
   float v = 0.0f;    ///< barycentric weight of vertex 2 (u, v >= -1e-7: edges are inclusive)
-  OCTRACE_HD bool hit() const { return prim >= 0; }
+  OCTRACE_HD_INLINE bool hit() const { return prim >= 0; }
 };
 static_assert(sizeof(Hit) == 16, "Hit must match the structured .npy layout");
+
+OCTRACE_ISA_BEGIN
 
 /// The search state of one ray: the nearest hit so far and its t as the triangle test computed
 /// it, in double, before rounding to float. The window test and the tie rule compare this t:
@@ -72,4 +74,5 @@ OCTRACE_HD inline bool is_valid(const Ray& r) {
          r.tmin <= r.tmax;  // false when tmax is NaN
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

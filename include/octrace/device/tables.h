@@ -16,7 +16,9 @@
 
 #include "config.h"
 
-namespace octrace::tables {
+namespace octrace {
+OCTRACE_ISA_BEGIN
+namespace tables {
 
 /// Exit face of a box, indexed [exit corner][Plücker sign bits].
 ///
@@ -110,4 +112,6 @@ static_assert([] {
   return true;
 }());
 
-}  // namespace octrace::tables
+}  // namespace tables
+OCTRACE_ISA_END
+}  // namespace octrace

@@ -12,6 +12,7 @@
 #include "triangle.h"
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 namespace detail {
 
@@ -110,4 +111,5 @@ OCTRACE_HD Hit trace_bvh(const BvhView& v, const Ray& ray, int32_t skip = kNoSki
   return trace_bvh<Q>(v, ray, none, skip);
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

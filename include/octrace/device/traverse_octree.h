@@ -41,6 +41,7 @@ struct WalkRay {
   uint32_t cell;  ///< address of the first leaf, kNoCell on a miss of the root
 };
 
+OCTRACE_ISA_BEGIN
 namespace detail {
 
 /// The Morton key at key_level of the finest cell that holds p (clamped into the root).
@@ -394,4 +395,5 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, int32_t skip = 
   return trace_octree<Q, NoStats, Leaf>(v, ray, none, skip);
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -17,6 +17,8 @@ struct Triangle {
   uint32_t prim;
 };
 
+OCTRACE_ISA_BEGIN
+
 /// Per-ray constants of the watertight test (WBW 2013, §3): the dominant axis of the direction
 /// becomes z, and a shear maps the direction onto +z.
 ///
@@ -112,4 +114,5 @@ OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float t
   return true;
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

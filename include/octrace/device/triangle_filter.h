@@ -15,6 +15,7 @@
 #include "triangle_run.h"
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 namespace filter {
 
@@ -68,4 +69,5 @@ OCTRACE_HD inline bool surely_missed(const RayShear& s, const Ray& ray, const Tr
   return static_cast<bool>(filter::surely_missed(s, q));
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -24,6 +24,7 @@
 
 namespace octrace {
 
+OCTRACE_ISA_BEGIN
 namespace leaf_block {
 constexpr uint32_t kWideLeaf = 1u << 31;  ///< header flag: no corners, three vertices per reference
 constexpr uint32_t kMaxVertices = 1024;   ///< a narrow leaf's vertices (10-bit corners)
@@ -31,6 +32,7 @@ constexpr uint32_t kCornerBits = 10, kCornerMask = kMaxVertices - 1;
 /// Words of a block with n references and v vertices (wide: v = 3 n, no corners).
 OCTRACE_HD inline uint64_t words(uint32_t n, uint32_t v, bool wide) { return n == 0 ? 0 : 1ull + n + (wide ? 0 : n) + 3ull * v; }
 }  // namespace leaf_block
+OCTRACE_ISA_END
 
 struct TriangleRun {
   const uint32_t* prims = nullptr;    ///< n mesh indices
@@ -39,15 +41,15 @@ struct TriangleRun {
   uint32_t n = 0;
 
   /// The number, among the leaf's vertices, of vertex k (0, 1, 2) of reference i.
-  OCTRACE_HD uint32_t vertex_number(uint32_t i, int k) const {
+  OCTRACE_HD_INLINE uint32_t vertex_number(uint32_t i, int k) const {
     return corners ? (read_only(corners + i) >> (leaf_block::kCornerBits * k)) & leaf_block::kCornerMask : 3 * i + k;
   }
   /// Vertex k of reference i: three floats, followed by at least one more word.
-  OCTRACE_HD const float* vertex(uint32_t i, int k) const { return vertices + 3 * vertex_number(i, k); }
-  OCTRACE_HD uint32_t prim(uint32_t i) const { return read_only(prims + i); }
+  OCTRACE_HD_INLINE const float* vertex(uint32_t i, int k) const { return vertices + 3 * vertex_number(i, k); }
+  OCTRACE_HD_INLINE uint32_t prim(uint32_t i) const { return read_only(prims + i); }
   /// Coordinate c (0..8 = v0.xyz v1.xyz v2.xyz) of reference i.
-  OCTRACE_HD float coordinate(int c, uint32_t i) const { return read_only(vertex(i, c / 3) + c % 3); }
-  OCTRACE_HD Triangle operator[](uint32_t i) const {
+  OCTRACE_HD_INLINE float coordinate(int c, uint32_t i) const { return read_only(vertex(i, c / 3) + c % 3); }
+  OCTRACE_HD_INLINE Triangle operator[](uint32_t i) const {
     Triangle t;
     Vec3* v[3] = {&t.v0, &t.v1, &t.v2};
     for (int k = 0; k < 3; ++k) {
@@ -58,6 +60,8 @@ struct TriangleRun {
     return t;
   }
 };
+
+OCTRACE_ISA_BEGIN
 
 /// The run of the leaf whose n references' block starts at word `first` of `data`.
 OCTRACE_HD inline TriangleRun triangle_run(const uint32_t* data, uint32_t first, uint32_t n) {
@@ -81,4 +85,5 @@ OCTRACE_HD inline double local_coordinate(const TriangleRun& run, int c, uint32_
   return (static_cast<double>(run.coordinate(c, i)) - root_lo[c % 3]) * inv_size;
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -19,6 +19,7 @@
 #define OCTRACE_TRIANGLE_SIMD 1
 
 namespace octrace {
+OCTRACE_ISA_BEGIN
 
 namespace simd {
 
@@ -234,6 +235,7 @@ inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const 
   return found;
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace
 
 #else

@@ -6,9 +6,11 @@ namespace octrace {
 
 struct Vec3 {
   float x, y, z;
-  OCTRACE_HD float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
-  OCTRACE_HD float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+  OCTRACE_HD_INLINE float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
+  OCTRACE_HD_INLINE float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
 };
+
+OCTRACE_ISA_BEGIN
 
 OCTRACE_HD inline Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 OCTRACE_HD inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
@@ -34,4 +36,5 @@ OCTRACE_HD inline float tilted(float d) {
   return abs_f(d) < kDirectionTilt ? (d < 0.0f ? -kDirectionTilt : kDirectionTilt) : d;
 }
 
+OCTRACE_ISA_END
 }  // namespace octrace

@@ -8,7 +8,9 @@
 
 #include <cstdint>
 
-namespace octrace::simd {
+namespace octrace {
+OCTRACE_ISA_BEGIN
+namespace simd {
 
 /// A lane mask: all ones where true.
 struct vmask8 {
@@ -40,6 +42,8 @@ struct vfloat8 {
   friend vfloat8 lane_max(vfloat8 a, vfloat8 b) { return vfloat8(_mm256_max_ps(a.v, b.v)); }
 };
 
-}  // namespace octrace::simd
+}  // namespace simd
+OCTRACE_ISA_END
+}  // namespace octrace
 
 #endif
