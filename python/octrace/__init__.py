@@ -26,9 +26,9 @@ from typing import Any, Dict, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._core import Error, load_mesh, procedural_scene
+from ._core import Error, cpu_kernels, load_mesh, procedural_scene
 
-__all__ = ["RaycastingScene", "INVALID_ID", "Error", "load_mesh", "procedural_scene", "create_rays_pinhole"]
+__all__ = ["RaycastingScene", "INVALID_ID", "Error", "cpu_kernels", "load_mesh", "procedural_scene", "create_rays_pinhole"]
 __version__ = "0.1.0"
 
 #: The geometry and primitive id of a miss (Open3D's ``RaycastingScene.INVALID_ID``): 2^32 - 1.

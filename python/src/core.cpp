@@ -213,6 +213,10 @@ NB_MODULE(_core, m) {
         return nb::bytes(bytes.data(), bytes.size());
       });
 
+  m.def("cpu_kernels", [] { return octrace::cpu_kernels(); },
+        "The instruction set of the kernels traces run on this machine ('avx512', 'avx2' or 'x86-64'): the widest this CPU runs, "
+        "or the one the environment variable OCTRACE_ISA names (octrace.Error when it names one this CPU lacks). Every set gives "
+        "the same answers, bit for bit.");
   m.def("load_mesh",
         [](const std::string& path) {
           Mesh mesh;

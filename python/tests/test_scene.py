@@ -126,6 +126,34 @@ def test_backends_agree(soup):
     assert same.mean() > 0.999  # Embree rounds in float
 
 
+def test_every_instruction_set_gives_the_same_answers(tmp_path):
+    # OCTRACE_ISA picks the kernels; each set this CPU runs answers bit for bit alike, and one it
+    # lacks is refused at the first trace.
+    script = (
+        "import sys, numpy as np, octrace\n"
+        "from conftest import random_rays, random_soup\n"
+        "v, t = random_soup(2000, 5)\n"
+        "a = octrace.RaycastingScene(v, t).cast_rays(random_rays(4000, 6))\n"
+        "np.save(sys.argv[1], np.stack([a['t_hit'], a['primitive_ids'].astype(np.float32)]))\n"
+        "print(octrace.cpu_kernels())\n")
+    here = os.path.dirname(__file__)
+    default = octrace.cpu_kernels()
+    assert default in ("avx512", "avx2", "x86-64", "portable", "native")
+    answers = {}
+    for isa in ["", "x86-64", "avx2", "avx512"]:
+        env = dict(os.environ, OCTRACE_ISA=isa, PYTHONPATH=here)
+        out = tmp_path / f"hits_{isa or 'default'}.npy"
+        run = subprocess.run([sys.executable, "-c", script, str(out)], env=env, capture_output=True, text=True)
+        if run.returncode != 0:
+            assert isa and f"OCTRACE_ISA={isa}: not a set of kernels" in run.stderr, run.stderr
+            continue
+        assert run.stdout.strip() == (isa or default)
+        answers[isa or default] = np.load(out)
+    assert default in answers and len(answers) >= 2
+    for isa, hits in answers.items():
+        np.testing.assert_array_equal(hits, answers[default], err_msg=isa)
+
+
 def test_rays_skip_the_face_they_leave(soup):
     # Secondary rays from primary hits, at tmin 0 and no offset: without the skip many hit their
     # own face again; with it none does, and the answers are the brute force's without that face.

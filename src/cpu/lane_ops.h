@@ -37,7 +37,9 @@ struct Ops8 {
   static M negative(F x) { return _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ)); }
   static M zero(I x) { return _mm256_cmpeq_epi32(x, _mm256_setzero_si256()); }
   static M nonzero(I x) { return _mm256_xor_si256(zero(x), _mm256_set1_epi32(-1)); }
-  static I bit(M m, uint32_t b) { return _mm256_and_si256(m, u(b)); }  ///< b where m, else 0
+  static I where(M m, I x) { return _mm256_and_si256(m, x); }  ///< x where m, else 0
+  static I bit(M m, uint32_t b) { return where(m, u(b)); }  ///< b where m, else 0
+  static M invert(M m) { return _mm256_xor_si256(m, _mm256_set1_epi32(-1)); }
   static I add(I a, I b) { return _mm256_add_epi32(a, b); }
   static I sub(I a, I b) { return _mm256_sub_epi32(a, b); }
   static I mul(I a, I b) { return _mm256_mullo_epi32(a, b); }
@@ -108,7 +110,9 @@ struct Ops16 {
   static M negative(F x) { return _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ); }
   static M zero(I x) { return _mm512_cmpeq_epi32_mask(x, _mm512_setzero_si512()); }
   static M nonzero(I x) { return _mm512_test_epi32_mask(x, x); }
-  static I bit(M m, uint32_t b) { return _mm512_maskz_mov_epi32(m, u(b)); }
+  static I where(M m, I x) { return _mm512_maskz_mov_epi32(m, x); }
+  static I bit(M m, uint32_t b) { return where(m, u(b)); }
+  static M invert(M m) { return static_cast<M>(~m); }
   static I add(I a, I b) { return _mm512_add_epi32(a, b); }
   static I sub(I a, I b) { return _mm512_sub_epi32(a, b); }
   static I mul(I a, I b) { return _mm512_mullo_epi32(a, b); }

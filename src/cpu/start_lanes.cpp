@@ -2,6 +2,8 @@
 // why each operation is there, the ones here only what is different.
 #include "start_lanes.h"
 
+#include "lane_types.h"
+
 #if !defined(__CUDACC__) && defined(__AVX2__)
 
 namespace octrace {
@@ -18,13 +20,6 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint3
   auto le = [](F a, F b) { return W::template compare<_CMP_LE_OQ>(a, b); };
   auto gt = [](F a, F b) { return W::template compare<_CMP_GT_OQ>(a, b); };
   auto finite = [](F x) { return W::template compare<_CMP_EQ_OQ>(W::sub(x, x), W::f(0.0f)); };
-  // |x| with the sign bit cleared. abs_f() keeps -0 as -0; no result below depends on the sign
-  // of a zero magnitude (a zero `big` is refused either way, and 0 * 4e-7 + 1e-30 is 1e-30).
-  // min_f(a, b) = a < b ? a : b and max_f(a, b) = a > b ? a : b are exactly MINPS / MAXPS.
-  auto tilted = [](F d) {
-    const F tilt = W::select(W::template compare<_CMP_LT_OQ>(d, W::f(0.0f)), W::f(kDirectionTilt), W::f(-kDirectionTilt));
-    return W::select(W::template compare<_CMP_LT_OQ>(W::magnitude(d), W::f(kDirectionTilt)), d, tilt);
-  };
   for (uint32_t l = 0; l < n; ++l) {
     out[l].cell = kNoCell;
     out[l].org[3] = out[l].dir[3] = out[l].high[3] = out[l].sign[3] = out[l].inv[3] = 0.0f;
@@ -62,66 +57,31 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint3
   const M ordinary = W::both(W::template compare<_CMP_GE_OQ>(big, W::f(detail::kOrdinaryScaleMin)), le(big, W::f(detail::kOrdinaryScaleMax)));
   const int extreme = W::bits(W::but_not(ok, ordinary));
   ok = W::both(ok, ordinary);
-  const F inv_big = W::div(one, big);
-  F da[3], high[3], inv[3], t_in = W::f(-kInf), t_out = W::f(kInf);
-  I corner = W::u(0), in_axis = W::u(0);
-  for (int a = 0; a < 3; ++a) {
-    da[a] = tilted(W::mul(d[a], inv_big));
-    const M up = gt(da[a], zero);
-    high[a] = W::select(up, zero, one);
-    corner = W::bit_or(corner, W::bit(up, 1u << a));
-    inv[a] = W::div(one, da[a]);
-    const F near = W::mul(W::sub(W::select(up, one, zero), o[a]), inv[a]);
-    const F far = W::mul(W::sub(high[a], o[a]), inv[a]);
-    const M take = gt(near, t_in);
-    t_in = W::select(take, t_in, near);
-    in_axis = W::blend(take, in_axis, W::u(static_cast<uint32_t>(a)));
-    t_out = W::min(t_out, far);
-  }
+  // enter_root, clip_to_bounds and clip_to_dop of traverse_octree.h, on lane types.
+  using LF = lanes::Float<W>;
+  using LU = lanes::Uint<W>;
+  const LF lo[3] = {LF(o[0]), LF(o[1]), LF(o[2])}, ld[3] = {LF(d[0]), LF(d[1]), LF(d[2])};
+  LF dir_l[3], high_l[3], inv_l[3], t_in, t_out;
+  LU corner_l, in_axis_l;
+  enter_root(lo, ld, LF(one) / LF(big), dir_l, high_l, inv_l, corner_l, t_in, t_out, in_axis_l);
+  const F da[3] = {dir_l[0].v, dir_l[1].v, dir_l[2].v}, high[3] = {high_l[0].v, high_l[1].v, high_l[2].v};
+  const F inv[3] = {inv_l[0].v, inv_l[1].v, inv_l[2].v};
+  const I corner = corner_l.v, in_axis = in_axis_l.v;
   const F tau_min = W::mul(tmin, big), tau_max = W::mul(tmax, big);
-  const M from_inside = W::template compare<_CMP_GE_OQ>(tau_min, t_in);
-  const F tau = W::select(from_inside, t_in, tau_min);
-  ok = W::both(ok, W::both(le(tau, t_out), le(tau, tau_max)));
-  F s_in = tau_min, s_out = tau_max;
-  I s_axis = W::u(0);
-  for (int a = 0; a < 3; ++a) {
-    const F near = W::mul(W::sub(W::f(v.scene_lo[a]), o[a]), inv[a]);
-    const F far = W::mul(W::sub(W::f(v.scene_hi[a]), o[a]), inv[a]);
-    const F entry = W::min(near, far);
-    s_axis = W::blend(W::template compare<_CMP_NGT_UQ>(s_in, entry), s_axis, W::u(static_cast<uint32_t>(a)));
-    s_in = W::max(s_in, entry);
-    s_out = W::min(s_out, W::max(near, far));
-  }
-  s_out = W::add(s_out, W::add(W::mul(W::magnitude(s_out), W::f(4e-7f)), W::f(1e-30f)));
+  const M from_inside = W::template compare<_CMP_GE_OQ>(tau_min, t_in.v);
+  const F tau = W::select(from_inside, t_in.v, tau_min);
+  ok = W::both(ok, W::both(le(tau, t_out.v), le(tau, tau_max)));
+  LF s_in_l(tau_min), s_out_l(tau_max);
+  LU s_axis_l;
+  clip_to_bounds(v, lo, inv_l, s_in_l, s_out_l, s_axis_l);
+  const F s_in = s_in_l.v;
+  F s_out = s_out_l.v;
+  const I s_axis = s_axis_l.v;
   ok = W::both(ok, le(s_in, s_out));
-  // start_walk's k-DOP test, the same operations in the same order.
-  auto dop_dots = [](const F* x, F* out) {
-    out[0] = W::add(x[0], x[1]);
-    out[1] = W::sub(x[0], x[1]);
-    out[2] = W::add(x[0], x[2]);
-    out[3] = W::sub(x[0], x[2]);
-    out[4] = W::add(x[1], x[2]);
-    out[5] = W::sub(x[1], x[2]);
-    out[6] = W::add(out[0], x[2]);
-    out[7] = W::sub(out[0], x[2]);
-    out[8] = W::add(out[1], x[2]);
-    out[9] = W::sub(out[4], x[0]);
-  };
-  F no[kDopDirections], nd[kDopDirections];
-  dop_dots(o, no);
-  dop_dots(da, nd);
-  const F widen = W::mul(W::add(W::add(W::magnitude(o[0]), W::magnitude(o[1])), W::magnitude(o[2])), W::f(9.5367432e-7f));
-  F k_in = s_in, k_out = s_out;
-  for (int k = 0; k < kDopDirections; ++k) {
-    const F inv = W::div(one, tilted(nd[k]));
-    const F near = W::mul(W::sub(W::sub(W::f(v.dop_lo[k]), widen), no[k]), inv);
-    const F far = W::mul(W::sub(W::add(W::f(v.dop_hi[k]), widen), no[k]), inv);
-    k_in = W::max(k_in, W::min(near, far));
-    k_out = W::min(k_out, W::max(near, far));
-  }
-  k_out = W::add(k_out, W::add(W::mul(W::magnitude(k_out), W::f(4e-7f)), W::f(1e-30f)));
-  ok = W::both(ok, le(k_in, k_out));
-  s_out = W::min(s_out, k_out);
+  LF k_in = s_in_l, k_out = s_out_l;
+  clip_to_dop(v, lo, dir_l, k_in, k_out);
+  ok = W::both(ok, le(k_in.v, k_out.v));
+  s_out = W::min(s_out, k_out.v);
   const M skip = gt(s_in, tau);
   const F begin = W::select(skip, tau, s_in);
   F p[3];

@@ -3,6 +3,7 @@
 
 #if OCTRACE_WALK_LANES
 
+#include "lane_types.h"
 #include "start_lanes.h"
 
 namespace octrace {
@@ -92,132 +93,106 @@ struct Lanes {
 };
 
 /// The first half of a leaf step of every lane in `active`: leaf_exit() but its stop test, and
-/// next_leaf() of traverse_octree.h, and the slab test of the leaf's triangles, lane by lane.
-/// None of it depends on the leaf's triangles, so it runs before they are tested.
+/// next_leaf() of traverse_octree.h, and the slab test of the leaf's triangles, lane by lane,
+/// through the same pieces (corner_offsets, exit_face_bits, median_bits, misses_slab,
+/// cell::neighbor_count and neighbor_offset) on lane types. None of it depends on the leaf's
+/// triangles, so it runs before they are tested.
 template <class W>
-void look_ahead(const OctreeView& v, Lanes<W>& s, typename W::M active) {
-  using F = typename W::F;
-  using I = typename W::I;
-  using M = typename W::M;
-  const int* cells = reinterpret_cast<const int*>(v.cells);
+void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
+  using F = lanes::Float<W>;
+  using U = lanes::Uint<W>;
+  using M = lanes::Mask<W>;
   const float* boxes = &v.boxes[0].lo[0];
-  const I addr = W::load(s.cell);
-  const I leaf = W::gather(active, cells + cell::kLeafIndex, addr);
-  const I counts = W::gather(active, cells + cell::kNeighborCounts, addr);
+  const U addr = U::load(s.cell);
+  const U leaf = gather(active, v.cells + cell::kLeafIndex, addr);
+  const U counts = gather(active, v.cells + cell::kNeighborCounts, addr);
   // The leaf's triangles from the record just gathered: read here and not with the next leaf's
   // address in the previous step, where they were a second cache miss in the step's chain.
-  const I tri_count = W::gather(active, cells + cell::kTriCount, addr);
-  W::store(s.tri_count, tri_count);
-  W::store(s.tri_offset, W::gather(active, cells + cell::kTriOffset, addr));
-  const I box_at = W::shift_left(leaf, 2);
-  F lo[3];
-  for (int k = 0; k < 3; ++k) lo[k] = W::gather(active, boxes + k, box_at);
-  const F size = W::gather(active, boxes + 3, box_at);
-
-  // leaf_exit: r from the exit corner, m from the center.
-  F o[3], d[3], r[3], m[3];
-  const F half = W::mul(W::f(0.5f), size);
+  const U tri_count = gather(active, v.cells + cell::kTriCount, addr);
+  tri_count.store(s.tri_count);
+  gather(active, v.cells + cell::kTriOffset, addr).store(s.tri_offset);
+  const U box_at = leaf << 2;
+  F lo[3], o[3], d[3], high[3], r[3], m[3];
   for (int k = 0; k < 3; ++k) {
-    o[k] = W::load(s.org[k]);
-    d[k] = W::load(s.dir[k]);
-    r[k] = W::sub(o[k], W::add(lo[k], W::mul(W::load(s.high[k]), size)));
-    m[k] = W::sub(o[k], W::add(lo[k], half));
+    lo[k] = gather(active, boxes + k, box_at);
+    o[k] = F::load(s.org[k]);
+    d[k] = F::load(s.dir[k]);
+    high[k] = F::load(s.high[k]);
   }
-  auto cross = [](F a, F b, F c, F e) { return W::sub(W::mul(a, b), W::mul(c, e)); };
-  // 1 << k in the lanes where x > 0: one sign bit of a Plücker product.
-  auto sign_bit = [](F x, int k) { return W::bit(W::positive(x), 1u << k); };
-  // §4.2.1: the exit face from three signs.
-  const I face_bits = W::bit_or(W::bit_or(sign_bit(cross(r[1], d[2], r[2], d[1]), 0), sign_bit(cross(r[2], d[0], r[0], d[2]), 1)),
-                                sign_bit(cross(r[0], d[1], r[1], d[0]), 2));
-  const I face = W::bit_and(W::shift_right(W::load(s.exit_row), W::mul(face_bits, W::u(3))), W::u(7));
-  // §4.2.2: the median signs of the three candidate faces, in leaf_exit's bit order.
-  I median = W::bit_or(sign_bit(cross(m[2], d[0], r[0], d[2]), 0), sign_bit(cross(r[0], d[1], m[1], d[0]), 1));
-  median = W::bit_or(median, W::bit_or(sign_bit(cross(m[0], d[1], r[1], d[0]), 2), sign_bit(cross(r[1], d[2], m[2], d[1]), 3)));
-  median = W::bit_or(median, W::bit_or(sign_bit(cross(m[1], d[2], r[2], d[1]), 4), sign_bit(cross(r[2], d[0], m[0], d[2]), 5)));
-  const I face_even = W::and_not(face, W::u(1));  // 2a: the exit axis times two
-  const I quadrant_bits = W::bit_and(W::shift_right(median, face_even), W::u(3));
-  const I quadrant_at = W::add(W::shift_left(face_even, 2), W::shift_left(quadrant_bits, 1));
-  const I quadrant = W::bit_and(W::shift_right(W::load(s.quadrant_row), quadrant_at), W::u(3));
-  for (int k = 0; k < 3; ++k) W::store(s.corner_offset[k], r[k]);
+  const F size = gather(active, boxes + 3, box_at);
 
-  // leaf_misses_slab(), the same operations in the same order, for the lanes with triangles.
-  const M with_triangles = W::but_not(active, W::zero(tri_count));
+  // leaf_exit: the exit face from three signs (§4.2.1), a lookup in the ray's packed row of
+  // the table (3 bits an entry), and the median signs of the three candidate faces (§4.2.2).
+  corner_offsets(o, high, lo, size, r, m);
+  const U face = (U::load(s.exit_row) >> (exit_face_bits<U>(r, d) * U(3u))) & U(7u);
+  const U median = median_bits<U>(r, m, d);
+  const U face_even = face & U(~1u);  // 2a: the exit axis times two
+  const U quadrant_bits = (median >> face_even) & U(3u);
+  const U quadrant_at = (face_even << 2) + (quadrant_bits << 1);
+  const U quadrant = (U::load(s.quadrant_row) >> quadrant_at) & U(3u);
+  for (int k = 0; k < 3; ++k) r[k].store(s.corner_offset[k]);
+
+  // leaf_misses_slab(), for the lanes with triangles.
+  const M with_triangles = active & !(tri_count == U(0u));
   const float* slabs = &v.slabs[0].n[0];
-  const I slab_at = W::mul(leaf, W::u(sizeof(LeafSlab) / sizeof(float)));  // < the cell words: records are longer
-  const F pad = W::f(1.0f / (1 << 18));
-  F t_in = W::f(-kInf), t_out = W::f(kInf), at_origin, rate;
+  const U slab_at = leaf * U(sizeof(LeafSlab) / sizeof(float));  // < the cell words: records are longer
+  F inv[3], n[3];
   for (int k = 0; k < 3; ++k) {
-    const F inv = W::load(s.inv[k]);
-    const F low = W::mul(W::sub(W::sub(lo[k], pad), o[k]), inv), high = W::mul(W::sub(W::add(W::add(lo[k], size), pad), o[k]), inv);
-    t_in = W::max(t_in, W::min(low, high));
-    t_out = W::min(t_out, W::max(low, high));
-    const F n = W::gather(with_triangles, slabs + k, slab_at);
-    at_origin = k == 0 ? W::mul(n, o[k]) : W::add(at_origin, W::mul(n, o[k]));
-    rate = k == 0 ? W::mul(n, d[k]) : W::add(rate, W::mul(n, d[k]));
+    inv[k] = F::load(s.inv[k]);
+    n[k] = gather(with_triangles, slabs + k, slab_at);
   }
-  const F slab_lo = W::gather(with_triangles, slabs + 3, slab_at), slab_hi = W::gather(with_triangles, slabs + 4, slab_at);
-  const F d_in = W::add(at_origin, W::mul(t_in, rate)), d_out = W::add(at_origin, W::mul(t_out, rate));
-  auto lt = [](F a, F b) { return W::template compare<_CMP_LT_OQ>(a, b); };
-  const M misses = W::either(W::both(lt(d_in, slab_lo), lt(d_out, slab_lo)), W::both(lt(slab_hi, d_in), lt(slab_hi, d_out)));
-  s.test = W::bits(W::but_not(with_triangles, misses));
+  const M misses = misses_slab(o, d, inv, lo, size, n, gather(with_triangles, slabs + 3, slab_at), gather(with_triangles, slabs + 4, slab_at));
+  s.test = (with_triangles & !misses).bits();
 
-  // next_leaf (§4.2.3): neighbor count n of the exit face (a nibble of kSixteen is 16), where
-  // its addresses start, and entry (n / 4) q + (n / 16) s of them: the only one, quadrant q of
-  // four, or sub-quadrant s of quadrant q of sixteen.
-  const I face4 = W::shift_left(face, 2);
-  const I nibble = W::bit_and(W::shift_right(counts, face4), W::u(0xF));
-  const M sixteen = W::equal(nibble, W::u(cell::kSixteen));
-  const I n = W::add_one(sixteen, nibble);
-  I below = W::bit_and(counts, W::sub(W::shift_left(W::u(1), face4), W::u(1)));
-  I sixteens = W::bit_and(below, W::shift_right(below, 1));  // bit 4f: face f below has sixteen
-  sixteens = W::bit_and(W::bit_and(sixteens, W::shift_right(sixteens, 2)), W::u(0x111111));
-  below = W::add(W::bit_and(below, W::u(0x0F0F0F)), W::bit_and(W::shift_right(below, 4), W::u(0x0F0F0F)));
-  const I offset = W::add(W::bit_and(W::shift_right(W::mul(below, W::u(0x010101)), 16), W::u(0xFF)),
-                          W::bit_and(W::shift_right(W::mul(sixteens, W::u(0x111111)), 20), W::u(0xF)));
+  // next_leaf (§4.2.3): entry (n / 4) q + (n / 16) s of the exit face's addresses: the only
+  // one, quadrant q of four, or sub-quadrant s of quadrant q of sixteen.
+  const U count = cell::neighbor_count(counts, face);
+  const M sixteen = count == U(16u);
+  const U offset = cell::neighbor_offset(counts, face);
   // exit_sub_quadrant(), the same operations, when some lane's face has sixteen: a tenth of
   // the lane steps of a primary frame, in about half the group steps (Bunny 46%, Dragon 57%);
   // the other half skip its 50 operations.
-  const I sub = !W::bits(sixteen) ? W::u(0) : [&] {
-    const I axis = W::shift_right(face, 1);
-    const M axis0 = W::equal(axis, W::u(0)), axis1 = W::equal(axis, W::u(1));
+  const U sub = !sixteen.bits() ? U(0u) : [&] {
+    const U axis = face >> 1;
+    const M axis0 = axis == U(0u), axis1 = axis == U(1u);
     auto pick = [&](const F* x, int shift) {  // x[(a + shift) % 3] in each lane, a the exit axis
-      return W::select(axis0, W::select(axis1, x[(2 + shift) % 3], x[(1 + shift) % 3]), x[shift]);
+      return select(axis0, x[shift], select(axis1, x[(1 + shift) % 3], x[(2 + shift) % 3]));
     };
     const F r_a = pick(r, 0), d_a = pick(d, 0), d_b = pick(d, 1), d_c = pick(d, 2);
     auto quarter_line = [&](int shift, uint32_t quadrant_bit) {  // o - (lo + 1/4 or 3/4 of the size) on axis b or c
-      const M upper = W::nonzero(W::bit_and(quadrant, W::u(quadrant_bit)));
-      return W::sub(pick(o, shift), W::add(pick(lo, shift), W::mul(W::select(upper, W::f(0.25f), W::f(0.75f)), size)));
+      const M upper = !((quadrant & U(quadrant_bit)) == U(0u));
+      return pick(o, shift) - (pick(lo, shift) + select(upper, F(0.75f), F(0.25f)) * size);
     };
     const F m_b = quarter_line(1, 1), m_c = quarter_line(2, 2);
-    const I sub_bits = W::bit_or(sign_bit(cross(m_c, d_a, r_a, d_c), 0), sign_bit(cross(r_a, d_b, m_b, d_a), 1));
-    const I sub_at = W::add(W::shift_left(face_even, 2), W::shift_left(sub_bits, 1));
-    return W::bit_and(W::shift_right(W::load(s.quadrant_row), sub_at), W::u(3));
+    const F zero(0.0f);
+    const U sub_bits = masked(m_c * d_a - r_a * d_c > zero, U(1u)) | masked(r_a * d_b - m_b * d_a > zero, U(2u));
+    const U sub_at = (face_even << 2) + (sub_bits << 1);
+    return (U::load(s.quadrant_row) >> sub_at) & U(3u);
   }();
-  const I entry = W::add(W::mul(W::shift_right(n, 2), quadrant), W::mul(W::shift_right(n, 4), sub));
-  const I at = W::add(W::add(addr, W::u(cell::kHeaderWords)), W::add(offset, entry));
-  const I steps = W::sub(W::load(s.steps), W::u(1));
-  const M go = W::but_not(W::but_not(active, W::zero(n)), W::zero(steps));
-  const I next = W::gather(go, cells, at);
-  W::store(s.next, next);
-  W::store(s.steps, steps);
-  s.may_go = W::bits(go);
+  const U entry = (count >> 2) * quadrant + (count >> 4) * sub;
+  const U at = (addr + U(cell::kHeaderWords)) + (offset + entry);
+  const U steps = U::load(s.steps) - U(1u);
+  const M go = active & !(count == U(0u)) & !(steps == U(0u));
+  gather(go, v.cells, at).store(s.next);
+  steps.store(s.steps);
+  s.may_go = go.bits();
 }
 
-/// The second half, once the leaf's triangles are tested: the stop test of leaf_exit() (the
-/// nearest hit, or the end, lies before all three exit planes) for the lanes in `walking`.
-/// Returns the lanes that go on; their `cell` is the next leaf.
+/// The second half, once the leaf's triangles are tested: the stop test of leaf_exit()
+/// (before_exit_planes) for the lanes in `walking`. Returns the lanes that go on; their `cell`
+/// is the next leaf.
 template <class W>
-int settle(Lanes<W>& s, int walking) {
-  using F = typename W::F;
-  using M = typename W::M;
-  const F tau_stop = W::load(s.tau_stop);
-  M before = W::mask(walking);
-  for (int k = 0; k < 3; ++k)
-    before = W::both(before, W::negative(W::mul(W::add(W::load(s.corner_offset[k]), W::mul(tau_stop, W::load(s.dir[k]))), W::load(s.sign[k]))));
-  const M go = W::but_not(W::mask(walking & s.may_go), before);
-  W::store(s.cell, W::blend(go, W::load(s.cell), W::load(s.next)));
-  W::store(s.visits, W::add_one(go, W::load(s.visits)));
-  return W::bits(go);
+[[gnu::always_inline]] inline int settle(Lanes<W>& s, int walking) {
+  using F = lanes::Float<W>;
+  using U = lanes::Uint<W>;
+  using M = lanes::Mask<W>;
+  F r[3], d[3], sign[3];
+  for (int k = 0; k < 3; ++k) r[k] = F::load(s.corner_offset[k]), d[k] = F::load(s.dir[k]), sign[k] = F::load(s.sign[k]);
+  const M before = M::of_bits(walking) & before_exit_planes(r, F::load(s.tau_stop), d, sign);
+  const M go = M::of_bits(walking & s.may_go) & !before;
+  select(go, U::load(s.next), U::load(s.cell)).store(s.cell);
+  (U::load(s.visits) + masked(go, U(1u))).store(s.visits);
+  return go.bits();
 }
 
 /// trace_octree_lanes with the operations of W.
@@ -271,7 +246,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
   for (;;) {
     bool any = false;
     for (Group& g : groups)
-      if (g.active) look_ahead(v, g.s, W::mask(g.active)), any = true;
+      if (g.active) look_ahead(v, g.s, lanes::Mask<W>::of_bits(g.active)), any = true;
     if (!any) break;
     int go[kGroups];
     for (int k = 0; k < kGroups; ++k) {

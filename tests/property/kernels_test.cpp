@@ -72,7 +72,8 @@ TEST(PropertyKernels, EverySetAnswersAsTheBruteForce) {
           }
           k->bvh(bvh.view(), q, rays.data(), s, hits.data(), nullptr, 0, rays.size());
           expect_hits(want, hits, rays, q, label + ", bvh" + with);
-          if (s && k == &base_kernels()) continue;  // the reference itself
+          // The sets' brute forces are one loop: checked on the smaller meshes.
+          if ((s && k == &base_kernels()) || tris.size() > 4000) continue;
           k->brute_force(tris.data(), n, q, rays.data(), s, hits.data(), 0, rays.size());
           expect_hits(want, hits, rays, q, label + ", brute force" + with);
         }

@@ -117,6 +117,9 @@ TEST(Cli, RunsTheSameOnAnX86_64WithoutAvx) {
 #if !defined(__x86_64__)
   GTEST_SKIP() << "not an x86-64 build";
 #endif
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "an AddressSanitizer build does not run under qemu-user (its shadow memory); the release build runs this test";
+#endif
   if (std::system("command -v qemu-x86_64 >/dev/null 2>&1") != 0) GTEST_SKIP() << "qemu-x86_64 not installed (apt-get install qemu-user)";
   const std::string old_cpu = "qemu-x86_64 -cpu Nehalem";
   const CliResult info = run("info builtin --triangles 10000", old_cpu);

@@ -25,17 +25,21 @@ constexpr uint32_t kHeaderWords = 4;
 constexpr uint32_t kMaxLevelStep = 2;
 
 constexpr uint32_t kSixteen = 0xF;  ///< the nibble of a face with 16 neighbors
-OCTRACE_HD inline uint32_t neighbor_count(uint32_t counts, int face) {
-  const uint32_t n = (counts >> (4 * face)) & 0xFu;
-  return n + (n == kSixteen);
+// For one lane (U = uint32_t) or many (the lane walk, src/cpu/lane_types.h).
+template <class U, class Face>
+OCTRACE_HD inline U neighbor_count(U counts, Face face) {
+  const U n = (counts >> (face * 4)) & U(0xFu);
+  return n + masked(n == U(kSixteen), U(1u));
 }
 /// Sum of the counts of the faces before `face`: where that face's addresses start.
 /// Branch-free nibble sum (byte sums of nibbles cannot overflow), plus one for each kSixteen.
-OCTRACE_HD inline uint32_t neighbor_offset(uint32_t counts, int face) {
-  uint32_t below = counts & ((1u << (4 * face)) - 1u);
-  const uint32_t sixteens = below & (below >> 1) & (below >> 2) & (below >> 3) & 0x111111u;
-  below = (below & 0x0F0F0Fu) + ((below >> 4) & 0x0F0F0Fu);
-  return ((below * 0x010101u >> 16) & 0xFFu) + ((sixteens * 0x111111u >> 20) & 0xFu);
+template <class U, class Face>
+OCTRACE_HD inline U neighbor_offset(U counts, Face face) {
+  U below = counts & ((U(1u) << (face * 4)) - U(1u));
+  U sixteens = below & (below >> 1);  // bit 4f: all four bits of face f's nibble set
+  sixteens = sixteens & (sixteens >> 2) & U(0x111111u);
+  below = (below & U(0x0F0F0Fu)) + ((below >> 4) & U(0x0F0F0Fu));
+  return (((below * U(0x010101u)) >> 16) & U(0xFFu)) + (((sixteens * U(0x111111u)) >> 20) & U(0xFu));
 }
 OCTRACE_HD inline uint32_t total_neighbors(uint32_t counts) { return neighbor_offset(counts, 6); }
 }  // namespace cell

@@ -133,6 +133,77 @@ OCTRACE_HD inline float to_tau(float t, double scale) { return static_cast<float
 
 }  // namespace detail
 
+/// The far end of a clipped stretch, widened as in Ize 2013 (whatever its sign) so that
+/// rounding culls nothing.
+template <class F>
+OCTRACE_HD inline F widened(F far) {
+  return far + (abs_f(far) * F(4e-7f) + F(1e-30f));
+}
+
+// start_walk's pieces, for one lane (F = float, U = uint32_t) and for the lanes
+// (src/cpu/start_lanes.cpp), like leaf_exit's.
+
+/// The walk direction and the root's slabs along it, in units of tau. `o` is the origin in the
+/// local frame, `d` the direction over the root size, `inv_big` 1 / its largest magnitude. Out:
+/// `dir` the direction scaled by inv_big, zero components tilted (vec.h); `high` 1 where the
+/// exit corner is on the axis's high side; `inv` 1 / dir; `corner` the exit corner (tables.h);
+/// [t_in, t_out] where the ray's line crosses the root; `in_axis` the axis of the face it
+/// enters through.
+template <class F, class U>
+OCTRACE_HD inline void enter_root(const F o[3], const F d[3], F inv_big, F dir[3], F high[3], F inv[3], U& corner, F& t_in, F& t_out,
+                                  U& in_axis) {
+  const F zero(0.0f), one(1.0f);
+  corner = U(0u);
+  in_axis = U(0u);
+  t_in = F(-kInf);
+  t_out = F(kInf);
+  for (int a = 0; a < 3; ++a) {
+    dir[a] = tilted(d[a] * inv_big);
+    const auto up = dir[a] > zero;
+    high[a] = select(up, one, zero);
+    corner = corner | masked(up, U(1u << a));
+    inv[a] = one / dir[a];
+    const F near = (select(up, zero, one) - o[a]) * inv[a], far = (high[a] - o[a]) * inv[a];
+    const auto take = near > t_in;
+    t_in = select(take, near, t_in);
+    in_axis = select(take, U(static_cast<uint32_t>(a)), in_axis);
+    t_out = min_f(t_out, far);
+  }
+}
+
+/// The stretch [in, out] of the walk ray, in tau, cut to the triangles' bounds, the far end
+/// widened; `axis`: of the face through which the ray enters them.
+template <class F, class U>
+OCTRACE_HD inline void clip_to_bounds(const OctreeView& v, const F o[3], const F inv[3], F& in, F& out, U& axis) {
+  axis = U(0u);
+  for (int a = 0; a < 3; ++a) {
+    const F n = (F(v.scene_lo[a]) - o[a]) * inv[a], f = (F(v.scene_hi[a]) - o[a]) * inv[a];
+    const F near = min_f(n, f);
+    axis = select(!(in > near), U(static_cast<uint32_t>(a)), axis);
+    in = max_f(in, near);
+    out = min_f(out, max_f(n, f));
+  }
+  out = widened(out);
+}
+
+/// [in, out] cut to the triangles' k-DOP (octree_view.h), the far end widened. Its slabs are
+/// widened by the rounding of n . o, which grows with the origin's distance (2^-20 of |o|_1
+/// against at most 2^-23 of it, besides the 2^-16 pad of the derived bounds).
+template <class F>
+OCTRACE_HD inline void clip_to_dop(const OctreeView& v, const F o[3], const F dir[3], F& in, F& out) {
+  F no[kDopDirections], nd[kDopDirections];
+  dop_dots(o, no);
+  dop_dots(dir, nd);
+  const F widen = (abs_f(o[0]) + abs_f(o[1]) + abs_f(o[2])) * F(9.5367432e-7f);  // 2^-20
+  for (int k = 0; k < kDopDirections; ++k) {
+    const F inv = F(1.0f) / tilted(nd[k]);
+    const F n = (F(v.dop_lo[k]) - widen - no[k]) * inv, f = (F(v.dop_hi[k]) + widen - no[k]) * inv;
+    in = max_f(in, min_f(n, f));
+    out = min_f(out, max_f(n, f));
+  }
+  out = widened(out);
+}
+
 /// An origin farther than this from the root's corner, in root sizes on some axis, gets its
 /// start point in double (start_walk). In float, o + start * dir rounds by up to about
 /// 4 * 2^-24 of that distance, and beside the walk's own 40 * 2^-24 it must stay inside the
@@ -166,57 +237,27 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
     big = 1.0f;
   }
   w.scale = scale;
-  const float inv_big = 1.0f / big;
-  w.corner = 0;
-  float t_in = -kInf, t_out = kInf;
-  int in_axis = 0;
-  for (int a = 0; a < 3; ++a) {
-    const float da = tilted(d[a] * inv_big);  // vec.h: zero components tilted by 2^-60
-    w.dir[a] = da;
-    const bool up = da > 0.0f;
-    w.high[a] = up ? 1.0f : 0.0f;
-    w.sign[a] = up ? 1.0f : -1.0f;
-    w.corner |= (up ? 1 : 0) << a;
-    // Root slab [0,1] on this axis, in units of tau.
-    const float inv = 1.0f / da;
-    const float near = ((up ? 0.0f : 1.0f) - o[a]) * inv, far = ((up ? 1.0f : 0.0f) - o[a]) * inv;
-    if (near > t_in) { t_in = near; in_axis = a; }
-    t_out = min_f(t_out, far);
-  }
+  uint32_t corner, entry_axis;
+  float t_in, t_out;
+  enter_root(o, d, 1.0f / big, w.dir, w.high, w.inv, corner, t_in, t_out, entry_axis);
+  for (int a = 0; a < 3; ++a) w.sign[a] = w.dir[a] > 0.0f ? 1.0f : -1.0f;
+  w.corner = static_cast<int>(corner);
+  const int in_axis = static_cast<int>(entry_axis);
   const float tau_min = detail::to_tau(ray.tmin, scale), tau_max = detail::to_tau(ray.tmax, scale);
   const bool from_inside = tau_min >= t_in;
   const float tau = from_inside ? tau_min : t_in;
   if (!(tau <= t_out) || !(tau <= tau_max)) return w;
   // The triangles' own bounds: a ray that misses them is done; one that hits them need not
-  // walk past them. The far distance is widened as in Ize 2013 so rounding culls nothing.
+  // walk past them.
   float s_in = tau_min, s_out = tau_max;
-  int s_axis = 0;  // the axis of the face through which the ray enters the bounds
-  for (int a = 0; a < 3; ++a) {
-    const float inv = w.inv[a] = 1.0f / w.dir[a];
-    const float n = (v.scene_lo[a] - o[a]) * inv, f = (v.scene_hi[a] - o[a]) * inv;
-    const float near = min_f(n, f);
-    if (!(s_in > near)) s_axis = a;
-    s_in = max_f(s_in, near);
-    s_out = min_f(s_out, max_f(n, f));
-  }
-  s_out += abs_f(s_out) * 4e-7f + 1e-30f;  // wider whatever its sign
+  uint32_t bounds_axis;  // the axis of the face through which the ray enters the bounds
+  clip_to_bounds(v, o, w.inv, s_in, s_out, bounds_axis);
+  const int s_axis = static_cast<int>(bounds_axis);
   if (!(s_in <= s_out)) return w;
   // The triangles' k-DOP (octree_view.h) culls rays that pass beside them inside their box, and
-  // ends the walk where a ray leaves it. Its slabs are widened by the rounding of n . o, which
-  // grows with the origin's distance (2^-20 of |o|_1 against at most 2^-23 of it, besides the
-  // 2^-16 pad of the derived bounds); the far distance is widened as the box's.
-  float no[kDopDirections], nd[kDopDirections];
-  dop_dots(o, no);
-  dop_dots(w.dir, nd);
-  const float widen = (abs_f(o[0]) + abs_f(o[1]) + abs_f(o[2])) * 9.5367432e-7f;  // 2^-20
+  // ends the walk where a ray leaves it.
   float k_in = s_in, k_out = s_out;
-  for (int k = 0; k < kDopDirections; ++k) {
-    const float inv = 1.0f / tilted(nd[k]);
-    const float n = (v.dop_lo[k] - widen - no[k]) * inv, f = (v.dop_hi[k] + widen - no[k]) * inv;
-    k_in = max_f(k_in, min_f(n, f));
-    k_out = min_f(k_out, max_f(n, f));
-  }
-  k_out += abs_f(k_out) * 4e-7f + 1e-30f;
+  clip_to_dop(v, o, w.dir, k_in, k_out);
   if (!(k_in <= k_out)) return w;
   s_out = min_f(s_out, k_out);
   // Where the scene's bounds begin after the root's face, the walk starts there: the empty
@@ -267,35 +308,62 @@ struct LeafExit {
   bool stop;             ///< the stop distance (nearest hit so far, tmax, end of the scene) lies in this leaf
 };
 
+// The pieces of one leaf step, written once for one lane (F = float, U = uint32_t: the device
+// and the one-ray walk) and for a register of lanes (vfloat<N>, vuint<N>: src/cpu/lane_types.h,
+// the lane walk), with the same IEEE operations in the same order in each lane.
+
+/// The walk origin relative to the leaf's exit corner (r) and to its center (m).
+template <class F>
+OCTRACE_HD inline void corner_offsets(const F org[3], const F high[3], const F lo[3], F size, F r[3], F m[3]) {
+  const F half = F(0.5f) * size;
+  for (int k = 0; k < 3; ++k) {
+    r[k] = org[k] - (lo[k] + high[k] * size);
+    m[k] = org[k] - (lo[k] + half);
+  }
+}
+
+/// §4.2.1: the orientation of the ray against the three box edges through the exit corner,
+/// bit c set where (r x d)_c > 0: the index of the exit table's row.
+template <class U, class F>
+OCTRACE_HD inline U exit_face_bits(const F r[3], const F d[3]) {
+  const F zero(0.0f);
+  return masked(r[1] * d[2] - r[2] * d[1] > zero, U(1u)) | masked(r[2] * d[0] - r[0] * d[2] > zero, U(2u)) |
+         masked(r[0] * d[1] - r[1] * d[0] > zero, U(4u));
+}
+
+/// §4.2.2: against the two median lines of each candidate exit face (axis a, b = a+1, c = a+2):
+/// (r x d)_b and (r x d)_c with r taken from the face's center, two bits per axis (bits 2a, 2a+1).
+template <class U, class F>
+OCTRACE_HD inline U median_bits(const F r[3], const F m[3], const F d[3]) {
+  const F zero(0.0f);
+  U bits = masked(m[2] * d[0] - r[0] * d[2] > zero, U(1u)) | masked(r[0] * d[1] - m[1] * d[0] > zero, U(2u));
+  bits = bits | (masked(m[0] * d[1] - r[1] * d[0] > zero, U(4u)) | masked(r[1] * d[2] - m[2] * d[1] > zero, U(8u)));
+  return bits | (masked(m[1] * d[2] - r[2] * d[1] > zero, U(16u)) | masked(r[2] * d[0] - m[0] * d[2] > zero, U(32u)));
+}
+
+/// The stop test: the walk's point at tau_stop (the nearest hit so far, or the end) lies
+/// strictly before all three exit planes. The paper returns the first hit found in a leaf, but
+/// a triangle that spans several leaves can be hit beyond this one, behind a nearer triangle of
+/// a later leaf (DIGEST, "traps"), hence the test. Wrongly continuing is harmless: every
+/// triangle nearer than the kept hit overlaps a leaf already visited or still ahead.
+template <class F>
+OCTRACE_HD inline auto before_exit_planes(const F r[3], F tau_stop, const F d[3], const F sign[3]) {
+  const F zero(0.0f);
+  return ((r[0] + tau_stop * d[0]) * sign[0] < zero) & ((r[1] + tau_stop * d[1]) * sign[1] < zero) &
+         ((r[2] + tau_stop * d[2]) * sign[2] < zero);
+}
+
 /// The exit face, the quadrant signs and the stop test of one leaf. Everything depends on the
 /// box only, not on the exit face, so the products for the face, the quadrant and the stop test
-/// run side by side rather than in one chain. (The host runs leaf_exit_sse, src/cpu/host_leaf.h,
-/// the same operations lane by lane; a test checks that both agree bit for bit.)
+/// run side by side rather than in one chain. (The host's one-ray walk runs leaf_exit_sse,
+/// src/cpu/host_leaf.h, the same operations; a test checks that both agree bit for bit.)
 OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float tau_stop) {
-  float r[3], m[3];  // the walk origin relative to the exit corner and to the box center
-  for (int k = 0; k < 3; ++k) {
-    r[k] = w.org[k] - (box.lo[k] + w.high[k] * box.size);
-    m[k] = w.org[k] - (box.lo[k] + 0.5f * box.size);
-  }
-  // §4.2.1: orientation of the ray against the three box edges through the exit corner.
-  const float px = r[1] * w.dir[2] - r[2] * w.dir[1];
-  const float py = r[2] * w.dir[0] - r[0] * w.dir[2];
-  const float pz = r[0] * w.dir[1] - r[1] * w.dir[0];
+  float r[3], m[3];
+  corner_offsets(w.org, w.high, box.lo, box.size, r, m);
   LeafExit e;
-  e.face = tables::exit_face(w.corner, (px > 0.0f) | (py > 0.0f) << 1 | (pz > 0.0f) << 2);
-  // §4.2.2: against the two median lines of each candidate exit face (axis a, b = a+1,
-  // c = a+2): (r x d)_b and (r x d)_c with r taken from the face's center.
-  e.median_bits = (m[2] * w.dir[0] - r[0] * w.dir[2] > 0.0f) | (r[0] * w.dir[1] - m[1] * w.dir[0] > 0.0f) << 1 |
-                  (m[0] * w.dir[1] - r[1] * w.dir[0] > 0.0f) << 2 | (r[1] * w.dir[2] - m[2] * w.dir[1] > 0.0f) << 3 |
-                  (m[1] * w.dir[2] - r[2] * w.dir[1] > 0.0f) << 4 | (r[2] * w.dir[0] - m[0] * w.dir[2] > 0.0f) << 5;
-  // The paper returns the first hit found in a leaf, but a triangle that spans several leaves
-  // can be hit beyond this one, behind a nearer triangle of a later leaf (DIGEST, "traps"). So
-  // the nearest hit so far ends the walk only when it lies strictly before the exit plane,
-  // i.e. before all three exit planes. Wrongly continuing is harmless: every triangle nearer
-  // than the kept hit overlaps a leaf already visited or still ahead.
-  bool before = true;
-  for (int k = 0; k < 3; ++k) before &= (r[k] + tau_stop * w.dir[k]) * w.sign[k] < 0.0f;
-  e.stop = before;
+  e.face = tables::exit_face(w.corner, static_cast<int>(exit_face_bits<uint32_t>(r, w.dir)));
+  e.median_bits = median_bits<uint32_t>(r, m, w.dir);
+  e.stop = before_exit_planes(r, tau_stop, w.dir, w.sign);
   return e;
 }
 
@@ -312,18 +380,23 @@ OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float
 /// a few units in the local frame), and the slab's bounds are padded by 2^-16, more than both.
 /// A slab with n = 0 has infinite bounds and culls nothing. The lanes (src/cpu/walk_lanes.cpp)
 /// perform these operations in this order, so both walks skip the same leaves.
-OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], const float inv[3], const LeafBox& box, const LeafSlab& slab) {
-  constexpr float kPad = 1.0f / (1 << 18);
-  float t_in = -kInf, t_out = kInf;
+template <class F>
+OCTRACE_HD inline auto misses_slab(const F org[3], const F dir[3], const F inv[3], const F lo[3], F size, const F n[3], F slab_lo,
+                                   F slab_hi) {
+  const F pad(1.0f / (1 << 18));
+  F t_in(-kInf), t_out(kInf);
   for (int a = 0; a < 3; ++a) {
-    const float lo = (box.lo[a] - kPad - org[a]) * inv[a], hi = (box.lo[a] + box.size + kPad - org[a]) * inv[a];
-    t_in = max_f(t_in, min_f(lo, hi));
-    t_out = min_f(t_out, max_f(lo, hi));
+    const F low = (lo[a] - pad - org[a]) * inv[a], high = (lo[a] + size + pad - org[a]) * inv[a];
+    t_in = max_f(t_in, min_f(low, high));
+    t_out = min_f(t_out, max_f(low, high));
   }
-  const float at_origin = slab.n[0] * org[0] + slab.n[1] * org[1] + slab.n[2] * org[2];
-  const float rate = slab.n[0] * dir[0] + slab.n[1] * dir[1] + slab.n[2] * dir[2];
-  const float d_in = at_origin + t_in * rate, d_out = at_origin + t_out * rate;
-  return (d_in < slab.lo && d_out < slab.lo) || (d_in > slab.hi && d_out > slab.hi);
+  const F at_origin = n[0] * org[0] + n[1] * org[1] + n[2] * org[2];
+  const F rate = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
+  const F d_in = at_origin + t_in * rate, d_out = at_origin + t_out * rate;
+  return ((d_in < slab_lo) & (d_out < slab_lo)) | ((slab_hi < d_in) & (slab_hi < d_out));
+}
+OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], const float inv[3], const LeafBox& box, const LeafSlab& slab) {
+  return misses_slab(org, dir, inv, box.lo, box.size, slab.n, slab.lo, slab.hi);
 }
 
 /// For a face with sixteen neighbors (the 4:1 balance, cell::kMaxLevelStep): the quarter of

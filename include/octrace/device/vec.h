@@ -27,13 +27,21 @@ OCTRACE_HD inline float max_f(float a, float b) { return a > b ? a : b; }
 OCTRACE_HD inline bool is_finite_f(float a) { return a - a == 0.0f; }
 OCTRACE_HD inline bool is_finite(Vec3 a) { return is_finite_f(a.x) && is_finite_f(a.y) && is_finite_f(a.z); }
 
+/// One lane of the host's lane types (src/cpu/lane_types.h), so that the walk's pieces are
+/// written once for one lane and for many: the scalar ?:, mask first.
+template <class T>
+OCTRACE_HD inline T select(bool m, T if_true, T if_false) { return m ? if_true : if_false; }
+/// x where m, else 0.
+OCTRACE_HD inline uint32_t masked(bool m, uint32_t x) { return m ? x : 0u; }
+
 /// A direction component of a direction scaled so its largest component is 1, with a zero (or
 /// vanishing) value replaced by +-2^-60: an infinitesimal tilt that keeps every Plücker product
 /// and slab distance meaningful, so rays along an axis or inside a cell face are ordinary. The
 /// tilt moves the ray by 2^-60 per unit of travel, far below float resolution of any hit.
 constexpr float kDirectionTilt = 8.6736174e-19f;  // 2^-60
-OCTRACE_HD inline float tilted(float d) {
-  return abs_f(d) < kDirectionTilt ? (d < 0.0f ? -kDirectionTilt : kDirectionTilt) : d;
+template <class F>
+OCTRACE_HD inline F tilted(F d) {
+  return select(abs_f(d) < F(kDirectionTilt), select(d < F(0.0f), F(-kDirectionTilt), F(kDirectionTilt)), d);
 }
 
 OCTRACE_ISA_END
