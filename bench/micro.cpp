@@ -123,7 +123,7 @@ void BM_LeafVisit(benchmark::State& state) {
   state.counters["tris_per_leaf"] = benchmark::Counter(static_cast<double>(tris) / state.iterations());
 }
 
-/// The triangles of one non-empty leaf at a time, in triangle lanes (triangle_simd.h).
+/// The triangles of one non-empty leaf at a time, in triangle lanes (src/cpu/triangle_lanes.h).
 void BM_LeafTriangles(benchmark::State& state) {
   const Fixture& f = fixture();
   const OctreeView v = f.octree.view();

@@ -4,7 +4,7 @@
 #pragma once
 
 #include "octrace/device/traverse_octree.h"
-#include "octrace/device/triangle_simd.h"
+#include "triangle_lanes.h"
 
 #if defined(__SSE2__)
 #include <immintrin.h>

@@ -1,6 +1,6 @@
 // The operations the lane walk (walk_lanes.cpp, start_lanes.cpp) performs on a register of rays, for two
 // widths: eight lanes in AVX2 and sixteen in AVX-512. One walk body serves both, as one
-// triangle-test body serves two widths in device/triangle_simd.h. Every operation is one IEEE
+// triangle-test body serves two widths in triangle_lanes.h. Every operation is one IEEE
 // operation per lane, so each lane computes what the one-ray walk computes.
 //
 // Masks: AVX2 has no mask registers, so a lane mask there is a vector of all-ones lanes;
@@ -12,7 +12,7 @@
 
 #include <cstdint>
 
-#include "octrace/device/triangle_simd.h"
+#include "double_lanes.h"
 
 namespace octrace {
 OCTRACE_ISA_BEGIN

@@ -5,6 +5,7 @@
 
 #include "lane_types.h"
 #include "start_lanes.h"
+#include "triangle_lanes.h"
 
 namespace octrace {
 OCTRACE_ISA_BEGIN
@@ -251,7 +252,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
     int go[kGroups];
     for (int k = 0; k < kGroups; ++k) {
       // The triangles of each lane's leaf that the slab test left, one lane at a time (the
-      // triangle lanes of triangle_simd.h serve one leaf's triangles).
+      // triangle lanes of triangle_lanes.h serve one leaf's triangles).
       Lanes<W>& s = groups[k].s;
       int found = 0;  // any-hit lanes done: they do not go on
       for (int todo = s.test; todo; todo &= todo - 1) {

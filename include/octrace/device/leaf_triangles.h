@@ -2,7 +2,7 @@
 // device tests them: first the float filter (triangle_filter.h), then the exact double test
 // for a triangle it could not rule out. The filter rules out only triangles the double test
 // rejects, so the answers are the double test's. (The host tests eight at a time in lanes:
-// intersect_leaf, triangle_simd.h, with the same answers.)
+// intersect_leaf, src/cpu/triangle_lanes.h, with the same answers.)
 #pragma once
 #include <cstdint>
 

@@ -7,7 +7,8 @@
 // above B, B covering that error and the test's 1e-7 edge tolerance: then the double test
 // rejects it too, whatever the sign of its determinant. So the filter changes no answer, only
 // which triangles reach the double test. One body serves one lane (`float`, the device and the
-// scalar walk) and the host's float lanes (`simd::vfloat8`, eight triangles at once).
+// scalar walk) and the host's float lanes (`vfloat<8>`, src/cpu/lane_types.h: eight triangles
+// at once).
 #pragma once
 
 #include "config.h"
@@ -18,9 +19,6 @@ namespace octrace {
 OCTRACE_ISA_BEGIN
 
 namespace filter {
-
-OCTRACE_HD inline float lane_abs(float x) { return abs_f(x); }
-OCTRACE_HD inline float lane_max(float a, float b) { return max_f(a, b); }
 
 constexpr float kRound = 5.9604645e-8f;  // 2^-24, float's unit roundoff
 /// Above this (in |q|_1, the vertices from the origin) products could overflow: no verdict.
@@ -46,14 +44,14 @@ OCTRACE_HD inline auto surely_missed(const RayShear& s, const F (&q)[3][3]) {
   for (int k = 0; k < 3; ++k) {
     px[k] = q[k][s.kx] - sx * q[k][s.kz];
     py[k] = q[k][s.ky] - sy * q[k][s.kz];
-    len = lane_max(len, lane_abs(q[k][0]) + lane_abs(q[k][1]) + lane_abs(q[k][2]));
-    big = lane_max(big, lane_max(lane_abs(px[k]), lane_abs(py[k])));
+    len = max_f(len, abs_f(q[k][0]) + abs_f(q[k][1]) + abs_f(q[k][2]));
+    big = max_f(big, max_f(abs_f(px[k]), abs_f(py[k])));
   }
   const F u = px[2] * py[1] - py[2] * px[1];
   const F v = px[0] * py[2] - py[0] * px[2];
   const F w = px[1] * py[0] - py[1] * px[0];
   const F err = F(24.0f * kRound) * len * (big + F(2.0f * kRound) * len) + F(kFloor);
-  const F bound = err + F(1.000001e-7f) * (lane_abs(u) + lane_abs(v) + lane_abs(w) + F(3.0f) * err);
+  const F bound = err + F(1.000001e-7f) * (abs_f(u) + abs_f(v) + abs_f(w) + F(3.0f) * err);
   const F low = F(0.0f) - bound;
   return (len < F(kLargest)) & ((u < low) | (v < low) | (w < low)) & ((u > bound) | (v > bound) | (w > bound));
 }

@@ -1,8 +1,8 @@
-// Several watertight triangle tests at once in double lanes (host only): eight with AVX-512,
-// four with AVX2, behind the float filter's eight lanes (intersect_leaf). Each lane performs
-// the operations of intersect() in triangle.h in the same order, so its t, u and v are
-// bit-identical to the scalar test's, and the lanes are merged under the same tie rule. One test body serves both widths through the small lane types
-// below.
+// Several watertight triangle tests at once (host only): the float filter on eight triangles
+// (vfloat<8>, lane_types.h), then the exact test in double lanes, eight with AVX-512, four with
+// AVX2 (double_lanes.h), behind it (intersect_leaf). Each lane performs the operations of
+// intersect() in triangle.h in the same order, so its t, u and v are bit-identical to the
+// scalar test's, and the lanes are merged under the same tie rule.
 #pragma once
 
 #if !defined(__CUDACC__) && defined(__AVX2__)
@@ -10,87 +10,17 @@
 
 #include <cstdint>
 
-#include "query.h"
-#include "triangle.h"
-#include "triangle_filter.h"
-#include "triangle_run.h"
-#include "vfloat.h"
+#include "double_lanes.h"
+#include "lane_types.h"
+#include "octrace/device/query.h"
+#include "octrace/device/triangle.h"
+#include "octrace/device/triangle_filter.h"
+#include "octrace/device/triangle_run.h"
 
 #define OCTRACE_TRIANGLE_SIMD 1
 
 namespace octrace {
 OCTRACE_ISA_BEGIN
-
-namespace simd {
-
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-#define OCTRACE_TRIANGLE_LANES8 1
-/// Eight lanes: AVX-512 doubles, masks in k registers.
-struct TriangleLanes8 {
-  static constexpr uint32_t kWidth = 8;
-  using D = __m512d;
-  using M = __mmask8;
-  using F = __m256;
-  static D set(double x) { return _mm512_set1_pd(x); }
-  static D add(D a, D b) { return _mm512_add_pd(a, b); }
-  static D sub(D a, D b) { return _mm512_sub_pd(a, b); }
-  static D mul(D a, D b) { return _mm512_mul_pd(a, b); }
-  static D div(D a, D b) { return _mm512_div_pd(a, b); }
-  static M compare_ge(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ); }
-  static M compare_le(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_LE_OQ); }
-  static M compare_ne(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_NEQ_OQ); }
-  static M both(M a, M b) { return a & b; }
-  /// x with its sign flipped where `sign` has the sign bit set (exact: a negation).
-  static D flip(D x, D sign) { return _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(x), sign_bits(sign))); }
-  static D magnitude(D x) { return _mm512_castsi512_pd(_mm512_maskz_andnot_epi64(0xFF, sign_bits(set(-0.0)), _mm512_castpd_si512(x))); }
-  static __m512i sign_bits(D x) { return _mm512_and_si512(_mm512_castpd_si512(x), _mm512_castpd_si512(set(-0.0))); }
-  static int bits(M m) { return m; }
-  /// Floats p[0..k) as doubles, the other lanes 0 (masked: nothing past p[k-1] is read).
-  static D load(const float* p, uint32_t k) {
-    return _mm512_maskz_cvtps_pd(0xFF, _mm256_maskz_loadu_ps(static_cast<__mmask8>((1u << k) - 1u), p));  // maskz: GCC 12 warns on the plain form
-  }
-  static F to_float(D x) { return _mm512_maskz_cvtpd_ps(0xFF, x); }
-  static void store(float* out, F x) { _mm256_storeu_ps(out, x); }
-  static void store(double* out, D x) { _mm512_storeu_pd(out, x); }
-};
-#else
-#define OCTRACE_TRIANGLE_LANES8 0
-#endif
-
-/// Four lanes: AVX2 doubles, masks as all-ones lanes.
-struct TriangleLanes4 {
-  static constexpr uint32_t kWidth = 4;
-  using D = __m256d;
-  using M = __m256d;
-  using F = __m128;
-  static D set(double x) { return _mm256_set1_pd(x); }
-  static D add(D a, D b) { return _mm256_add_pd(a, b); }
-  static D sub(D a, D b) { return _mm256_sub_pd(a, b); }
-  static D mul(D a, D b) { return _mm256_mul_pd(a, b); }
-  static D div(D a, D b) { return _mm256_div_pd(a, b); }
-  static M compare_ge(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
-  static M compare_le(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_LE_OQ); }
-  static M compare_ne(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NEQ_OQ); }
-  static M both(M a, M b) { return _mm256_and_pd(a, b); }
-  static D flip(D x, D sign) { return _mm256_xor_pd(x, _mm256_and_pd(sign, set(-0.0))); }
-  static D magnitude(D x) { return _mm256_andnot_pd(set(-0.0), x); }
-  static int bits(M m) { return _mm256_movemask_pd(m); }
-  static D load(const float* p, uint32_t k) {
-    const __m128i used = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(k)), _mm_setr_epi32(0, 1, 2, 3));
-    return _mm256_cvtps_pd(_mm_maskload_ps(p, used));
-  }
-  static F to_float(D x) { return _mm256_cvtpd_ps(x); }
-  static void store(float* out, F x) { _mm_storeu_ps(out, x); }
-  static void store(double* out, D x) { _mm256_storeu_pd(out, x); }
-};
-
-#if OCTRACE_TRIANGLE_LANES8
-using WidestTriangleLanes = TriangleLanes8;
-#else
-using WidestTriangleLanes = TriangleLanes4;
-#endif
-
-}  // namespace simd
 
 /// Up to eight references of a run, transposed for the lanes: coordinate c (0..8 = v0.xyz
 /// v1.xyz v2.xyz) of reference i at c[c][i]. A leaf's triangles share its vertices
@@ -136,10 +66,9 @@ struct TriangleBlock {
 /// The float filter (triangle_filter.h) for the block's references: bit i set where reference
 /// i may be hit, that is, where the filter did not rule it out.
 inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleBlock& b) {
-  using simd::vfloat8;
-  vfloat8 q[3][3];
+  vfloat<8> q[3][3];
   for (int k = 0; k < 3; ++k)
-    for (int a = 0; a < 3; ++a) q[k][a] = vfloat8(_mm256_load_ps(b.c[3 * k + a])) - vfloat8(ray.org[a]);
+    for (int a = 0; a < 3; ++a) q[k][a] = vfloat<8>::load(b.c[3 * k + a]) - vfloat<8>(ray.org[a]);
   return static_cast<uint32_t>(~filter::surely_missed(s, q).bits()) & ((1u << b.n) - 1u);
 }
 
@@ -227,7 +156,7 @@ inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, c
 template <Query Q, class Stats>
 inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
-  constexpr uint32_t kFilter = simd::vfloat8::kWidth;
+  constexpr uint32_t kFilter = 8;  // vfloat<8>: filter_lanes
   for (uint32_t i = 0; i < run.n; i += kFilter) {
     found |= intersect_block<Q>(shear, TriangleBlock(run, i, run.n - i < kFilter ? run.n - i : kFilter), ray, best, stats);
     if (Q == Query::Any && found) return true;
