@@ -11,11 +11,11 @@
 
 namespace octrace {
 
+OCTRACE_ISA_BEGIN
 /// Words of a leaf record in `cells` (paper eq. 3): tCount | tOffset | i | nCount | N...
 /// nCount packs the neighbor count of face f in bits [4f, 4f+4): 0, 1, 4, or kSixteen for
 /// sixteen; the neighbor addresses follow face by face, four in quadrant order, sixteen in
 /// quadrant order within quadrant order (tables.h).
-OCTRACE_ISA_BEGIN
 namespace cell {
 constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3;
 constexpr uint32_t kHeaderWords = 4;
@@ -90,10 +90,10 @@ constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 /// pass beside the mesh inside it and miss these slabs (docs/results.md).
 constexpr int kDopDirections = 10;
 
-/// n_k . p for the ten directions (1,1,0) (1,-1,0) (1,0,1) (1,0,-1) (0,1,1) (0,1,-1) (1,1,1)
-/// (1,1,-1) (1,-1,1) (-1,1,1), in this order of operations (the lanes repeat it): in float for
-/// the walk, in double for the derived bounds.
 OCTRACE_ISA_BEGIN
+/// n_k . p for the ten directions (1,1,0) (1,-1,0) (1,0,1) (1,0,-1) (0,1,1) (0,1,-1) (1,1,1)
+/// (1,1,-1) (1,-1,1) (-1,1,1), in this order of operations: in float for the walk (one lane or
+/// many), in double for the derived bounds.
 template <class T>
 OCTRACE_HD inline void dop_dots(const T p[3], T out[kDopDirections]) {
   out[0] = p[0] + p[1];

@@ -379,7 +379,7 @@ OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float
 /// the stretch's ends in float moves them by about 40 * 2^-24 (coordinates and tau are at most
 /// a few units in the local frame), and the slab's bounds are padded by 2^-16, more than both.
 /// A slab with n = 0 has infinite bounds and culls nothing. The lanes (src/cpu/walk_lanes.cpp)
-/// perform these operations in this order, so both walks skip the same leaves.
+/// call misses_slab too, on lane types, so both walks skip the same leaves.
 template <class F>
 OCTRACE_HD inline auto misses_slab(const F org[3], const F dir[3], const F inv[3], const F lo[3], F size, const F n[3], F slab_lo,
                                    F slab_hi) {
