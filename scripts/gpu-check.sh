@@ -5,7 +5,8 @@
 #                                 CUDA backends and copies the binaries, with every shared
 #                                 library they load that is not the C library's, into
 #                                 gpu-bundle/ (ignored by git; carry it to the GPU machine).
-#   scripts/gpu-check.sh run      there: the GPU tests (CUDA against CPU, ray by ray), the
+#   scripts/gpu-check.sh run      there: the CPU kernel tests on that host's CPU (AVX-512, which
+#                                 the development machine lacks), the GPU tests (CUDA against CPU, ray by ray), the
 #                                 kernels under compute-sanitizer's memcheck on a small scene,
 #                                 and `octrace bench` with the CPU octree and the CUDA kernels on
 #                                 the Stanford meshes (when ../shared/meshes or gpu-bundle/meshes
@@ -23,10 +24,10 @@ case "${1:-}" in
     # compares the kernels with the CPU octree.
     cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DOCTRACE_NATIVE=OFF -DCMAKE_DISABLE_FIND_PACKAGE_embree=ON \
       -DCMAKE_CUDA_ARCHITECTURES="80-real;90" >/dev/null
-    cmake --build build-gpu -j"$(nproc)" --target octrace_cli octrace_gpu_tests
+    cmake --build build-gpu -j"$(nproc)" --target octrace_cli octrace_gpu_tests octrace_tests
     rm -rf "$bundle" && mkdir -p "$bundle/lib" "$bundle/meshes"
-    cp build-gpu/octrace build-gpu/tests/octrace_gpu_tests "$bundle/"
-    for binary in "$bundle/octrace" "$bundle/octrace_gpu_tests"; do
+    cp build-gpu/octrace build-gpu/tests/octrace_gpu_tests build-gpu/tests/octrace_tests "$bundle/"
+    for binary in "$bundle/octrace" "$bundle/octrace_gpu_tests" "$bundle/octrace_tests"; do
       ldd "$binary" | awk '/=> \// {print $3}' | grep -vE '/(libc|libm|libdl|libpthread|librt|ld-linux[^/]*)\.so' |
         xargs -r cp -L -t "$bundle/lib/"
     done
@@ -42,6 +43,11 @@ case "${1:-}" in
     export LD_LIBRARY_PATH="$PWD/$bundle/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
     octrace="$bundle/octrace"
     nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$out/gpu.txt"
+    # 0. The CPU kernels of that host, every set it runs (AVX-512 there, most likely, which the
+    #    development machine lacks), against the brute force and each other.
+    "$octrace" info builtin --triangles 10000 | grep "CPU kernels" | tee "$out/cpu-kernels.txt"
+    { (cd "$bundle" && OCTRACE_MESH_DIR=meshes ./octrace_tests --gtest_filter='PropertyKernels.*:PropertyWalkLanes.*:TriangleFilter.*') 2>&1 ||
+      echo "octrace: the CPU kernel tests FAILED"; } | tail -5 | tee "$out/cpu-kernel-tests.txt"
     # 1. CUDA against CPU, ray by ray. Exit 77 means no device: that is a failure here.
     (cd "$bundle" && OCTRACE_MESH_DIR=meshes ./octrace_gpu_tests) 2>&1 | tee "$out/gpu-tests.txt"
     # 2. memcheck on a small scene: both kernels, nearest and any hit.
