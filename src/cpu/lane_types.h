@@ -77,6 +77,25 @@ template <class W>
 Uint<W> select(Mask<W> m, Uint<W> if_true, Uint<W> if_false) {
   return Uint<W>(W::blend(m.m, if_false.v, if_true.v));
 }
+/// x[axis] in each lane.
+template <class W>
+Float<W> on_axis(const Float<W> x[3], Uint<W> axis) {
+  return select(axis == Uint<W>(0u), x[0], select(axis == Uint<W>(1u), x[1], x[2]));
+}
+/// The axis after `a`, cyclically, in each lane.
+template <class W>
+Uint<W> next_axis(Uint<W> a) {
+  return select(a == Uint<W>(2u), Uint<W>(0u), a + Uint<W>(1u));
+}
+/// Truncated toward zero, for 0 <= x < 2^31 (a signed conversion).
+template <class W>
+Uint<W> to_uint(Float<W> x) {
+  return Uint<W>(W::truncate(x.v));
+}
+template <class W>
+Uint<W> min_u(Uint<W> a, Uint<W> b) {
+  return Uint<W>(W::min(a.v, b.v));
+}
 /// x where m, else 0 (one AND in AVX2, one masked move in AVX-512).
 template <class W>
 Uint<W> masked(Mask<W> m, Uint<W> x) {

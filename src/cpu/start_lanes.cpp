@@ -139,15 +139,8 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint3
 
   // §4.1: the cube-map texel of the entry point, for rays entering through the root's face.
   const M entering = W::but_not(ok, W::either(from_inside, skip));
-  const I axis_b = next_axis(in_axis), axis_c = next_axis(axis_b);
-  const M low_side = W::template compare<_CMP_NGT_UQ>(on_axis(high, in_axis), zero);
-  const I face = W::add(W::shift_left(in_axis, 1), W::bit(low_side, 1));  // 2a + (high ? 0 : 1)
-  const F res = W::f(static_cast<float>(v.map_res));
-  const I last = W::u(v.map_res - 1u);
-  const I ub = W::min(W::truncate(W::mul(on_axis(p, axis_b), res)), last);
-  const I uc = W::min(W::truncate(W::mul(on_axis(p, axis_c), res)), last);
-  const I width = W::u(v.map_res);
-  const I texel = W::add(W::mul(W::add(W::mul(face, width), uc), width), ub);
+  const LF p_l[3] = {LF(p[0]), LF(p[1]), LF(p[2])};
+  const I texel = detail::cube_map_texel(v, in_axis_l, high_l, p_l).v;
   I cell = W::blend(entering, W::u(kNoCell), W::gather(entering, reinterpret_cast<const int*>(v.cube_map), texel));
   // bounds_map_leaf(), for the lanes that begin on the scene's bounds.
   const M on_bounds = W::both(ok, skip);

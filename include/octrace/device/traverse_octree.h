@@ -120,6 +120,19 @@ OCTRACE_HD inline double start_point_exactly(const OctreeView& v, const Ray& ray
   return t;
 }
 
+/// §4.1: the texel of the cube map under the start point p on the root face the ray enters
+/// through (axis `in_axis`, on the side `high` says): its index in OctreeView::cube_map (below
+/// 2^32: the map has at most 2^kMaxMapLevel texels a side).
+template <class U, class F>
+OCTRACE_HD inline U cube_map_texel(const OctreeView& v, U in_axis, const F high[3], const F p[3]) {
+  const U b = next_axis(in_axis), c = next_axis(b);
+  const U face = (in_axis << 1) + masked(!(on_axis(high, in_axis) > F(0.0f)), U(1u));  // 2a + (high ? 0 : 1)
+  const F res(static_cast<float>(v.map_res));
+  const U last(v.map_res - 1u), width(v.map_res);
+  const U ub = min_u(to_uint(on_axis(p, b) * res), last), uc = min_u(to_uint(on_axis(p, c) * res), last);
+  return (face * width + uc) * width + ub;
+}
+
 /// The walk's direction scale, max |dir| / root size, is taken in float where it lies in
 /// [2^-100, 2^100]; outside (|d| = 3e38 on a small mesh, 1e-40 on a large one, where it
 /// overflows or loses its bits) start_walk takes it in double, and the lanes hand such rays to
@@ -279,13 +292,7 @@ OCTRACE_HD inline WalkRay start_walk(const OctreeView& v, const Ray& ray) {
   if (skip) w.cell = detail::bounds_map_leaf(v, 2 * s_axis + (rises ? 0 : 1), w.org);
   if (!from_inside && !skip) {
     // Paper §4.1: the entry point on the root's face indexes the cube map.
-    const int b = in_axis == 2 ? 0 : in_axis + 1, c = b == 2 ? 0 : b + 1;
-    const int face = 2 * in_axis + (w.high[in_axis] > 0.0f ? 0 : 1);
-    const float res = static_cast<float>(v.map_res);
-    const uint32_t last = v.map_res - 1u;
-    const uint32_t ub = static_cast<uint32_t>(w.org[b] * res), uc = static_cast<uint32_t>(w.org[c] * res);
-    w.cell = v.cube_map[(static_cast<uint64_t>(face) * v.map_res + (uc < last ? uc : last)) * v.map_res +
-                        (ub < last ? ub : last)];
+    w.cell = read_only(v.cube_map + detail::cube_map_texel(v, entry_axis, w.high, w.org));
   }
   // A texel of either map covered by several leaves (or a ray starting inside) is located
   // exactly.

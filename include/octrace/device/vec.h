@@ -33,6 +33,14 @@ template <class T>
 OCTRACE_HD inline T select(bool m, T if_true, T if_false) { return m ? if_true : if_false; }
 /// x where m, else 0.
 OCTRACE_HD inline uint32_t masked(bool m, uint32_t x) { return m ? x : 0u; }
+/// x[axis].
+template <class F>
+OCTRACE_HD inline F on_axis(const F x[3], uint32_t axis) { return x[axis]; }
+/// The axis after `a`, cyclically: a == 2 ? 0 : a + 1.
+OCTRACE_HD inline uint32_t next_axis(uint32_t a) { return a == 2u ? 0u : a + 1u; }
+/// The float truncated toward zero, for 0 <= x < 2^31 (the lanes convert as signed).
+OCTRACE_HD inline uint32_t to_uint(float x) { return static_cast<uint32_t>(x); }
+OCTRACE_HD inline uint32_t min_u(uint32_t a, uint32_t b) { return a < b ? a : b; }
 
 /// A direction component of a direction scaled so its largest component is 1, with a zero (or
 /// vanishing) value replaced by +-2^-60: an infinitesimal tilt that keeps every Plücker product
