@@ -33,10 +33,6 @@ struct Ops8 {
   static F sub(F a, F b) { return _mm256_sub_ps(a, b); }
   static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
   static F min(F a, F b) { return _mm256_min_ps(a, b); }
-  static M positive(F x) { return _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GT_OQ)); }
-  static M negative(F x) { return _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ)); }
-  static M zero(I x) { return _mm256_cmpeq_epi32(x, _mm256_setzero_si256()); }
-  static M nonzero(I x) { return _mm256_xor_si256(zero(x), _mm256_set1_epi32(-1)); }
   static I where(M m, I x) { return _mm256_and_si256(m, x); }  ///< x where m, else 0
   static I bit(M m, uint32_t b) { return where(m, u(b)); }  ///< b where m, else 0
   static M invert(M m) { return _mm256_xor_si256(m, _mm256_set1_epi32(-1)); }
@@ -45,7 +41,6 @@ struct Ops8 {
   static I mul(I a, I b) { return _mm256_mullo_epi32(a, b); }
   static I bit_and(I a, I b) { return _mm256_and_si256(a, b); }
   static I bit_or(I a, I b) { return _mm256_or_si256(a, b); }
-  static I and_not(I a, I b) { return _mm256_andnot_si256(b, a); }  ///< a & ~b
   static I shift_right(I a, I by) { return _mm256_srlv_epi32(a, by); }
   static I shift_left(I a, I by) { return _mm256_sllv_epi32(a, by); }
   static I shift_right(I a, int by) { return _mm256_srli_epi32(a, by); }
@@ -53,7 +48,6 @@ struct Ops8 {
   static M both(M a, M b) { return _mm256_and_si256(a, b); }
   static M but_not(M a, M b) { return _mm256_andnot_si256(b, a); }  ///< a and not b
   static I blend(M m, I if_false, I if_true) { return _mm256_blendv_epi8(if_false, if_true, m); }
-  static I add_one(M m, I x) { return _mm256_sub_epi32(x, m); }  ///< x + 1 where m (m is -1 there)
   static I gather(M m, const int* base, I at) { return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, at, m, 4); }
   static F gather(M m, const float* base, I at) {
     return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), base, at, _mm256_castsi256_ps(m), 4);
@@ -106,10 +100,6 @@ struct Ops16 {
   static F sub(F a, F b) { return _mm512_sub_ps(a, b); }
   static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
   static F min(F a, F b) { return _mm512_maskz_min_ps(kAll, a, b); }
-  static M positive(F x) { return _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_GT_OQ); }
-  static M negative(F x) { return _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ); }
-  static M zero(I x) { return _mm512_cmpeq_epi32_mask(x, _mm512_setzero_si512()); }
-  static M nonzero(I x) { return _mm512_test_epi32_mask(x, x); }
   static I where(M m, I x) { return _mm512_maskz_mov_epi32(m, x); }
   static I bit(M m, uint32_t b) { return where(m, u(b)); }
   static M invert(M m) { return static_cast<M>(~m); }
@@ -118,7 +108,6 @@ struct Ops16 {
   static I mul(I a, I b) { return _mm512_mullo_epi32(a, b); }
   static I bit_and(I a, I b) { return _mm512_and_si512(a, b); }
   static I bit_or(I a, I b) { return _mm512_or_si512(a, b); }
-  static I and_not(I a, I b) { return _mm512_maskz_andnot_epi32(kAll, b, a); }
   static I shift_right(I a, I by) { return _mm512_maskz_srlv_epi32(kAll, a, by); }
   static I shift_left(I a, I by) { return _mm512_maskz_sllv_epi32(kAll, a, by); }
   static I shift_right(I a, int by) { return _mm512_maskz_srli_epi32(kAll, a, static_cast<unsigned>(by)); }
@@ -126,7 +115,6 @@ struct Ops16 {
   static M both(M a, M b) { return a & b; }
   static M but_not(M a, M b) { return a & static_cast<M>(~b); }
   static I blend(M m, I if_false, I if_true) { return _mm512_mask_blend_epi32(m, if_false, if_true); }
-  static I add_one(M m, I x) { return _mm512_mask_add_epi32(x, m, x, u(1)); }
   static I gather(M m, const int* base, I at) { return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), m, at, base, 4); }
   static F gather(M m, const float* base, I at) { return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), m, at, base, 4); }
   static int bits(M m) { return m; }

@@ -92,11 +92,11 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint3
     p[a] = W::select(on_face, p[a], W::select(gt(da[a], zero), W::f(v.scene_hi[a]), W::f(v.scene_lo[a])));
   }
 
-  auto next_axis = [](I a) { return W::blend(W::equal(a, W::u(2)), W::add(a, W::u(1)), W::u(0)); };  // a == 2 ? 0 : a + 1
+  // lanes::next_axis and lanes::on_axis (lane_types.h) on this function's plain registers.
+  auto next_axis = [](I a) { return lanes::next_axis(LU(a)).v; };
   auto on_axis = [](const F* x, I axis) {
-    F r = x[0];
-    for (int a = 1; a < 3; ++a) r = W::select(W::equal(axis, W::u(static_cast<uint32_t>(a))), r, x[a]);
-    return r;
+    const LF l[3] = {LF(x[0]), LF(x[1]), LF(x[2])};
+    return lanes::on_axis(l, LU(axis)).v;
   };
   // Far origins (kFarOrigin): detail::start_point_exactly(), in double half a register at a
   // time. Both of its points, through the entry plane and at tmin, are computed; each lane
