@@ -216,7 +216,7 @@ Bvh build_bvh(const Mesh& mesh, const BvhOptions& options) {
       stack.push_back(nodes[n].left);
     }
   }
-  VertexNumbering scratch;
+  VertexNumbering scratch(mesh.vertex_count());
   std::vector<uint32_t> blocks, tris;  // the leaves' triangle blocks (triangle_run.h), in leaf order
   bvh.nodes.resize(order.size());
   auto set_child = [&](BvhNode& out, int slot, uint32_t n) {

@@ -77,10 +77,11 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   LargeArray<uint32_t> counts(leaves);
   LargeArray<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
   Ropes rope = tree.ropes();
-  parallel_for(leaves, kGrain, [&](size_t begin, size_t end) {
+  std::vector<VertexNumbering> numberings(worker_count(leaves, kGrain, threads), VertexNumbering(mesh.vertex_count()));
+  parallel_for_workers(leaves, kGrain, [&](size_t begin, size_t end, unsigned worker) {
     std::vector<uint32_t>& nodes = neighbor_nodes[begin / kGrain];
     uint32_t found[16];
-    VertexNumbering scratch;
+    VertexNumbering& scratch = numberings[worker];
     for (size_t i = begin; i < end; ++i) {
       uint32_t packed = 0;
       for (int f = 0; f < 6; ++f) {
@@ -110,9 +111,9 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   out.triangles.resize(tri_offset[leaves] + 1);
   out.triangles.back() = 0;  // the pad word of triangle_run.h
   out.boxes.resize(leaves);
-  parallel_for(leaves, kGrain, [&](size_t begin, size_t end) {
+  parallel_for_workers(leaves, kGrain, [&](size_t begin, size_t end, unsigned worker) {
     const uint32_t* neighbor = neighbor_nodes[begin / kGrain].data();
-    VertexNumbering scratch;
+    VertexNumbering& scratch = numberings[worker];
     for (size_t i = begin; i < end; ++i) {
       const BuildNode& node = tree.nodes[order[i]];
       uint32_t* rec = out.cells.data() + address[i];
@@ -128,6 +129,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
     }
     std::vector<uint32_t>().swap(neighbor_nodes[begin / kGrain]);
   }, threads);
+  std::vector<VertexNumbering>().swap(numberings);
   if (link_ms) *link_ms = ms_since(t0);
 
   // Paper §4.1, the cube map: each texel of a root face holds the leaf behind it, or kNoCell

@@ -8,20 +8,16 @@
 
 namespace octrace {
 
-/// Scratch for numbering one leaf's vertices: a small open-addressing table from mesh vertex
-/// to number, sized to the leaf and cleared for each, so that a leaf is numbered in one pass
-/// over its corners without a sort; reused from leaf to leaf, it allocates only when a leaf
-/// is larger than any before.
+/// Scratch for numbering one leaf's vertices, reused from leaf to leaf: a number per mesh
+/// vertex, believed only where the leaf's list of vertices names that vertex back at that
+/// number (a sparse set, Briggs and Torczon 1993). So nothing is cleared between leaves and
+/// no hash table is probed: a corner is looked up with two loads and no branch (the hash
+/// table's probe loop, mispredicted on every new vertex, was half the numbering's time).
 struct VertexNumbering {
-  std::vector<uint32_t> keys, numbers;  ///< keys: mesh vertex + 1, 0 where empty
-  std::vector<uint32_t> vertices;       ///< the current leaf's mesh vertices, by number
-  uint32_t mask = 0;
-  /// The slot of mesh vertex v: its own, or the empty one where it would go.
-  uint32_t slot(uint32_t v) const {
-    uint32_t h = (v * 2654435761u) & mask;
-    while (keys[h] != 0 && keys[h] != v + 1) h = (h + 1) & mask;
-    return h;
-  }
+  explicit VertexNumbering(size_t mesh_vertices) : number(mesh_vertices, 0) {}
+  std::vector<uint32_t> number;    ///< per mesh vertex: its number in the leaf that named it last
+  std::vector<uint32_t> vertices;  ///< the current leaf's mesh vertices by number, then stale words
+  uint32_t count = 0;              ///< the current leaf's vertices
 };
 
 /// One leaf's block, planned: its vertices are the distinct mesh vertices of its triangles,
@@ -29,7 +25,7 @@ struct VertexNumbering {
 class LeafBlock {
  public:
   /// `tris`: n mesh triangle indices (every vertex finite: the builds leave the others out).
-  /// `scratch` is in use while the block lives.
+  /// `scratch`, made for `mesh`'s vertices, is in use while the block lives.
   LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexNumbering& scratch);
   uint64_t words() const;
   /// Writes the block's words() words at `out`.

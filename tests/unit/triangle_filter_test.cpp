@@ -130,7 +130,7 @@ TEST(TriangleFilter, EightLanesDecideAsOne) {
     named.indices.assign(24, 0);
     for (uint32_t i = 0; i < n; ++i)
       for (int k = 0; k < 3; ++k) named.indices[3 * ids[i] + k] = mesh.indices[3 * i + k];
-    VertexNumbering scratch;
+    VertexNumbering scratch(named.vertex_count());
     const LeafBlock plan(named, ids.data(), n, scratch);
     std::vector<uint32_t> data(plan.words() + 1, 0);  // and the pad word
     plan.write(data.data());
