@@ -120,9 +120,12 @@ OCTRACE_AVX2_CLONES void BuildTree::child_lists(const BuildNode& parent, std::sp
       const float lo = std::min({c[a], c[3 + a], c[6 + a]}), hi = std::max({c[a], c[3 + a], c[6 + a]});
       unsigned meets = 0;
       beyond[a] = 0;
+      // In arithmetic on the comparisons' bits: GCC made branches of `&&` here, which
+      // mispredicted on a triangle in five (half the subdivision's mispredictions).
+      auto all = [](bool x) { return 0u - static_cast<unsigned>(x); };  // ~0u or 0u
       for (int side = 0; side < 2; ++side) {
-        meets |= (lo <= upper[a][side] && hi >= lower[a][side]) ? kSide[a][side] : 0u;
-        beyond[a] |= (lo >= lower[a][side] && hi <= upper[a][side]) ? 0u : kSide[a][side];
+        meets |= kSide[a][side] & all((lo <= upper[a][side]) & (hi >= lower[a][side]));
+        beyond[a] |= kSide[a][side] & ~all((lo >= lower[a][side]) & (hi <= upper[a][side]));
       }
       met &= meets;
     }
