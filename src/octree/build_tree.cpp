@@ -1,5 +1,6 @@
 #include "build_tree.h"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -45,8 +46,10 @@ Corners triangle_corners(const Mesh& mesh, unsigned threads) {
 BuildTree::BuildTree(Corners corners, Vec3 root_lo, float root_size, const std::vector<uint8_t>& valid)
     : root_lo_(root_lo), root_size_(root_size), corners_(std::move(corners)) {
   nodes.emplace_back();
+  std::vector<uint32_t>& root = nodes[0].tris;
+  root.reserve(static_cast<size_t>(std::count(valid.begin(), valid.end(), uint8_t{1})));  // one allocation instead of twenty
   for (uint32_t i = 0; i < valid.size(); ++i)
-    if (valid[i]) nodes[0].tris.push_back(i);
+    if (valid[i]) root.push_back(i);
 }
 
 TriangleD BuildTree::local(uint32_t i) const {
