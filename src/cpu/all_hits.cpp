@@ -29,7 +29,7 @@ struct EveryHitLeaf {
   template <Query, class Stats>
   static bool triangles(const RayShear& s, const TriangleRun& run, const Ray& ray, Nearest&, Stats& list) {
     for (uint32_t i = 0; i < run.n; ++i) {
-      if (surely_missed(s, ray, run, i)) continue;
+      if (surely_rejected(s, ray, run, i, ray.tmax)) continue;
       Nearest one;
       if (intersect(s, run[i], ray.tmin, ray.tmax, one)) list.found->push_back({one.t, one.hit});
     }

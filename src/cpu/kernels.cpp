@@ -74,8 +74,8 @@ void brute_force_rays(const Triangle* tris, uint32_t count, Query q, const Ray* 
 void lanes_start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess) {
   start_walk_lanes<kWidestLanes>(v, rays, n, out, locate_guess);
 }
-uint32_t lanes_filter(const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n) {
-  return filter_lanes(make_shear(ray), ray, TriangleBlock(run, first, n));
+uint32_t lanes_filter(const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n, float limit) {
+  return filter_lanes(make_shear(ray), ray, TriangleBlock(run, first, n), limit);
 }
 constexpr Kernels kKernels{OCTRACE_ISA_NAME, kWidestLanes, octree_rays, bvh_rays, brute_force_rays, lanes_start, lanes_filter};
 #else

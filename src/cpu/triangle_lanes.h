@@ -63,13 +63,17 @@ struct TriangleBlock {
   const float* row(int coordinate, uint32_t first) const { return c[coordinate] + first; }
 };
 
-/// The float filter (triangle_filter.h) for the block's references: bit i set where reference
-/// i may be hit, that is, where the filter did not rule it out.
-inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleBlock& b) {
+/// The float filter (triangle_filter.h) for the block's references and the window
+/// [ray.tmin, limit]: bit i set where reference i may be hit, that is, where the filter did not
+/// rule it out.
+inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleBlock& b, float limit) {
   vfloat<8> q[3][3];
   for (int k = 0; k < 3; ++k)
     for (int a = 0; a < 3; ++a) q[k][a] = vfloat<8>::load(b.c[3 * k + a]) - vfloat<8>(ray.org[a]);
-  return static_cast<uint32_t>(~filter::surely_missed(s, q).bits()) & ((1u << b.n) - 1u);
+  const filter::EdgeFunctions<vfloat<8>> e = filter::edge_functions(s, q);
+  const uint32_t on_edges = static_cast<uint32_t>(~filter::surely_missed(e).bits()) & ((1u << b.n) - 1u);
+  if (!on_edges) return 0;  // most blocks: the plane need not be asked
+  return on_edges & static_cast<uint32_t>(~filter::surely_outside(s, q, e, vfloat<8>(ray.tmin), vfloat<8>(limit)).bits());
 }
 
 /// Tests references [first, first + n) of block `b` (n <= L::kWidth) as intersect() would, one
@@ -137,7 +141,7 @@ template <Query Q, class Stats>
 inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, const Ray& ray, Nearest& best, Stats& stats) {
   using Lanes = simd::WidestTriangleLanes;
   const uint32_t k = block.n;
-  uint32_t maybe = filter_lanes(shear, ray, block);
+  uint32_t maybe = filter_lanes(shear, ray, block, filter_limit(ray, best));
   if (best.skip != kNoSkip)  // the ray's own surface: not tested (Nearest::skip)
     for (uint32_t j = 0; j < k; ++j) maybe &= static_cast<int32_t>(block.prims[j]) == best.skip ? ~(1u << j) : ~0u;
   for (uint32_t j = 0; j < k; ++j) stats.tri();
@@ -156,9 +160,9 @@ inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, c
 template <Query Q, class Stats>
 inline bool intersect_leaf(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
-  constexpr uint32_t kFilter = 8;  // vfloat<8>: filter_lanes
-  for (uint32_t i = 0; i < run.n; i += kFilter) {
-    found |= intersect_block<Q>(shear, TriangleBlock(run, i, run.n - i < kFilter ? run.n - i : kFilter), ray, best, stats);
+  static_assert(kFilterGroup == 8, "vfloat<8>: filter_lanes");
+  for (uint32_t i = 0; i < run.n; i += kFilterGroup) {
+    found |= intersect_block<Q>(shear, TriangleBlock(run, i, run.n - i < kFilterGroup ? run.n - i : kFilterGroup), ray, best, stats);
     if (Q == Query::Any && found) return true;
   }
   return found;

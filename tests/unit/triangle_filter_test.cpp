@@ -1,6 +1,8 @@
 // The float filter (device/triangle_filter.h): it never rules out a triangle that the exact
-// double test accepts, on rays aimed at edges and vertices from near and far, at every scale;
-// it does rule out most clear misses; the host's eight lanes decide as the scalar code does.
+// double test accepts, on rays aimed at edges and vertices from near and far, at every scale,
+// with windows that end just before or after the hit, and on rays that leave a triangle; it
+// does rule out most clear misses and most hits outside the window; the host's eight lanes
+// decide as the scalar code does.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,10 +16,27 @@
 namespace octrace {
 namespace {
 
-/// Whether the double test accepts the triangle on its edges alone (the window wide open).
-bool double_test_accepts(const RayShear& s, const Triangle& t) {
+/// Whether the double test accepts the triangle in the window [tmin, tmax].
+bool double_test_accepts(const RayShear& s, const Triangle& t, float tmin = -kInf, float tmax = kInf) {
   Nearest best;
-  return intersect(s, t, -kInf, kInf, best);
+  return intersect(s, t, tmin, tmax, best);
+}
+
+/// The filter on a run of one triangle, window [tmin, limit] (the edges alone by default).
+bool rejected(const Triangle& t, Ray ray, float tmin = -kInf, float limit = kInf) {
+  static constexpr uint32_t kOne = 0;
+  const TriangleRun run{&kOne, nullptr, &t.v0.x, 1};  // a wide leaf of one triangle
+  ray.tmin = tmin;
+  return surely_rejected(make_shear(ray), ray, run, 0, limit);
+}
+
+/// The double test's t of the ray's line through the triangle's plane (edges ignored).
+double plane_t(const Triangle& t, const Ray& ray) {
+  Triangle wide = t;  // the same plane, a triangle a thousand times larger around the first
+  const Vec3 c = (t.v0 + t.v1 + t.v2) * (1.0f / 3.0f);
+  wide.v0 = c + (t.v0 - c) * 1000.0f, wide.v1 = c + (t.v1 - c) * 1000.0f, wide.v2 = c + (t.v2 - c) * 1000.0f;
+  Nearest best;
+  return intersect(make_shear(ray), t, -kInf, kInf, best) || intersect(make_shear(ray), wide, -kInf, kInf, best) ? best.t : NAN;
 }
 
 /// A triangle at `scale` around `center`, and a ray from `distance` scales away aimed at the
@@ -55,49 +74,133 @@ Case make_case(std::mt19937& rng, float scale, float offset, float distance) {
   return c;
 }
 
-constexpr uint32_t kFirst = 0;  // the mesh index of a run of one triangle
-
 TEST(TriangleFilter, NeverRulesOutWhatTheDoubleTestAccepts) {
   std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   const float scales[] = {1e-6f, 1e-3f, 1.0f, 1e3f, 1e6f};
   const float offsets[] = {0.0f, 1.0f, 1e3f, 1e5f};
   const float distances[] = {1e-3f, 1.0f, 1e2f, 1e4f};
-  int accepted = 0, ruled_out = 0, cases = 0;
+  // Window ends relative to the hit's t: just before or after it by a few roundings, a little,
+  // a lot, or open.
+  const double gaps[] = {0.0, 1e-7, 3e-7, 1e-6, 1e-5, 1e-3, 0.5};
+  int accepted = 0, ruled_out = 0, in_window = 0, out_of_window = 0, window_ruled_out = 0, cases = 0;
   for (float scale : scales)
     for (float offset : offsets)
       for (float distance : distances)
         for (int i = 0; i < 2000; ++i) {
           const Case c = make_case(rng, scale, offset * scale, distance);
           const RayShear s = make_shear(c.ray);
-          const TriangleRun run{&kFirst, nullptr, &c.tri.v0.x, 1};  // a wide leaf of one triangle
-          const bool accepts = double_test_accepts(s, c.tri), missed = surely_missed(s, c.ray, run, 0);
+          const bool accepts = double_test_accepts(s, c.tri), missed = rejected(c.tri, c.ray);
           ASSERT_FALSE(accepts && missed) << "scale " << scale << " offset " << offset << " distance " << distance << " case " << i;
           accepted += accepts;
           ruled_out += missed;
           ++cases;
+          if (!accepts) continue;
+          // The window around the hit (t = 1, the ray's direction ends on the triangle).
+          const double t = plane_t(c.tri, c.ray), gap = gaps[i % 7] * (unit(rng) < 0.5f ? -1.0 : 1.0);
+          const float tmin = unit(rng) < 0.5f ? static_cast<float>(t * (1.0 + gap)) : -kInf;
+          const float limit = tmin == -kInf || unit(rng) < 0.5f ? static_cast<float>(t * (1.0 - gap)) : kInf;
+          const bool kept = double_test_accepts(s, c.tri, tmin, limit), cut = rejected(c.tri, c.ray, tmin, limit);
+          ASSERT_FALSE(kept && cut) << "window [" << tmin << ", " << limit << "] around t " << t << ", scale " << scale << " offset "
+                                    << offset << " distance " << distance << " case " << i;
+          in_window += kept;
+          const bool clearly_out = !kept && gaps[i % 7] >= 1e-3;  // beyond the float error
+          out_of_window += clearly_out;
+          window_ruled_out += clearly_out && cut;
         }
-  // Not vacuous: the double test accepts and rejects many, and the filter decides most misses.
+  // Not vacuous: the double test accepts and rejects many, and the filter decides most misses
+  // and most windows that leave the hit out by more than the float error.
   EXPECT_GT(accepted, cases / 5);
   EXPECT_GT(ruled_out, (cases - accepted) / 2);
+  EXPECT_GT(in_window, accepted / 10);
+  EXPECT_GT(window_ruled_out, out_of_window / 2);
+}
+
+TEST(TriangleFilter, RaysLeavingATriangleRuleItOutBeforeTmin) {
+  // A secondary ray from a point of the triangle (the float hit point of a primary ray, as a
+  // renderer makes it), with tmin = 1e-4 of the scene's size (a scene a hundred triangles
+  // across): the double test finds t about 0 and rejects; the filter must agree and should say
+  // so itself. And from 1e-3 sizes behind
+  // the plane toward it, with tmin = 0: t is positive, and the filter must keep the triangle.
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::normal_distribution<float> n;
+  int cases = 0, ruled_out = 0;
+  for (float scale : {1e-3f, 1.0f, 1e3f})
+    for (float offset : {0.0f, 10.0f, 1e3f})
+      for (int i = 0; i < 3000; ++i) {
+        const Case c = make_case(rng, scale, offset * scale, 1.0f);
+        const float b1 = unit(rng) * 0.5f, b2 = unit(rng) * 0.5f;
+        Ray ray;
+        ray.org = c.tri.v0 + (c.tri.v1 - c.tri.v0) * b1 + (c.tri.v2 - c.tri.v0) * b2;
+        ray.dir = Vec3{n(rng), n(rng), n(rng)};
+        ray.tmin = 0.0f;
+        ray.tmax = kInf;
+        const float eps = 1e-2f * scale * (1.0f + offset);
+        const RayShear s = make_shear(ray);
+        const bool kept = double_test_accepts(s, c.tri, eps, kInf), cut = rejected(c.tri, ray, eps, kInf);
+        ASSERT_FALSE(kept && cut) << "scale " << scale << " offset " << offset << " case " << i;
+        ++cases;
+        ruled_out += cut;
+        // Back along the ray by 1e-3 of the scale: the triangle ahead, at t of about 1e-3.
+        Ray behind = ray;
+        behind.org = ray.org - ray.dir * (1e-3f * scale / std::sqrt(dot(ray.dir, ray.dir)));
+        if (double_test_accepts(make_shear(behind), c.tri, 0.0f, kInf)) {
+          ASSERT_FALSE(rejected(c.tri, behind, 0.0f, kInf)) << "from behind, scale " << scale << " offset " << offset << " case " << i;
+        }
+      }
+  EXPECT_GT(ruled_out, cases * 9 / 10);
 }
 
 TEST(TriangleFilter, RulesOutClearMissesAndKeepsClearHits) {
   const Triangle t{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0};
   const Ray hit{{0.25f, 0.25f, 1.0f}, 0.0f, {0, 0, -1}, kInf}, miss{{0.75f, 0.75f, 1.0f}, 0.0f, {0, 0, -1}, kInf};
-  const TriangleRun run{&kFirst, nullptr, &t.v0.x, 1};
-  EXPECT_FALSE(surely_missed(make_shear(hit), hit, run, 0));
-  EXPECT_TRUE(surely_missed(make_shear(miss), miss, run, 0));
+  EXPECT_FALSE(rejected(t, hit));
+  EXPECT_TRUE(rejected(t, miss));
   // On the edge x + y = 1 and at a vertex: the double test accepts, the filter must keep them.
   const Ray edge{{0.5f, 0.5f, 1.0f}, 0.0f, {0, 0, -1}, kInf}, vertex{{1.0f, 0.0f, 1.0f}, 0.0f, {0, 0, -1}, kInf};
-  EXPECT_FALSE(surely_missed(make_shear(edge), edge, run, 0));
-  EXPECT_FALSE(surely_missed(make_shear(vertex), vertex, run, 0));
+  EXPECT_FALSE(rejected(t, edge));
+  EXPECT_FALSE(rejected(t, vertex));
+  // The hit is at t = 1: kept by windows that hold it, ruled out by those that clearly do not.
+  EXPECT_FALSE(rejected(t, hit, 0.0f, 1.0f));
+  EXPECT_FALSE(rejected(t, hit, 1.0f, kInf));
+  EXPECT_TRUE(rejected(t, hit, 1.001f, kInf));
+  EXPECT_TRUE(rejected(t, hit, 0.0f, 0.999f));
+  EXPECT_TRUE(rejected(t, hit, -kInf, -1.0f));
+  const Ray backward{{0.25f, 0.25f, 1.0f}, 0.0f, {0, 0, 1}, kInf};  // the plane behind: t = -1
+  EXPECT_TRUE(rejected(t, backward, 0.0f, kInf));
+  EXPECT_FALSE(rejected(t, backward, -kInf, kInf));
+}
+
+TEST(TriangleFilter, WindowEndsAboveTheNearestHit) {
+  // float_at_least: never below the double it stands for, and within a few floats of it.
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> exponent(-50.0, 38.0);
+  for (int i = 0; i < 100000; ++i) {
+    const double t = std::pow(10.0, exponent(rng)) * (i % 2 ? 1.0 : -1.0);
+    const float f = float_at_least(t);
+    ASSERT_GE(static_cast<double>(f), t) << t;
+    ASSERT_LE(static_cast<double>(f), t + std::fabs(t) * 1e-6 + 1e-36) << t;
+  }
+  EXPECT_EQ(float_at_least(kInf), kInf);
+  EXPECT_GE(static_cast<double>(float_at_least(3.4028235e38)), 3.4028235e38);
+  Nearest best;
+  const Ray ray{{0, 0, 0}, 0.0f, {0, 0, 1}, 5.0f};
+  EXPECT_EQ(filter_limit(ray, best), 5.0f);  // no hit yet: tmax
+  best.t = 2.0000000001;
+  EXPECT_GE(static_cast<double>(filter_limit(ray, best)), best.t);
+  EXPECT_LT(filter_limit(ray, best), 2.001f);
 }
 
 TEST(TriangleFilter, HugeCoordinatesGetNoVerdict) {
   const Triangle t{{3e38f, 0, 0}, {-3e38f, 1, 0}, {0, 3e38f, 0}, 0};
   const Ray r{{0.0f, -3e38f, 1.0f}, 0.0f, {0, 0, -1}, kInf};
-  const TriangleRun run{&kFirst, nullptr, &t.v0.x, 1};
-  EXPECT_FALSE(surely_missed(make_shear(r), r, run, 0));
+  EXPECT_FALSE(rejected(t, r));
+  EXPECT_FALSE(rejected(t, r, 1e30f, kInf));
+  // A tiny direction: t in the 1e30s, whose products pass the float range; no verdict.
+  const Triangle small{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0};
+  const Ray slow{{0.25f, 0.25f, 1.0f}, 0.0f, {0, 0, -1e-30f}, kInf};
+  EXPECT_FALSE(rejected(small, slow, 0.0f, 1e31f));
 }
 
 TEST(TriangleFilter, EightLanesDecideAsOne) {
@@ -145,9 +248,14 @@ TEST(TriangleFilter, EightLanesDecideAsOne) {
       ASSERT_EQ(t.v0.y, tris[i].v0.y) << "round " << round;
     }
     const RayShear s = make_shear(first.ray);
+    // Windows that hold t = 1 (the first triangle's hit), end just before it, or begin after.
+    Ray ray = first.ray;
+    const float limits[] = {kInf, 1.0f, 0.9999f, 0.5f};
+    ray.tmin = round % 3 == 0 ? 1.0001f : 0.0f;
+    const float limit = limits[round % 4];
     uint32_t scalar = 0;
-    for (uint32_t i = 0; i < n; ++i) scalar |= (surely_missed(s, first.ray, run, i) ? 0u : 1u) << i;
-    for (const Kernels* k : sets) ASSERT_EQ(k->filter(first.ray, run, 0, n), scalar) << k->name << ", round " << round;
+    for (uint32_t i = 0; i < n; ++i) scalar |= (surely_rejected(s, ray, run, i, limit) ? 0u : 1u) << i;
+    for (const Kernels* k : sets) ASSERT_EQ(k->filter(ray, run, 0, n, limit), scalar) << k->name << ", round " << round;
   }
 }
 

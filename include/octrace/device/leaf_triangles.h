@@ -20,9 +20,11 @@ OCTRACE_ISA_BEGIN
 template <Query Q, class Stats>
 OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& run, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
+  float limit = ray.tmax;
   for (uint32_t i = 0; i < run.n; ++i) {
     stats.tri();
-    if (surely_missed(shear, ray, run, i)) continue;
+    if (i % kFilterGroup == 0) limit = filter_limit(ray, best);  // as the host's lanes take them
+    if (surely_rejected(shear, ray, run, i, limit)) continue;
     stats.exact_test();
     found |= intersect(shear, run[i], ray.tmin, ray.tmax, best);
     if (Q == Query::Any && found) return true;
