@@ -139,9 +139,27 @@ OCTRACE_AVX2_CLONES void BuildTree::child_lists(const BuildNode& parent, std::sp
     const unsigned doubtful = met & ((beyond[0] & beyond[1]) | (beyond[0] & beyond[2]) | (beyond[1] & beyond[2]));
     unsigned overlapped = met & ~doubtful;
     if (doubtful) {
-      const ChildSeparation axes(local(t), split, half);
-      for (unsigned d = doubtful; d; d &= d - 1)
-        if (!axes.separated(std::countr_zero(d), 0.5 * size)) overlapped |= 1u << std::countr_zero(d);
+      // A child whose closed cell holds a vertex overlaps the triangle, and the separating axes
+      // would say so: a pad of room separates the cell from its padded box on every axis, far
+      // above their rounding (design.md). 63% of the Dragon's doubtful children; where that
+      // leaves none, the axes are not set up at all.
+      const TriangleD tri = local(t);
+      unsigned holding = 0;
+      for (int k = 0; k < 3; ++k) {
+        unsigned inside = 1, child = 0;
+        for (int a = 0; a < 3; ++a) {
+          const double w = tri.v[k][a] - split[a];  // as ChildSeparation forms it
+          inside &= static_cast<unsigned>(std::fabs(w) <= size);
+          child |= static_cast<unsigned>(w >= 0.0) << a;
+        }
+        holding |= inside << child;
+      }
+      overlapped |= doubtful & holding;
+      if (const unsigned left = doubtful & ~holding) {
+        const ChildSeparation axes(tri, split, half);
+        for (unsigned d = left; d; d &= d - 1)
+          if (!axes.separated(std::countr_zero(d), 0.5 * size)) overlapped |= 1u << std::countr_zero(d);
+      }
     }
     children[i] = static_cast<uint8_t>(overlapped);
     for (int k = 0; k < 8; ++k) count[k] += (overlapped >> k) & 1;

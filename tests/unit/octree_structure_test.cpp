@@ -117,9 +117,9 @@ TEST(OctreeStructure, OverlapTestIsExactNotBoundingBoxes) {
 }
 
 // The subdivision's split of a cell's triangles among its 8 children (float thresholds for the
-// bounding boxes, the one-axis shortcut, ChildSeparation for the rest) decides as overlaps_box
-// does, on random triangles of every size, degenerate ones, and ones whose corners sit on a
-// child's padded boundary or an ulp either side of it. Only a triangle that overlaps_box itself
+// bounding boxes, the one-axis shortcut, a vertex inside a child, ChildSeparation for the rest)
+// decides as overlaps_box does, on random triangles of every size, degenerate ones, and ones
+// whose corners sit on a child's padded or unpadded boundary or an ulp either side of it. Only a triangle that overlaps_box itself
 // decides differently a billionth of the pad inward or outward may go either way.
 TEST(OctreeStructure, ChildListsDecideAsTheOverlapTest) {
   std::mt19937 rng(11);
@@ -148,6 +148,12 @@ TEST(OctreeStructure, ChildListsDecideAsTheOverlapTest) {
         float w = world(a, boundary);
         if (const uint32_t step = rng() % 3) w = std::nextafter(w, step == 1 ? 1e30f : -1e30f);
         p[0][a] = (static_cast<double>(w) - root_lo[a]) / root_size;
+      }
+    if (t % 11 == 0)  // a corner on a child's own (unpadded) boundary, or next to it: where a vertex decides alone
+      for (int a = 0; a < 3; ++a) {
+        float w = world(a, (cell[a] * 2.0 + (rng() % 3)) * child);
+        if (const uint32_t step = rng() % 3) w = std::nextafter(w, step == 1 ? 1e30f : -1e30f);
+        p[1][a] = (static_cast<double>(w) - root_lo[a]) / root_size;
       }
     for (int k = 0; k < 3; ++k) mesh.indices.push_back(add_vertex(p[k]));
   }
