@@ -77,7 +77,13 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   LargeArray<uint32_t> counts(leaves);
   LargeArray<uint64_t> address(leaves + 1, 0), tri_offset(leaves + 1, 0);
   Ropes rope = tree.ropes();
-  std::vector<VertexNumbering> numberings(worker_count(leaves, kGrain, threads), VertexNumbering(mesh.vertex_count()));
+  // A vertex numbering per thread (leaf_blocks.h), at most max(64 MiB, 8 bytes a triangle) in
+  // all: on a machine of many cores and a mesh of many vertices, these passes take fewer threads
+  // rather than a numbering per core (64 of 10^8 vertices would be 12.8 GB).
+  const size_t numbering_budget = std::max<size_t>(size_t{64} << 20, 8 * mesh.triangle_count());
+  const auto link_threads = static_cast<unsigned>(std::clamp<size_t>(numbering_budget / std::max<size_t>(VertexNumbering::bytes(mesh.vertex_count()), 1), 1,
+                                                                       thread_count(threads)));
+  std::vector<VertexNumbering> numberings(worker_count(leaves, kGrain, link_threads), VertexNumbering(mesh.vertex_count()));
   parallel_for_workers(leaves, kGrain, [&](size_t begin, size_t end, unsigned worker) {
     std::vector<uint32_t>& nodes = neighbor_nodes[begin / kGrain];
     uint32_t found[16];
@@ -93,7 +99,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       const std::vector<uint32_t>& tris = tree.nodes[order[i]].tris;
       tri_offset[i + 1] = LeafBlock(mesh, tris.data(), static_cast<uint32_t>(tris.size()), scratch).words();
     }
-  }, threads);
+  }, link_threads);
   Ropes().swap(rope);
   for (size_t i = 0; i < leaves; ++i) {
     address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
@@ -128,7 +134,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
     }
     std::vector<uint32_t>().swap(neighbor_nodes[begin / kGrain]);
-  }, threads);
+  }, link_threads);
   std::vector<VertexNumbering>().swap(numberings);
   if (link_ms) *link_ms = ms_since(t0);
 

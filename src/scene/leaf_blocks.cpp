@@ -28,7 +28,7 @@ LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexN
       s.vertices[count] = v;  // a stale word when v is known
       // number if known, else count, in arithmetic: GCC made a branch of `known ? :`, which
       // mispredicts on every new vertex.
-      s.number[v] = count + ((number - count) & (0u - known));
+      s.number[v] = static_cast<uint16_t>(count + ((number - count) & (0u - known)));
       count += 1u - known;
     }
   }

@@ -13,9 +13,16 @@ namespace octrace {
 /// number (a sparse set, Briggs and Torczon 1993). So nothing is cleared between leaves and
 /// no hash table is probed: a corner is looked up with two loads and no branch (the hash
 /// table's probe loop, mispredicted on every new vertex, was half the numbering's time).
+///
+/// Two bytes a mesh vertex: a narrow leaf's numbers are below 1024 (kMaxVertices); where a
+/// leaf has more than 65536 vertices a number wraps, its vertex then reads as new and is listed
+/// again, which only makes a count that is already past 1024 larger (the leaf is wide either
+/// way, and a wide block lists no numbers).
 struct VertexNumbering {
   explicit VertexNumbering(size_t mesh_vertices) : number(mesh_vertices, 0) {}
-  std::vector<uint32_t> number;    ///< per mesh vertex: its number in the leaf that named it last
+  /// The bytes one numbering takes for a mesh of this many vertices.
+  static size_t bytes(size_t mesh_vertices) { return mesh_vertices * sizeof(uint16_t); }
+  std::vector<uint16_t> number;    ///< per mesh vertex: its number in the leaf that named it last
   std::vector<uint32_t> vertices;  ///< the current leaf's mesh vertices by number, then stale words
   uint32_t count = 0;              ///< the current leaf's vertices
 };

@@ -84,5 +84,34 @@ TEST(LeafBlocks, ReusedNumberingWritesWhatAFreshOneWrites) {
   }
 }
 
+TEST(LeafBlocks, LeavesPastTwoBytesOfNumbersStayWideAndLeaveNoTrace) {
+  // A leaf of 30000 triangles over 90000 distinct vertices: its numbers wrap past 65535 (two
+  // bytes); it must come out wide, and the narrow leaves after it must not see its numbers.
+  Mesh soup;
+  for (uint32_t t = 0; t < 30000; ++t)
+    for (uint32_t k = 0; k < 3; ++k) {
+      soup.positions.insert(soup.positions.end(), {float(t), float(k), float(t % 13)});
+      soup.indices.push_back(3 * t + k);
+    }
+  // Patches of it sharing vertices: triangles (0 1 2) (0 2 3)... over the soup's own vertices.
+  const auto first_patch = static_cast<uint32_t>(soup.triangle_count());
+  for (uint32_t t = 0; t < 200; ++t) soup.indices.insert(soup.indices.end(), {5 * t, 5 * t + 1, 5 * t + 2, 5 * t, 5 * t + 2, 5 * t + 3});
+  VertexNumbering reused(soup.vertex_count());
+  std::vector<uint32_t> all(30000);
+  std::iota(all.begin(), all.end(), 0u);
+  const std::vector<uint32_t> wide = written(soup, all, reused);
+  ASSERT_TRUE(wide[0] & leaf_block::kWideLeaf);
+  EXPECT_EQ(wide[0] & ~leaf_block::kWideLeaf, 90000u);
+  const TriangleRun run = triangle_run(wide.data(), 0, 30000);
+  EXPECT_EQ(run[29999].v2.x, 29999.0f);
+  for (uint32_t leaf = 0; leaf < 100; ++leaf) {
+    const std::vector<uint32_t> patch = {first_patch + 4 * leaf, first_patch + 4 * leaf + 1, first_patch + 4 * leaf + 2, first_patch + 4 * leaf + 3};
+    VertexNumbering fresh(soup.vertex_count());
+    const std::vector<uint32_t> words = written(soup, patch, reused);
+    ASSERT_EQ(words, written(soup, patch, fresh)) << "leaf " << leaf;
+    ASSERT_EQ(words[0], 8u) << "leaf " << leaf;  // two fans of two triangles: 4 + 4 vertices, narrow
+  }
+}
+
 }  // namespace
 }  // namespace octrace
