@@ -24,10 +24,11 @@ struct WalkRun {
 };
 
 /// Set k's walk, in lanes or ray by ray, over the whole array in one chunk.
-WalkRun run_walk(const Kernels& k, const OctreeView& v, Query q, bool in_lanes, bool counted, const std::vector<Ray>& rays) {
-  WalkRun run{std::string(k.name) + (in_lanes ? " lanes" : " one-ray walk") + (counted ? "" : " without counters"),
+WalkRun run_walk(const Kernels& k, const OctreeView& v, Query q, bool in_lanes, bool counted, const std::vector<Ray>& rays,
+                 const int32_t* skip = nullptr) {
+  WalkRun run{std::string(k.name) + (in_lanes ? " lanes" : " one-ray walk") + (counted ? "" : " without counters") + (skip ? ", skipping" : ""),
               std::vector<Hit>(rays.size()), std::vector<RayStats>(counted ? rays.size() : 0)};
-  k.octree(v, q, in_lanes, rays.data(), nullptr, run.hits.data(), counted ? run.stats.data() : nullptr, 0, rays.size());
+  k.octree(v, q, in_lanes, rays.data(), skip, run.hits.data(), counted ? run.stats.data() : nullptr, 0, rays.size());
   return run;
 }
 
@@ -56,23 +57,31 @@ template <Query Q>
 void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
   const OctreeView v = octree.view();
   const std::string query = Q == Query::Any ? " any, " : " closest, ";
+  // Each ray once as it is and once skipping the triangle it hit (the surface a secondary ray
+  // leaves): the skipped triangle is not counted as an exact test on either side.
+  std::vector<int32_t> own(rays.size(), kNoSkip);
   for (const Kernels* k : runnable_kernels()) {
     const WalkRun one = run_walk(*k, v, Q, false, true, rays);
-    size_t device_wrong = 0;
-    for (size_t i = 0; i < rays.size(); ++i) {
-      RayStats device;
-      const Hit& h = one.hits[i];
-      const Hit d = trace_octree<Q>(v, rays[i], device);
-      const RayStats& host = one.stats[i];
-      const bool same = Q == Query::Closest ? std::memcmp(&h, &d, sizeof(Hit)) == 0 && host.tris == device.tris && host.exact == device.exact
-                                            : h.hit() == d.hit() && (!d.hit() || (d.t >= rays[i].tmin && d.t <= rays[i].tmax));
-      if ((!same || host.cells != device.cells) && ++device_wrong <= 5)
-        ADD_FAILURE() << label << query << one.name << " against the portable walk, ray " << i << ": prim " << h.prim << " t " << h.t
-                      << ", portable prim " << d.prim << " t " << d.t;
+    for (size_t i = 0; i < rays.size(); ++i) own[i] = one.hits[i].prim;  // the walk's own any-hit names a triangle too
+    const int32_t* const skips[] = {nullptr, own.data()};
+    for (const int32_t* skip : skips) {
+      const WalkRun walked = skip ? run_walk(*k, v, Q, false, true, rays, skip) : one;
+      size_t device_wrong = 0;
+      for (size_t i = 0; i < rays.size(); ++i) {
+        RayStats device;
+        const Hit& h = walked.hits[i];
+        const Hit d = trace_octree<Q>(v, rays[i], device, skip_of(skip, i));
+        const RayStats& host = walked.stats[i];
+        const bool same = Q == Query::Closest ? std::memcmp(&h, &d, sizeof(Hit)) == 0 && host.tris == device.tris && host.exact == device.exact
+                                              : h.hit() == d.hit() && (!d.hit() || (d.t >= rays[i].tmin && d.t <= rays[i].tmax));
+        if ((!same || host.cells != device.cells) && ++device_wrong <= 5)
+          ADD_FAILURE() << label << query << walked.name << " against the portable walk, ray " << i << ": prim " << h.prim << " t " << h.t
+                        << " exact " << host.exact << ", portable prim " << d.prim << " t " << d.t << " exact " << device.exact;
+      }
+      EXPECT_EQ(device_wrong, 0u) << label << query << walked.name << " against the portable walk";
+      if (k->lanes == 0) continue;
+      for (bool counted : {true, false}) expect_same_walk(walked, run_walk(*k, v, Q, true, counted, rays, skip), rays, label + query);
     }
-    EXPECT_EQ(device_wrong, 0u) << label << query << one.name << " against the portable walk";
-    if (k->lanes == 0) continue;
-    for (bool counted : {true, false}) expect_same_walk(one, run_walk(*k, v, Q, true, counted, rays), rays, label + query);
   }
   // trace(): the chosen set over chunks on two threads.
   const WalkRun one = run_walk(kernels(), v, Q, false, true, rays);

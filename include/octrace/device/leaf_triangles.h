@@ -24,6 +24,7 @@ OCTRACE_HD inline bool intersect_each(const RayShear& shear, const TriangleRun& 
   for (uint32_t i = 0; i < run.n; ++i) {
     stats.tri();
     if (i % kFilterGroup == 0) limit = filter_limit(ray, best);  // as the host's lanes take them
+    if (static_cast<int32_t>(run.prim(i)) == best.skip) continue;  // the ray's own surface: no test (Nearest::skip)
     if (surely_rejected(shear, ray, run, i, limit)) continue;
     stats.exact_test();
     found |= intersect(shear, run[i], ray.tmin, ray.tmax, best);
