@@ -32,21 +32,18 @@ LeafBlock::LeafBlock(const Mesh& mesh, const uint32_t* tris, uint32_t n, VertexN
       count += 1u - known;
     }
   }
-  s.count = count;
   // Wide where corners cannot be numbered in 10 bits, and where no vertex is shared (a soup):
   // there the corners would cost a word per reference and save nothing.
   wide_ = count > leaf_block::kMaxVertices || count == 3ull * n;
+  vertices_ = wide_ ? 3 * n : count;
 }
 
-uint64_t LeafBlock::words() const {
-  return leaf_block::words(n_, wide_ ? 3 * n_ : numbering_.count, wide_);
-}
+uint64_t LeafBlock::words() const { return leaf_block::words(n_, vertices_, wide_); }
 
 void LeafBlock::write(uint32_t* out) const {
   if (n_ == 0) return;
   const VertexNumbering& s = numbering_;
-  const uint32_t v = wide_ ? 3 * n_ : s.count;
-  out[0] = v | (wide_ ? leaf_block::kWideLeaf : 0u);
+  out[0] = vertices_ | (wide_ ? leaf_block::kWideLeaf : 0u);
   std::copy(tris_, tris_ + n_, out + 1);
   uint32_t* at = out + 1 + n_;
   auto put_vertex = [&](uint32_t mesh_vertex) {  // floats as bits: the block is an array of words
@@ -63,7 +60,7 @@ void LeafBlock::write(uint32_t* out) const {
     for (int k = 0; k < 3; ++k) word |= s.number[mesh_.indices[3ull * tris_[i] + k]] << (leaf_block::kCornerBits * k);
     *at++ = word;
   }
-  for (uint32_t j = 0; j < s.count; ++j) put_vertex(s.vertices[j]);
+  for (uint32_t j = 0; j < vertices_; ++j) put_vertex(s.vertices[j]);
 }
 
 }  // namespace octrace

@@ -24,7 +24,6 @@ struct VertexNumbering {
   static size_t bytes(size_t mesh_vertices) { return mesh_vertices * sizeof(uint16_t); }
   std::vector<uint16_t> number;    ///< per mesh vertex: its number in the leaf that named it last
   std::vector<uint32_t> vertices;  ///< the current leaf's mesh vertices by number, then stale words
-  uint32_t count = 0;              ///< the current leaf's vertices
 };
 
 /// One leaf's block, planned: its vertices are the distinct mesh vertices of its triangles,
@@ -43,6 +42,7 @@ class LeafBlock {
   const uint32_t* tris_;
   uint32_t n_;
   VertexNumbering& numbering_;
+  uint32_t vertices_ = 0;  ///< the block's vertices: the distinct ones, or three a reference when wide
   bool wide_ = false;
 };
 

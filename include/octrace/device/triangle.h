@@ -37,7 +37,7 @@ struct RayShear {
   /// t = t_scale * plane_numerator() / det: 1 / dz with the sign of the determinant of the
   /// axes (kx, ky, kz), -1 for their even order and +1 where kx and ky were swapped.
   double t_scale;
-  float fsx, fsy;  ///< sx and sy rounded to float, for the float filter (triangle_filter.h)
+  float fsx, fsy, ft_scale;  ///< sx, sy and t_scale rounded to float, for the float filter (triangle_filter.h)
 };
 
 /// a . ((b - a) x (c - a)) in double, the vertices relative to the ray origin: a . (b x c), the
@@ -73,6 +73,7 @@ OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   s.t_scale = (swapped ? 1.0 : -1.0) / dz;  // exact: a sign times the quotient
   s.fsx = static_cast<float>(s.sx);
   s.fsy = static_cast<float>(s.sy);
+  s.ft_scale = static_cast<float>(s.t_scale);
   return s;
 }
 

@@ -99,9 +99,9 @@ OCTRACE_HD inline auto surely_outside(const RayShear& s, const F (&q)[3][3], con
   const F det = edges.u + edges.v + edges.w;
   const F det_size = abs_f(det);
   const F det_err = F(8.0f) * edges.err + F(8.0f * kRound) * (edges.sum + det_size);
-  const F scale(abs_f(static_cast<float>(s.t_scale))), signed_scale(static_cast<float>(s.t_scale));
-  const F x = select(det < F(0.0f), F(0.0f) - num * signed_scale, num * signed_scale);
-  const F x_err = F(2.0f) * (num_err + F(4.0f * kRound) * abs_f(num)) * scale + F(8.0f * kRound) * abs_f(x);
+  const F scaled = num * F(s.ft_scale);
+  const F x = select(det < F(0.0f), F(0.0f) - scaled, scaled);
+  const F x_err = F(2.0f) * (num_err + F(4.0f * kRound) * abs_f(num)) * F(abs_f(s.ft_scale)) + F(8.0f * kRound) * abs_f(x);
   const F d_lo = det_size - det_err, d_hi = det_size + det_err;
   const F below = min_f(tmin * d_lo, tmin * d_hi), above = max_f(limit * d_lo, limit * d_hi);
   const F slack(8.0f * kRound);
