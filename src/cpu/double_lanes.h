@@ -31,7 +31,8 @@ struct TriangleLanes8 {
   static D div(D a, D b) { return _mm512_div_pd(a, b); }
   static M compare_ge(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GE_OQ); }
   static M compare_le(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_LE_OQ); }
-  static M compare_ne(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_NEQ_OQ); }
+  static M compare_gt(D a, D b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
+  static D max(D a, D b) { return _mm512_maskz_max_pd(0xFF, a, b); }  // maskz: GCC 12 warns on the plain form
   static M both(M a, M b) { return a & b; }
   /// x with its sign flipped where `sign` has the sign bit set (exact: a negation).
   static D flip(D x, D sign) { return _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(x), sign_bits(sign))); }
@@ -63,7 +64,8 @@ struct TriangleLanes4 {
   static D div(D a, D b) { return _mm256_div_pd(a, b); }
   static M compare_ge(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GE_OQ); }
   static M compare_le(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_LE_OQ); }
-  static M compare_ne(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_NEQ_OQ); }
+  static M compare_gt(D a, D b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
+  static D max(D a, D b) { return _mm256_max_pd(a, b); }
   static M both(M a, M b) { return _mm256_and_pd(a, b); }
   static D flip(D x, D sign) { return _mm256_xor_pd(x, _mm256_and_pd(sign, set(-0.0))); }
   static D magnitude(D x) { return _mm256_andnot_pd(set(-0.0), x); }

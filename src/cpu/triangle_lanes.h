@@ -95,10 +95,17 @@ inline bool intersect_lanes(const RayShear& s, const TriangleBlock& b, uint32_t 
   const D v = L::sub(L::mul(px[0], py[2]), L::mul(py[0], px[2]));
   const D w = L::sub(L::mul(px[1], py[0]), L::mul(py[1], px[0]));
   const D det = L::add(L::add(u, v), w);
+  // det_rounding(len, big) of the scalar test, in its order of operations.
+  D len = L::set(0.0), big = L::set(0.0);
+  for (int k = 0; k < 3; ++k) {
+    len = L::max(len, L::add(L::add(L::magnitude(q[k][0]), L::magnitude(q[k][1])), L::magnitude(q[k][2])));
+    big = L::max(L::max(big, L::magnitude(px[k])), L::magnitude(py[k]));
+  }
+  const D rounding = L::mul(L::mul(L::set(0x1p-46), len), L::add(big, L::mul(L::set(0x1p-53), len)));
   // The scalar test's su = det > 0 ? u : -u is a sign flip by det's sign, and its
-  // det > 0 ? det : -det is |det| (a det of zero is refused either way).
+  // det > 0 ? det : -det is |det|.
   const D slack = L::mul(L::set(-kEdgeTolerance), L::magnitude(det));
-  typename L::M ok = L::compare_ne(det, L::set(0.0));
+  typename L::M ok = L::compare_gt(L::magnitude(det), rounding);
   ok = L::both(ok, L::compare_ge(L::flip(u, det), slack));
   ok = L::both(ok, L::compare_ge(L::flip(v, det), slack));
   ok = L::both(ok, L::compare_ge(L::flip(w, det), slack));

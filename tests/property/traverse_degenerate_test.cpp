@@ -79,6 +79,42 @@ TEST(PropertyDegenerate, EmptyAndTinyMeshes) {
   expect_same_as_brute_force(o, triangles_of(one), hard_rays(one, o, 5000, 62), "one triangle, hard rays");
 }
 
+TEST(PropertyDegenerate, TrianglesCollapsedByFloatRoundingAreNeverHit) {
+  // A closed mesh moved far from the origin and rounded to float there: many triangles collapse
+  // to segments on the float grid. Rays start on those segments' lines (their vertices, in
+  // every direction) and in the box, and many rays of the box lie in faces' planes (their
+  // directions are differences of grid points); none may hit a triangle without area, on the
+  // lanes, the one-ray walk, the BVH or the brute force (raycheck found t = 0 hits on such
+  // segments, and on faces seen edge-on).
+  Mesh mesh = make_procedural_scene({20000, 13});
+  auto has_area = [](const Triangle& t) {  // collinear on a float grid: the cross product is exactly zero
+    const Vec3 e = t.v1 - t.v0, f = t.v2 - t.v0;
+    return cross(e, f).x != 0.0f || cross(e, f).y != 0.0f || cross(e, f).z != 0.0f;
+  };
+  for (size_t i = 0; i < mesh.positions.size(); ++i) mesh.positions[i] = mesh.positions[i] * 0.02f + (i % 3 == 1 ? -20000.0f : 30000.0f);
+  const auto tris = triangles_of(mesh);
+  std::vector<Ray> rays = random_rays(mesh, 6000, 91);
+  std::mt19937 rng(92);
+  std::normal_distribution<float> normal;
+  size_t collapsed = 0;
+  for (const Triangle& t : tris) {
+    if (has_area(t)) continue;
+    ++collapsed;
+    for (const Vec3& o : {t.v0, t.v1, t.v2}) rays.push_back({o, 0.0f, {normal(rng), normal(rng), normal(rng)}, kInf});
+    rays.push_back({t.v0, 0.0f, t.v1 - t.v0, kInf});
+  }
+  ASSERT_GT(collapsed, 200u) << "the rounding should collapse triangles";
+  const Octree o = build_octree(mesh);
+  const size_t hits = expect_same_as_brute_force(o, tris, rays, "collapsed triangles");
+  EXPECT_GT(hits, rays.size() / 4);
+  std::vector<Hit> found(rays.size());
+  trace(o, rays.data(), found.data(), rays.size());
+  for (size_t i = 0; i < rays.size(); ++i)
+    if (found[i].hit()) {
+      ASSERT_TRUE(has_area(tris[static_cast<size_t>(found[i].prim)])) << "ray " << i << " hit a triangle without area";
+    }
+}
+
 TEST(PropertyDegenerate, NonFiniteVerticesAreSkipped) {
   Mesh mesh = random_soup(500, 71);
   for (int k = 0; k < 20; ++k) mesh.positions[9 * k * 7 + (k % 9)] = k % 2 ? std::nanf("") : kInf;

@@ -46,6 +46,61 @@ TEST(Triangle, DegenerateTrianglesAreNeverHit) {
   }
 }
 
+TEST(Triangle, SegmentsAreNotHitFromTheirOwnLine) {
+  // A segment seen from a point of its own line projects to a point, yet the sheared edge
+  // functions round to a tiny determinant of either sign: the test once hit it at t = 0
+  // (raycheck, the Bunny moved to (1e4, -2e4, 3e4), where float rounding collapses triangles).
+  std::mt19937 rng(3);
+  std::normal_distribution<float> n;
+  std::uniform_int_distribution<int> step(-40, 40);
+  for (int i = 0; i < 20000; ++i) {
+    // Vertices and origin on one line, all exact floats: integer multiples of an integer step.
+    const Vec3 p{static_cast<float>(step(rng)), static_cast<float>(step(rng)), static_cast<float>(step(rng))};
+    Vec3 d{static_cast<float>(step(rng) % 4), static_cast<float>(step(rng) % 4), static_cast<float>(step(rng) % 4)};
+    if (i % 2) d = {static_cast<float>(step(rng) % 4), 0.0f, 0.0f};  // along an axis, as at 1e4 below
+    const Vec3 base = i % 3 ? p : p + Vec3{9999.0f, -20000.0f, 30000.0f};
+    const float s0 = static_cast<float>(step(rng)), s1 = static_cast<float>(step(rng)), s2 = static_cast<float>(step(rng));
+    const Triangle seg{base + d * s0, base + d * s1, base + d * s2, 0};
+    const Vec3 o = base + d * static_cast<float>(step(rng));
+    const Ray r{o, 0.0f, {n(rng), n(rng), n(rng)}, kInf};
+    ASSERT_FALSE(cast(seg, r).hit()) << "segment hit from its line, ray " << i;
+    const Ray along{o, 0.0f, d * (step(rng) > 0 ? 1.0f : -1.0f), kInf};  // and along it
+    if (d.x != 0.0f || d.y != 0.0f || d.z != 0.0f) {
+      ASSERT_FALSE(cast(seg, along).hit()) << "segment hit along itself, ray " << i;
+    }
+  }
+}
+
+TEST(Triangle, RaysInTheTrianglesPlaneMiss) {
+  // Edge-on: the exact determinant is zero, the computed one a rounding of either sign. A face
+  // on a coarse float grid and rays on that grid, in its plane (n . d = 0 exactly: n = (-1, 1,
+  // -1), the case raycheck's far Bunny gave), from points of the plane outside the face.
+  const float g = 0x1p-9f;  // the float grid at 3e4
+  const Vec3 a{29999.9863f, -19999.9863f, 30000.0059f};
+  const Triangle face{a, a + Vec3{0, g, g}, a + Vec3{g, g, 0}, 0};
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> k(-64, 64);
+  int in_plane = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const float x = static_cast<float>(k(rng)), y = static_cast<float>(k(rng));  // o = a + x (g,g,0) + y (0,g,g): in the plane
+    const Vec3 o = a + Vec3{x * g, (x + y) * g, y * g};
+    const float dx = static_cast<float>(k(rng)), dy = static_cast<float>(k(rng));
+    const Vec3 d{dx * g, (dx + dy) * g, dy * g};
+    if (d.x == 0.0f && d.y == 0.0f) continue;
+    ++in_plane;
+    ASSERT_FALSE(cast(face, {o, 0.0f, d, kInf}).hit()) << "hit edge-on, ray " << i;
+  }
+  EXPECT_GT(in_plane, 19000);
+  // Not too strict: a face far smaller than its distance is hit, and so is one at a grazing
+  // 1e-6 of a radian.
+  const Triangle small{{1000.0f, 0, 0}, {1000.0f, 1e-3f, 0}, {1000.0f, 0, 1e-3f}, 1};
+  EXPECT_TRUE(cast(small, {{0, 2.5e-4f, 2.5e-4f}, 0.0f, {1.0f, 0, 0}, kInf}).hit());
+  const Triangle wall{{0, 0, 0}, {0, 1, 0}, {0, 0, 1}, 2};
+  const Hit graze = cast(wall, {{-1e-6f, -1.0f, 0.25f}, 0.0f, {1e-6f, 1.25f, 0}, kInf});
+  EXPECT_EQ(graze.prim, 2);
+  EXPECT_NEAR(graze.t, 1.0f, 1e-6f);
+}
+
 TEST(Triangle, SharedEdgeHasNoCrack) {
   // Two triangles of a skewed (tilted, planar) quad, seen from above, so they project to both
   // sides of their shared diagonal: rays aimed at points of the diagonal must hit one. (On a

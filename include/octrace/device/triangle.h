@@ -53,6 +53,16 @@ OCTRACE_HD inline double plane_numerator(const double a[3], const double b[3], c
   return a[0] * (e[1] * f[2] - e[2] * f[1]) + a[1] * (e[2] * f[0] - e[0] * f[2]) + a[2] * (e[0] * f[1] - e[1] * f[0]);
 }
 
+/// A bound on the rounding of the test's determinant (docs/design.md, "Edge-on triangles"):
+/// |det - exact det| <= 70 * 2^-53 * len * big + 96 * 2^-106 * len^2, where len is the largest
+/// |q|_1 of the vertices relative to the origin and big the largest |sheared coordinate|; this
+/// is 128 * 2^-53 * len * (big + 2^-53 * len), margin for its own rounding included. A ray
+/// in the triangle's plane (exact det = 0) is then always refused, as is every ray against a
+/// collinear triangle: the sheared coordinates round, so the computed det of such a ray was a
+/// tiny number of either sign that passed the edge test, and a mesh on a coarse float grid (far
+/// from the origin) gave hits at t = 0 on segments and on faces seen edge-on (raycheck).
+OCTRACE_HD inline double det_rounding(double len, double big) { return 0x1p-46 * len * (big + 0x1p-53 * len); }
+
 OCTRACE_HD inline RayShear make_shear(const Ray& ray) {
   const float ax = abs_f(ray.dir.x), ay = abs_f(ray.dir.y), az = abs_f(ray.dir.z);
   RayShear s;
@@ -95,7 +105,12 @@ OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float t
   const double v = ax * cy - ay * cx;
   const double w = bx * ay - by * ax;
   const double det = u + v + w;
-  if (det == 0.0) return false;  // degenerate in projection: zero-area or seen edge-on
+  const double len = max_d(max_d(max_d(0.0, (abs_d(a[0]) + abs_d(a[1])) + abs_d(a[2])), (abs_d(b[0]) + abs_d(b[1])) + abs_d(b[2])),
+                           (abs_d(c[0]) + abs_d(c[1])) + abs_d(c[2]));
+  const double big = max_d(max_d(max_d(max_d(max_d(max_d(0.0, abs_d(ax)), abs_d(ay)), abs_d(bx)), abs_d(by)), abs_d(cx)), abs_d(cy));
+  // Zero-area triangles, and triangles seen edge-on to within the rounding, are not hit (a NaN
+  // det neither).
+  if (!(abs_d(det) > det_rounding(len, big))) return false;
   // Edges are inclusive by kEdgeTolerance in barycentric terms. A ray aimed exactly at a
   // vertex or a silhouette edge carries a float32 direction that misses it by rounding; the
   // float64 reference (shared/tools/raycheck) counts such rays as hits with the same 1e-7, and

@@ -23,6 +23,8 @@ OCTRACE_HD inline Vec3 cross(Vec3 a, Vec3 b) {
 OCTRACE_HD inline float abs_f(float a) { return a < 0.0f ? -a : a; }
 OCTRACE_HD inline float min_f(float a, float b) { return a < b ? a : b; }
 OCTRACE_HD inline float max_f(float a, float b) { return a > b ? a : b; }
+OCTRACE_HD inline double abs_d(double a) { return a < 0.0 ? -a : a; }
+OCTRACE_HD inline double max_d(double a, double b) { return a > b ? a : b; }
 // True for finite values; written without <cmath> so it compiles everywhere.
 OCTRACE_HD inline bool is_finite_f(float a) { return a - a == 0.0f; }
 OCTRACE_HD inline bool is_finite(Vec3 a) { return is_finite_f(a.x) && is_finite_f(a.y) && is_finite_f(a.z); }
