@@ -44,7 +44,7 @@ add_library(octrace STATIC
   src/error.cpp
   src/io/file_io.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp
   src/io/stl.cpp src/io/off.cpp src/io/text_lines.cpp src/io/gltf.cpp
-  src/scene/procedural.cpp src/scene/scene.cpp src/scene/leaf_blocks.cpp
+  src/scene/procedural.cpp src/scene/scene.cpp src/scene/leaf_blocks.cpp src/scene/closest_points.cpp
   src/octree/build_tree.cpp src/octree/subdivide.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/kernel_choice.cpp

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "backend.h"
+#include "bvh.h"
 #include "mesh.h"
 #include "octree.h"
 
@@ -62,6 +63,18 @@ struct IntersectionList {
   std::vector<float> t_hit, primitive_uvs;  ///< one, and two, per hit
 };
 
+/// Where compute_closest_points() writes, per query point; any pointer may be null. A NaN or
+/// infinite query point has no nearest point: NaN points, infinite distance, kInvalidId ids,
+/// zero uvs and normals.
+struct ClosestResult {
+  float* points = nullptr;             ///< three per point: the nearest point of the surface
+  float* distances = nullptr;          ///< the distance to it
+  uint32_t* geometry_ids = nullptr;    ///< of the triangle it lies on
+  uint32_t* primitive_ids = nullptr;   ///< the face in its geometry's own list, as cast_rays() names it
+  float* primitive_uvs = nullptr;      ///< two per point: its barycentric weights of the triangle's second and third vertices
+  float* primitive_normals = nullptr;  ///< three per point: the triangle's unit normal
+};
+
 class Scene {
  public:
   explicit Scene(SceneOptions options = {});
@@ -105,6 +118,17 @@ class Scene {
   void count_intersections(const RayRows& rays, int32_t* counts, unsigned threads = 0);
   IntersectionList list_intersections(const RayRows& rays, unsigned threads = 0);
 
+  /// The nearest point of the surface to each of `n` points (x y z floats), found on a BVH
+  /// built for these queries at the first one (whatever the backend); ties go to the smaller
+  /// triangle index.
+  void compute_closest_points(const float* points, size_t n, const ClosestResult& out, unsigned threads = 0);
+  /// 1 where a point is inside the scene's closed surfaces, else 0: the parity of the triangles
+  /// a ray from the point crosses, the majority over `samples` rays (odd: 1, 3, ...) in fixed
+  /// pseudo-random directions, the same on every call. As with Open3D's, the answer assumes
+  /// watertight meshes that do not intersect, and a ray through an edge counts both of its
+  /// triangles (more samples outvote it). Throws ArgumentError for an even or zero `samples`.
+  void compute_occupancy(const float* points, size_t n, uint32_t samples, float* occupancy, unsigned threads = 0);
+
   /// The octree (built if the backend is another) with the geometry table, as an .oct file.
   void save(const std::string& path);
   std::string octree_bytes();
@@ -116,6 +140,7 @@ class Scene {
   template <class Answer>
   void trace_in_slices(const RayRows& rays, Query query, unsigned threads, const Answer& answer);
   const Octree& octree_for_lists();
+  const Bvh& bvh_for_points();
 
   SceneOptions options_;
   Backend backend_;  ///< options_.backend, parsed
@@ -123,6 +148,7 @@ class Scene {
   std::vector<Vec3> normals_;           ///< face_normals(mesh_), grown with each geometry
   std::unique_ptr<Accelerator> accel_;  ///< null until built, and again after a geometry is added
   std::unique_ptr<Octree> own_octree_;  ///< for lists and files when the backend is not the octree
+  std::unique_ptr<Bvh> point_bvh_;      ///< for closest points, built at the first
   std::unique_ptr<std::mutex> lock_ = std::make_unique<std::mutex>();
 };
 

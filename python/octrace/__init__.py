@@ -50,6 +50,17 @@ def _as_rays(rays: Any) -> Tuple[np.ndarray, Tuple[int, ...]]:
     return np.ascontiguousarray(a.reshape(-1, a.shape[-1]), dtype=np.float32), lead
 
 
+def _as_points(points: Any) -> Tuple[np.ndarray, Tuple[int, ...]]:
+    """Query points as the core reads them, C-ordered float32 (N, 3), and the caller's leading
+    shape; converted once where they are not already so."""
+    a = np.asarray(points)
+    if a.ndim < 1 or a.shape[-1] != 3:
+        raise ValueError(f"query_points: expected shape (..., 3) (x, y, z), got {a.shape}")
+    if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+        raise ValueError(f"query_points: expected a numeric array, got dtype {a.dtype}")
+    return np.ascontiguousarray(a.reshape(-1, 3), dtype=np.float32), a.shape[:-1]
+
+
 _NONE = np.empty(0, np.uint32)
 
 
@@ -248,6 +259,54 @@ class RaycastingScene:
         ``primitive_ids``, ``t_hit`` and ``primitive_uvs`` (M, 2), the rays taken in C order."""
         r, _ = _as_rays(rays)
         return self._scene.list_intersections(r, self._threads_for(nthreads))
+
+    def compute_closest_points(self, query_points: Any, nthreads: int = 0) -> Dict[str, np.ndarray]:
+        """The nearest point of the surface to each query point (..., 3): a dict of ``points``
+        (..., 3, float32), ``geometry_ids`` and ``primitive_ids`` (..., uint32: the face it lies
+        on, named as cast_rays names a hit's), ``primitive_uvs`` (..., 2, float32: its barycentric
+        weights of the triangle's second and third vertices) and ``primitive_normals`` (..., 3).
+        Exact up to double rounding, ties to the smaller triangle index; a NaN or infinite query
+        point gets NaN points and INVALID_ID ids."""
+        p, lead = _as_points(query_points)
+        n = p.shape[0]
+        out = {
+            "points": np.empty((n, 3), np.float32),
+            "geometry_ids": np.empty(n, np.uint32),
+            "primitive_ids": np.empty(n, np.uint32),
+            "primitive_uvs": np.empty((n, 2), np.float32),
+            "primitive_normals": np.empty((n, 3), np.float32),
+        }
+        self._scene.compute_closest_points(p, out["points"], np.empty(n, np.float32), out["geometry_ids"], out["primitive_ids"],
+                                           out["primitive_uvs"], out["primitive_normals"], self._threads_for(nthreads))
+        return {k: v.reshape(lead + v.shape[1:]) for k, v in out.items()}
+
+    def compute_distance(self, query_points: Any, nthreads: int = 0) -> np.ndarray:
+        """The distance from each query point (..., 3) to the surface (..., float32; inf for a NaN
+        or infinite point)."""
+        p, lead = _as_points(query_points)
+        n = p.shape[0]
+        d = np.empty(n, np.float32)
+        self._scene.compute_closest_points(p, np.empty((n, 3), np.float32), d, np.empty(n, np.uint32), np.empty(n, np.uint32),
+                                           np.empty((n, 2), np.float32), np.empty((n, 3), np.float32), self._threads_for(nthreads))
+        return d.reshape(lead)
+
+    def compute_occupancy(self, query_points: Any, nthreads: int = 0, nsamples: int = 1) -> np.ndarray:
+        """1.0 where a query point (..., 3) is inside the scene's closed surfaces, else 0.0
+        (float32, ...): the parity of the triangles a ray from it crosses, the majority of
+        ``nsamples`` (odd) rays in fixed directions. As with Open3D's, meshes must be watertight
+        and not intersect; raise ``nsamples`` where a ray through an edge flips a point."""
+        if int(nsamples) < 1 or int(nsamples) % 2 == 0:
+            raise ValueError(f"nsamples: expected an odd number of rays (1, 3, 5, ...), got {nsamples}")
+        p, lead = _as_points(query_points)
+        out = np.empty(p.shape[0], np.float32)
+        self._scene.compute_occupancy(p, out, int(nsamples), self._threads_for(nthreads))
+        return out.reshape(lead)
+
+    def compute_signed_distance(self, query_points: Any, nthreads: int = 0, nsamples: int = 1) -> np.ndarray:
+        """compute_distance, negative inside the closed surfaces (compute_occupancy's inside)."""
+        distance = self.compute_distance(query_points, nthreads)
+        inside = self.compute_occupancy(query_points, nthreads, nsamples)
+        return np.where(inside > 0.5, -distance, distance).astype(np.float32)
 
     @staticmethod
     def create_rays_pinhole(fov_deg: float, center: Sequence[float], eye: Sequence[float], up: Sequence[float],

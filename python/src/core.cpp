@@ -41,6 +41,15 @@ void expect_rows(const A& a, size_t rows, const char* name) {
   if (a.shape(0) != rows) throw ArgumentError(std::string(name) + ": " + std::to_string(a.shape(0)) + " rows for " + std::to_string(rows) + " rays");
 }
 
+/// Checks the four per-row outputs that name a surface point (cast_rays' hits, closest points).
+void expect_surface_rows(size_t n, const Out<uint32_t, -1>& geometry, const Out<uint32_t, -1>& primitive, const Out<float, -1, 2>& uv,
+                         const Out<float, -1, 3>& normal) {
+  expect_rows(geometry, n, "geometry_ids");
+  expect_rows(primitive, n, "primitive_ids");
+  expect_rows(uv, n, "primitive_uvs");
+  expect_rows(normal, n, "primitive_normals");
+}
+
 /// The scene triangle each of `rows` skips (Scene::skipped_triangles), from the faces the Python
 /// layer passes as uint32 arrays (empty `primitive`: none skipped; empty `geometry`: geometry
 /// 0), pointed to by rows.skip; the caller keeps the returned vector while tracing.
@@ -159,10 +168,7 @@ NB_MODULE(_core, m) {
              const size_t n = rows.count;
              const std::vector<int32_t> skip = attach_skips(s, rows, skip_geometry, skip_primitive);
              expect_rows(t, n, "t_hit");
-             expect_rows(geometry, n, "geometry_ids");
-             expect_rows(primitive, n, "primitive_ids");
-             expect_rows(uv, n, "primitive_uvs");
-             expect_rows(normal, n, "primitive_normals");
+             expect_surface_rows(n, geometry, primitive, uv, normal);
              nb::gil_scoped_release unlocked;
              s.cast_rays(rows, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
            },
@@ -198,6 +204,27 @@ NB_MODULE(_core, m) {
              return out;
            },
            "rays"_a, "threads"_a = 0)
+      .def("compute_closest_points",
+           [](Scene& s, In<float, -1, 3> points, Out<float, -1, 3> nearest, Out<float, -1> distances, Out<uint32_t, -1> geometry,
+              Out<uint32_t, -1> primitive, Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads) {
+             const size_t n = points.shape(0);
+             expect_rows(nearest, n, "points");
+             expect_rows(distances, n, "distances");
+             expect_surface_rows(n, geometry, primitive, uv, normal);
+             nb::gil_scoped_release unlocked;
+             s.compute_closest_points(points.data(), n,
+                                      ClosestResult{nearest.data(), distances.data(), geometry.data(), primitive.data(), uv.data(), normal.data()},
+                                      threads);
+           },
+           "query_points"_a, "points"_a, "distances"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a,
+           "threads"_a)
+      .def("compute_occupancy",
+           [](Scene& s, In<float, -1, 3> points, Out<float, -1> out, uint32_t samples, unsigned threads) {
+             expect_rows(out, points.shape(0), "occupancy");
+             nb::gil_scoped_release unlocked;
+             s.compute_occupancy(points.data(), points.shape(0), samples, out.data(), threads);
+           },
+           "query_points"_a, "occupancy"_a, "nsamples"_a, "threads"_a)
       .def("save",
            [](Scene& s, const std::string& path) {
              nb::gil_scoped_release unlocked;

@@ -303,3 +303,78 @@ def test_bounds_and_the_example(tmp_path):
     for kind in ("depth", "normal"):
         png = (tmp_path / f"blob-{kind}.png").read_bytes()
         assert png.startswith(b"\x89PNG") and len(png) > 2000
+
+
+def _closest_by_brute_force(vertices, triangles, points):
+    """The distance from each point to the nearest triangle, in float64, by dense projection:
+    the interior projection where it falls inside, else the nearest of the three edges."""
+    v = vertices.astype(np.float64)[triangles]
+    a, b, c = v[:, 0], v[:, 1], v[:, 2]
+
+    def to_segment(p, x, y):
+        e = y - x
+        s = np.clip(np.einsum("pk,tk->pt", p, e) - np.einsum("tk,tk->t", x, e), 0, None) / np.maximum(np.einsum("tk,tk->t", e, e), 1e-300)
+        s = np.clip(s, 0, 1)
+        q = x[None] + s[..., None] * e[None]
+        return np.linalg.norm(p[:, None] - q, axis=-1)
+
+    e, f = b - a, c - a
+    n = np.cross(e, f)
+    nn = np.einsum("tk,tk->t", n, n)
+    w = points[:, None] - a[None]
+    height = np.einsum("ptk,tk->pt", w, n) / np.sqrt(np.maximum(nn, 1e-300))
+    foot = points[:, None] - height[..., None] * (n / np.sqrt(np.maximum(nn, 1e-300))[:, None])[None]
+    # Barycentric weights of the foot.
+    g = foot - a[None]
+    ee, ef, ff = np.einsum("tk,tk->t", e, e), np.einsum("tk,tk->t", e, f), np.einsum("tk,tk->t", f, f)
+    ge, gf = np.einsum("ptk,tk->pt", g, e), np.einsum("ptk,tk->pt", g, f)
+    det = np.maximum(ee * ff - ef * ef, 1e-300)
+    u, vv = (ff * ge - ef * gf) / det, (ee * gf - ef * ge) / det
+    inside = (u >= 0) & (vv >= 0) & (u + vv <= 1) & (nn > 0)
+    d = np.minimum(np.minimum(to_segment(points, a, b), to_segment(points, b, c)), to_segment(points, c, a))
+    d = np.where(inside, np.abs(height), d)
+    return d.min(axis=1), d.argmin(axis=1)
+
+
+def test_closest_points_and_distances_equal_brute_force(soup):
+    vertices, triangles = soup
+    scene = octrace.RaycastingScene(vertices, triangles)
+    points = np.random.default_rng(21).uniform(-0.5, 1.5, (600, 3)).astype(np.float32)
+    d, prim = _closest_by_brute_force(vertices, triangles, points.astype(np.float64))
+    answers = scene.compute_closest_points(points)
+    assert answers["points"].shape == (600, 3) and answers["primitive_uvs"].shape == (600, 2)
+    found = np.linalg.norm(answers["points"].astype(np.float64) - points, axis=1)
+    np.testing.assert_allclose(found, d, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(scene.compute_distance(points), d, rtol=1e-5, atol=1e-6)
+    # The triangle named holds the point (its weights give it) and is as near as the nearest.
+    tri = vertices.astype(np.float64)[triangles[answers["primitive_ids"]]]
+    uv = answers["primitive_uvs"].astype(np.float64)
+    from_uv = (1 - uv[:, :1] - uv[:, 1:]) * tri[:, 0] + uv[:, :1] * tri[:, 1] + uv[:, 1:] * tri[:, 2]
+    np.testing.assert_allclose(from_uv, answers["points"], atol=1e-5)
+    assert np.all(answers["geometry_ids"] == 0)
+    # Shapes follow the query's; NaN points have no nearest point.
+    grid = scene.compute_distance(points.reshape(20, 30, 3))
+    assert grid.shape == (20, 30)
+    nan = scene.compute_closest_points(np.array([[np.nan, 0, 0]], np.float32))
+    assert np.isnan(nan["points"]).all() and nan["primitive_ids"][0] == octrace.INVALID_ID
+
+
+def test_occupancy_and_signed_distance_of_a_closed_mesh():
+    vertices, triangles = octrace.procedural_scene(20000, 3)
+    scene = octrace.RaycastingScene(vertices, triangles)
+    rng = np.random.default_rng(22)
+    g = rng.normal(size=(1000, 3))
+    g /= np.linalg.norm(g, axis=1, keepdims=True)
+    inside = (g * rng.uniform(0, 0.5, (1000, 1))).astype(np.float32)   # the scene is closed, and holds radius 0.5
+    outside = (g * 4.0).astype(np.float32)                              # beyond its box
+    for nsamples in (1, 3):
+        assert np.all(scene.compute_occupancy(inside, nsamples=nsamples) == 1.0)
+        assert np.all(scene.compute_occupancy(outside, nsamples=nsamples) == 0.0)
+    signed = scene.compute_signed_distance(np.vstack([inside, outside]))
+    distance = scene.compute_distance(np.vstack([inside, outside]))
+    np.testing.assert_array_equal(signed, np.concatenate([-distance[:1000], distance[1000:]]))
+    assert np.all(distance > 0)
+    with pytest.raises(ValueError, match="nsamples"):
+        scene.compute_occupancy(inside, nsamples=2)
+    with pytest.raises(ValueError, match="query_points"):
+        scene.compute_distance(np.zeros((4, 2)))

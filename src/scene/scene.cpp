@@ -8,6 +8,7 @@
 #include "../cpu/parallel.h"
 #include "octrace/error.h"
 #include "../cpu/trace.h"
+#include "closest_points.h"
 
 namespace octrace {
 
@@ -70,6 +71,7 @@ uint32_t Scene::add_mesh(const Mesh& mesh) {
   if (mesh.triangle_count() == 0) throw ArgumentError(mesh.name + ": no triangles");
   accel_.reset();
   own_octree_.reset();
+  point_bvh_.reset();
   const uint32_t id = mesh_.append_geometry(mesh);
   const std::vector<Vec3> normals = face_normals(mesh);
   normals_.insert(normals_.end(), normals.begin(), normals.end());
@@ -205,6 +207,70 @@ IntersectionList Scene::list_intersections(const RayRows& rows, unsigned threads
       list.primitive_uvs[2 * k + 1] = h.v;
     }
   return list;
+}
+
+const Bvh& Scene::bvh_for_points() {
+  std::lock_guard<std::mutex> hold(*lock_);
+  expect_geometry(mesh_);
+  if (!point_bvh_) point_bvh_ = std::make_unique<Bvh>(build_bvh(mesh_, BvhOptions{8, 1.0f, options_.octree.threads}));
+  return *point_bvh_;
+}
+
+void Scene::compute_closest_points(const float* points, size_t n, const ClosestResult& out, unsigned threads) {
+  std::vector<ClosestPoint> found(n);
+  closest_points(bvh_for_points(), points, n, found.data(), threads);
+  for (size_t i = 0; i < n; ++i) {
+    const ClosestPoint& c = found[i];
+    const bool hit = c.prim >= 0;
+    const auto prim = static_cast<uint32_t>(c.prim);
+    if (out.points)
+      for (int a = 0; a < 3; ++a) out.points[3 * i + a] = hit ? static_cast<float>(c.at.q[a]) : __builtin_nanf("");
+    if (out.distances) out.distances[i] = hit ? static_cast<float>(std::sqrt(c.at.d2)) : kInf;
+    if (out.geometry_ids) out.geometry_ids[i] = hit ? mesh_.geometry_of(prim) : kInvalidId;
+    if (out.primitive_ids) out.primitive_ids[i] = hit ? mesh_.face_of(prim) : kInvalidId;
+    if (out.primitive_uvs) {
+      out.primitive_uvs[2 * i] = hit ? static_cast<float>(c.at.u) : 0.0f;
+      out.primitive_uvs[2 * i + 1] = hit ? static_cast<float>(c.at.v) : 0.0f;
+    }
+    if (out.primitive_normals) {
+      const Vec3 normal = hit ? normals_[prim] : Vec3{0, 0, 0};
+      for (int a = 0; a < 3; ++a) out.primitive_normals[3 * i + a] = normal[a];
+    }
+  }
+}
+
+namespace {
+/// Direction `k` of compute_occupancy(): normal deviates from a fixed generator (splitmix64,
+/// Steele et al. 2014; Box-Muller), so that no direction lies along an axis or a diagonal,
+/// where the faces of box-like meshes would put their edges.
+Vec3 occupancy_direction(uint32_t k) {
+  uint64_t state = 0x9E3779B97F4A7C15ull * (k + 1);
+  auto uniform = [&state] {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return (static_cast<double>((z ^ (z >> 31)) >> 11) + 0.5) * 0x1p-53;
+  };
+  double d[3];
+  for (double& x : d) x = std::sqrt(-2.0 * std::log(uniform())) * std::cos(6.283185307179586 * uniform());
+  const double norm = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  return {static_cast<float>(d[0] / norm), static_cast<float>(d[1] / norm), static_cast<float>(d[2] / norm)};
+}
+}  // namespace
+
+void Scene::compute_occupancy(const float* points, size_t n, uint32_t samples, float* occupancy, unsigned threads) {
+  if (samples == 0 || samples % 2 == 0)
+    throw ArgumentError("nsamples: expected an odd number of rays (1, 3, 5, ...), got " + std::to_string(samples));
+  std::vector<uint32_t> inside(n, 0);
+  std::vector<Ray> rays(n);
+  std::vector<int32_t> counts(n);
+  for (uint32_t k = 0; k < samples; ++k) {
+    const Vec3 d = occupancy_direction(k);
+    for (size_t i = 0; i < n; ++i) rays[i] = {{points[3 * i], points[3 * i + 1], points[3 * i + 2]}, 0.0f, d, kInf};
+    count_intersections(RayRows(rays.data(), n), counts.data(), threads);
+    for (size_t i = 0; i < n; ++i) inside[i] += static_cast<uint32_t>(counts[i] & 1);
+  }
+  for (size_t i = 0; i < n; ++i) occupancy[i] = 2 * inside[i] > samples ? 1.0f : 0.0f;
 }
 
 void Scene::save(const std::string& path) { save_octree(octree_for_lists(), path); }
