@@ -26,6 +26,9 @@ def test_cast_rays_on_a_local_cluster(soup):
             np.testing.assert_array_equal(computed[key], value)
         # Both workers traced chunks.
         assert len(client.scheduler_info()["workers"]) == 2
+        points = rays[:4000, :3].reshape(40, 100, 3)
+        distance = octrace.dask.compute_distance(scene, da.from_array(points, chunks=(9, 100, 3)), client=client)
+        np.testing.assert_array_equal(distance.compute(), scene.compute_distance(points))
 
 
 def test_cast_rays_without_a_cluster(soup):
@@ -35,3 +38,15 @@ def test_cast_rays_without_a_cluster(soup):
     np.testing.assert_array_equal(lazy["primitive_ids"].compute(), scene.cast_rays(rays)["primitive_ids"])
     with pytest.raises(ValueError, match="rays: expected shape"):
         octrace.dask.cast_rays(scene, da.zeros((10, 5)))
+
+
+def test_distances_without_a_cluster():
+    scene = octrace.RaycastingScene(*octrace.procedural_scene(10000, 4))
+    points = np.random.default_rng(17).uniform(-1.5, 1.5, (3000, 3)).astype(np.float32).reshape(30, 100, 3)
+    lazy = octrace.dask.compute_signed_distance(scene, da.from_array(points, chunks=(7, 100, 3)), nsamples=3)
+    assert lazy.shape == (30, 100) and lazy.dtype == np.float32
+    np.testing.assert_array_equal(lazy.compute(), scene.compute_signed_distance(points, nsamples=3))
+    np.testing.assert_array_equal(octrace.dask.compute_distance(scene, da.from_array(points, chunks=(30, 50, 3))).compute(),
+                                  scene.compute_distance(points))
+    with pytest.raises(ValueError, match="query_points: expected shape"):
+        octrace.dask.compute_distance(scene, da.zeros((10, 4)))
