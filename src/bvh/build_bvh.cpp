@@ -58,10 +58,14 @@ class Builder {
   uint32_t build(uint32_t begin, uint32_t end, int depth) {
     const uint32_t id = next_++;
     Node& node = nodes_[id];
-    for (uint32_t i = begin; i < end; ++i) node.box.grow(prims_[i].box);
+    Box centers;  // of the prims' centroids: the bins span it
+    for (uint32_t i = begin; i < end; ++i) {
+      node.box.grow(prims_[i].box);
+      centers.grow(prims_[i].center);
+    }
     const uint32_t n = end - begin;
     uint32_t mid = begin;
-    if (n > 1 && !split(begin, end, depth, node.box, mid)) mid = begin;
+    if (n > 1 && !split(begin, end, depth, node.box, centers, mid)) mid = begin;
     if (mid == begin) {
       node.begin = begin;
       node.count = n;
@@ -86,10 +90,8 @@ class Builder {
 
  private:
   /// Partitions [begin, end) at `mid`; false makes a leaf.
-  bool split(uint32_t begin, uint32_t end, int depth, const Box& bounds, uint32_t& mid) {
+  bool split(uint32_t begin, uint32_t end, int depth, const Box& bounds, const Box& centers, uint32_t& mid) {
     const uint32_t n = end - begin;
-    Box centers;
-    for (uint32_t i = begin; i < end; ++i) centers.grow(prims_[i].center);
     int axis = 0;
     for (int a = 1; a < 3; ++a)
       if (centers.hi[a] - centers.lo[a] > centers.hi[axis] - centers.lo[axis]) axis = a;
@@ -103,35 +105,42 @@ class Builder {
     };
     if (depth >= kMedianDepth) return n > o_.max_leaf_size ? by_count() : false;
 
+    // The three axes' bins in one pass over the prims (a pass an axis read them three times).
+    Box bins[3][kBins];
+    uint32_t counts[3][kBins] = {};
+    float lows[3], scales[3];
+    for (int a = 0; a < 3; ++a) {
+      const float ext = centers.hi[a] - centers.lo[a];
+      lows[a] = centers.lo[a];
+      scales[a] = ext > 0.0f ? kBins / ext : 0.0f;
+    }
+    for (uint32_t i = begin; i < end; ++i)
+      for (int a = 0; a < 3; ++a) {
+        const int b = bin_of(prims_[i].center[a], lows[a], scales[a]);
+        bins[a][b].grow(prims_[i].box);
+        ++counts[a][b];
+      }
     double best_cost = 1e308;
     int best_axis = -1, best_split = 0;
     float best_lo = 0, best_scale = 0;
     for (int a = 0; a < 3; ++a) {
-      const float lo = centers.lo[a], ext = centers.hi[a] - lo;
-      if (!(ext > 0.0f)) continue;
-      const float scale = kBins / ext;
-      Box bins[kBins];
-      uint32_t counts[kBins] = {};
-      for (uint32_t i = begin; i < end; ++i) {
-        const int b = bin_of(prims_[i].center[a], lo, scale);
-        bins[b].grow(prims_[i].box);
-        ++counts[b];
-      }
+      const float lo = lows[a], scale = scales[a];
+      if (!(centers.hi[a] - lo > 0.0f)) continue;
       double right_area[kBins];
       uint32_t right_count[kBins];
       Box acc;
       uint32_t c = 0;
       for (int b = kBins - 1; b > 0; --b) {
-        acc.grow(bins[b]);
-        c += counts[b];
+        acc.grow(bins[a][b]);
+        c += counts[a][b];
         right_area[b] = acc.area();
         right_count[b] = c;
       }
       acc = Box{};
       c = 0;
       for (int b = 0; b < kBins - 1; ++b) {
-        acc.grow(bins[b]);
-        c += counts[b];
+        acc.grow(bins[a][b]);
+        c += counts[a][b];
         const double cost = acc.area() * c + right_area[b + 1] * right_count[b + 1];
         if (c > 0 && right_count[b + 1] > 0 && cost < best_cost) {
           best_cost = cost;
