@@ -10,7 +10,9 @@ scene. Workloads: `primary`, a 1024x768 pinhole camera framing the mesh (rays in
 create_rays_pinhole makes them), and `diffuse`, one cosine-weighted bounce from each primary hit.
 Each peer is timed building its scene from the arrays (to its first answer: Open3D and Embree
 build lazily) and casting (the median of --repeat runs), from NumPy rays to NumPy answers, with
-the threads it uses by default. Answers are compared with octrace's, ray by ray (`agree`: the
+the threads it uses by default. Peers with a point query (octrace, Open3D) are also timed on
+`compute_distance` of a 64^3 grid over the mesh's box padded by a tenth: the median of --repeat
+on a built scene, and the first call from a fresh scene, its build included. Answers are compared with octrace's, ray by ray (`agree`: the
 share of rays with the same triangle, or a miss for both). A peer that is not installed is
 skipped and named.
 """
@@ -52,6 +54,12 @@ class Octrace:
         a = scene.cast_rays(rays)
         return a["t_hit"], np.where(a["primitive_ids"] == octrace.INVALID_ID, -1, a["primitive_ids"].astype(np.int64))
 
+    def distance(self, scene, points):
+        return scene.compute_distance(points)
+
+    def unbuilt(self, v, f):
+        return octrace.RaycastingScene(v, f)
+
 
 class Open3D:
     name = "open3d"
@@ -71,6 +79,14 @@ class Open3D:
         a = scene.cast_rays(self.o3d.core.Tensor(rays))
         prim = a["primitive_ids"].numpy()
         return a["t_hit"].numpy(), np.where(prim == 0xFFFFFFFF, -1, prim.astype(np.int64))
+
+    def distance(self, scene, points):
+        return scene.compute_distance(self.o3d.core.Tensor(points)).numpy()
+
+    def unbuilt(self, v, f):
+        scene = self.o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(self.o3d.core.Tensor(v), self.o3d.core.Tensor(f.astype(np.uint32)))
+        return scene
 
 
 class Embreex:
@@ -137,6 +153,14 @@ def diffuse_rays(scene, primary, radius, seed=1):
     return np.hstack([points, d]).astype(np.float32)
 
 
+def grid_points(v, side=64):
+    """A side^3 grid over the mesh's box padded by a tenth: the points of a distance field."""
+    lo, hi = v.min(0), v.max(0)
+    pad = 0.1 * (hi - lo)
+    axes = [np.linspace(lo[a] - pad[a], hi[a] + pad[a], side) for a in range(3)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).astype(np.float32).reshape(-1, 3)
+
+
 def meshes(paths):
     if paths:
         return [(pathlib.Path(p).name, *octrace.load_mesh(p)) for p in paths]
@@ -181,6 +205,19 @@ def main():
                                     cast_ms=cast_ms, mrays_per_s=len(rays) / cast_ms / 1e3, build_ms=build_ms,
                                     end_to_end_ms=build_ms + cast_ms, agree=float(np.mean(prim == reference)),
                                     hits=float(np.mean(prim >= 0))))
+        # Distances (the peers with a point query): to the first answer from a fresh scene (the
+        # structure built inside), and the median of --repeat on the built scene.
+        points, reference = grid_points(v), None
+        for peer in (p for p in peers if hasattr(p, "distance")):
+            start = time.perf_counter()
+            fresh = peer.unbuilt(v, f)
+            peer.distance(fresh, points)
+            first_ms = 1e3 * (time.perf_counter() - start)
+            query_ms, d = timed(lambda: peer.distance(fresh, points), args.repeat)
+            if reference is None:
+                reference = d
+            records.append(dict(mesh=mesh_name, triangles=len(f), peer=peer.name, workload="distance", points=len(points),
+                                query_ms=query_ms, first_ms=first_ms, max_difference=float(np.max(np.abs(d - reference)))))
     machine = f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     print(f"\n{machine}; cast: median of {args.repeat}; build: median of 3\n")
     print("| mesh | workload | rays | " + " | ".join(f"{p.name} Mrays/s" for p in peers) + " | " +
@@ -202,6 +239,17 @@ def main():
         if r["workload"] == "build" and r["peer"] == "octrace":
             by = {x["peer"]: x for x in records if x["mesh"] == r["mesh"] and x["workload"] == "build"}
             print(f"| {r['mesh']} | {r['triangles']} | " + " | ".join(f"{by[p.name]['build_ms']:.0f}" for p in peers) + " |")
+    distance = [r for r in records if r["workload"] == "distance"]
+    if distance:
+        names = [p.name for p in peers if hasattr(p, "distance")]
+        print("\n| mesh | points | " + " | ".join(f"{n} compute_distance ms" for n in names) + " | " +
+              " | ".join(f"{n} first call ms (build included)" for n in names) + " | largest difference from octrace |")
+        print("|" + "---|" * (3 + 2 * len(names)))
+        for mesh_name in dict.fromkeys(r["mesh"] for r in distance):
+            by = {r["peer"]: r for r in distance if r["mesh"] == mesh_name}
+            print(f"| {mesh_name} | {by['octrace']['points']} | " + " | ".join(f"{by[n]['query_ms']:.0f}" for n in names) + " | " +
+                  " | ".join(f"{by[n]['first_ms']:.0f}" for n in names) + " | " +
+                  ", ".join(f"{n} {by[n]['max_difference']:.1e}" for n in names[1:]) + " |")
     if args.json:
         pathlib.Path(args.json).write_text(json.dumps({"machine": machine, "records": records}, indent=1))
 
