@@ -46,7 +46,7 @@ class Octrace:
     name = "octrace"
 
     def build(self, v, f):
-        scene = octrace.RaycastingScene(v, f)
+        scene = self.unbuilt(v, f)
         scene.commit()
         return scene
 
@@ -69,10 +69,8 @@ class Open3D:
         self.o3d = o3d
 
     def build(self, v, f):
-        o3d = self.o3d
-        scene = o3d.t.geometry.RaycastingScene()
-        scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(f.astype(np.uint32)))
-        scene.cast_rays(o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], np.float32)))  # builds its BVH
+        scene = self.unbuilt(v, f)
+        scene.cast_rays(self.o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], np.float32)))  # builds its BVH
         return scene
 
     def cast(self, scene, rays):

@@ -148,7 +148,7 @@ class Scene {
   std::vector<Vec3> normals_;           ///< face_normals(mesh_), grown with each geometry
   std::unique_ptr<Accelerator> accel_;  ///< null until built, and again after a geometry is added
   std::unique_ptr<Octree> own_octree_;  ///< for lists and files when the backend is not the octree
-  std::unique_ptr<Bvh> point_bvh_;      ///< for closest points, built at the first
+  std::unique_ptr<Bvh> point_bvh_;      ///< for closest points, built at the first such query
   std::unique_ptr<std::mutex> lock_ = std::make_unique<std::mutex>();
 };
 

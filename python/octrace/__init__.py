@@ -62,6 +62,7 @@ def _as_points(points: Any) -> Tuple[np.ndarray, Tuple[int, ...]]:
 
 
 _NONE = np.empty(0, np.uint32)
+_NO_FLOATS, _NO_PAIRS, _NO_TRIPLES = np.empty(0, np.float32), np.empty((0, 2), np.float32), np.empty((0, 3), np.float32)
 
 
 def _as_ids(ids: Any, lead: Tuple[int, ...], name: str) -> np.ndarray:
@@ -276,7 +277,7 @@ class RaycastingScene:
             "primitive_uvs": np.empty((n, 2), np.float32),
             "primitive_normals": np.empty((n, 3), np.float32),
         }
-        self._scene.compute_closest_points(p, out["points"], np.empty(n, np.float32), out["geometry_ids"], out["primitive_ids"],
+        self._scene.compute_closest_points(p, out["points"], _NO_FLOATS, out["geometry_ids"], out["primitive_ids"],
                                            out["primitive_uvs"], out["primitive_normals"], self._threads_for(nthreads))
         return {k: v.reshape(lead + v.shape[1:]) for k, v in out.items()}
 
@@ -286,8 +287,7 @@ class RaycastingScene:
         p, lead = _as_points(query_points)
         n = p.shape[0]
         d = np.empty(n, np.float32)
-        self._scene.compute_closest_points(p, np.empty((n, 3), np.float32), d, np.empty(n, np.uint32), np.empty(n, np.uint32),
-                                           np.empty((n, 2), np.float32), np.empty((n, 3), np.float32), self._threads_for(nthreads))
+        self._scene.compute_closest_points(p, _NO_TRIPLES, d, _NONE, _NONE, _NO_PAIRS, _NO_TRIPLES, self._threads_for(nthreads))
         return d.reshape(lead)
 
     def compute_occupancy(self, query_points: Any, nthreads: int = 0, nsamples: int = 1) -> np.ndarray:

@@ -41,13 +41,13 @@ void expect_rows(const A& a, size_t rows, const char* name) {
   if (a.shape(0) != rows) throw ArgumentError(std::string(name) + ": " + std::to_string(a.shape(0)) + " rows for " + std::to_string(rows) + " rays");
 }
 
-/// Checks the four per-row outputs that name a surface point (cast_rays' hits, closest points).
-void expect_surface_rows(size_t n, const Out<uint32_t, -1>& geometry, const Out<uint32_t, -1>& primitive, const Out<float, -1, 2>& uv,
-                         const Out<float, -1, 3>& normal) {
-  expect_rows(geometry, n, "geometry_ids");
-  expect_rows(primitive, n, "primitive_ids");
-  expect_rows(uv, n, "primitive_uvs");
-  expect_rows(normal, n, "primitive_normals");
+/// An output's data, or null where the Python layer passed an empty array: not asked (so that
+/// compute_distance() makes and writes no points, ids or normals).
+template <class A>
+auto asked(A& a, size_t rows, const char* name) -> decltype(a.data()) {
+  if (a.shape(0) == 0) return nullptr;
+  expect_rows(a, rows, name);
+  return a.data();
 }
 
 /// The scene triangle each of `rows` skips (Scene::skipped_triangles), from the faces the Python
@@ -168,7 +168,10 @@ NB_MODULE(_core, m) {
              const size_t n = rows.count;
              const std::vector<int32_t> skip = attach_skips(s, rows, skip_geometry, skip_primitive);
              expect_rows(t, n, "t_hit");
-             expect_surface_rows(n, geometry, primitive, uv, normal);
+             expect_rows(geometry, n, "geometry_ids");
+             expect_rows(primitive, n, "primitive_ids");
+             expect_rows(uv, n, "primitive_uvs");
+             expect_rows(normal, n, "primitive_normals");
              nb::gil_scoped_release unlocked;
              s.cast_rays(rows, CastResult{t.data(), geometry.data(), primitive.data(), uv.data(), normal.data()}, threads);
            },
@@ -208,13 +211,11 @@ NB_MODULE(_core, m) {
            [](Scene& s, In<float, -1, 3> points, Out<float, -1, 3> nearest, Out<float, -1> distances, Out<uint32_t, -1> geometry,
               Out<uint32_t, -1> primitive, Out<float, -1, 2> uv, Out<float, -1, 3> normal, unsigned threads) {
              const size_t n = points.shape(0);
-             expect_rows(nearest, n, "points");
-             expect_rows(distances, n, "distances");
-             expect_surface_rows(n, geometry, primitive, uv, normal);
+             const ClosestResult out{asked(nearest, n, "points"),          asked(distances, n, "distances"),
+                                     asked(geometry, n, "geometry_ids"),   asked(primitive, n, "primitive_ids"),
+                                     asked(uv, n, "primitive_uvs"),        asked(normal, n, "primitive_normals")};
              nb::gil_scoped_release unlocked;
-             s.compute_closest_points(points.data(), n,
-                                      ClosestResult{nearest.data(), distances.data(), geometry.data(), primitive.data(), uv.data(), normal.data()},
-                                      threads);
+             s.compute_closest_points(points.data(), n, out, threads);
            },
            "query_points"_a, "points"_a, "distances"_a, "geometry_ids"_a, "primitive_ids"_a, "primitive_uvs"_a, "primitive_normals"_a,
            "threads"_a)

@@ -56,9 +56,7 @@ ClosestPoint closest_point(const BvhView& v, const float point[3]) {
       const TriangleRun run = triangle_run(v.triangles, e.ref, e.count);
       for (uint32_t i = 0; i < run.n; ++i) {
         const Triangle t = run[i];
-        const PointOnTriangle c = closest_on_triangle(p, t);
-        const auto prim = static_cast<int32_t>(t.prim);
-        if (c.d2 < best.at.d2 || (c.d2 == best.at.d2 && prim < best.prim)) best = {c, prim};
+        best.consider(closest_on_triangle(p, t), static_cast<int32_t>(t.prim));
       }
       continue;
     }

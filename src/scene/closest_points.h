@@ -23,11 +23,16 @@ struct PointOnTriangle {
 /// nearest point of its three edges (ties to the first of v0v1, v1v2, v2v0).
 PointOnTriangle closest_on_triangle(const double p[3], const Triangle& t);
 
-/// The nearest surface point of a query point: the triangle (its index in the octree's mesh,
-/// -1 when the scene has none or the point is NaN or infinite) and the point on it.
+/// The nearest surface point of a query point: the triangle (its index in the BVH's mesh,
+/// -1 when there is none or the point is NaN or infinite) and the point on it.
 struct ClosestPoint {
   PointOnTriangle at;
   int32_t prim = -1;
+  /// Takes triangle `prim`'s nearest point where it is nearer, or as near and of a smaller
+  /// index: the tie rule that makes the answer independent of the search order.
+  void consider(const PointOnTriangle& c, int32_t triangle) {
+    if (c.d2 < at.d2 || (c.d2 == at.d2 && triangle < prim)) at = c, prim = triangle;
+  }
 };
 
 /// The closest point of each of `n` points (x y z floats), on every core. Ties between

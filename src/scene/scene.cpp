@@ -20,6 +20,23 @@ void expect_geometry(const Mesh& mesh) {
   if (mesh.triangle_count() == 0) throw ArgumentError("the scene has no geometry: add_triangles() first");
 }
 
+/// Row i of the outputs that name the triangle a point lies on (a hit's, a nearest point's):
+/// its geometry, its face, its weights (u, v) and its unit normal; where there is none, ids
+/// kInvalidId and zeros, as Open3D writes a miss. A null output is not asked.
+void write_surface(const Mesh& mesh, const std::vector<Vec3>& normals, size_t i, bool found, uint32_t prim, float u, float v,
+                   uint32_t* geometry_ids, uint32_t* primitive_ids, float* uvs, float* unit_normals) {
+  if (geometry_ids) geometry_ids[i] = found ? mesh.geometry_of(prim) : kInvalidId;
+  if (primitive_ids) primitive_ids[i] = found ? mesh.face_of(prim) : kInvalidId;
+  if (uvs) {
+    uvs[2 * i] = found ? u : 0.0f;
+    uvs[2 * i + 1] = found ? v : 0.0f;
+  }
+  if (unit_normals) {
+    const Vec3 normal = found ? normals[prim] : Vec3{0, 0, 0};
+    for (int a = 0; a < 3; ++a) unit_normals[3 * i + a] = normal[a];
+  }
+}
+
 }  // namespace
 
 // An unknown or unavailable backend is refused now, not at the first query.
@@ -118,19 +135,9 @@ void Scene::cast_rays(const RayRows& rays, const CastResult& out, unsigned threa
     for (size_t k = 0; k < n; ++k) {
       const Hit& h = hits[k];
       const size_t i = first + k;
-      const bool hit = h.hit();
-      const auto prim = static_cast<uint32_t>(h.prim);
       if (out.t_hit) out.t_hit[i] = h.t;
-      if (out.geometry_ids) out.geometry_ids[i] = hit ? mesh_.geometry_of(prim) : kInvalidId;
-      if (out.primitive_ids) out.primitive_ids[i] = hit ? mesh_.face_of(prim) : kInvalidId;
-      if (out.primitive_uvs) {
-        out.primitive_uvs[2 * i] = hit ? h.u : 0.0f;
-        out.primitive_uvs[2 * i + 1] = hit ? h.v : 0.0f;
-      }
-      if (out.primitive_normals) {
-        const Vec3 normal = hit ? normals_[prim] : Vec3{0, 0, 0};
-        for (int a = 0; a < 3; ++a) out.primitive_normals[3 * i + a] = normal[a];
-      }
+      write_surface(mesh_, normals_, i, h.hit(), static_cast<uint32_t>(h.prim), h.u, h.v, out.geometry_ids, out.primitive_ids,
+                    out.primitive_uvs, out.primitive_normals);
     }
   });
 }
@@ -221,21 +228,12 @@ void Scene::compute_closest_points(const float* points, size_t n, const ClosestR
   closest_points(bvh_for_points(), points, n, found.data(), threads);
   for (size_t i = 0; i < n; ++i) {
     const ClosestPoint& c = found[i];
-    const bool hit = c.prim >= 0;
-    const auto prim = static_cast<uint32_t>(c.prim);
+    const bool on = c.prim >= 0;
     if (out.points)
-      for (int a = 0; a < 3; ++a) out.points[3 * i + a] = hit ? static_cast<float>(c.at.q[a]) : __builtin_nanf("");
-    if (out.distances) out.distances[i] = hit ? static_cast<float>(std::sqrt(c.at.d2)) : kInf;
-    if (out.geometry_ids) out.geometry_ids[i] = hit ? mesh_.geometry_of(prim) : kInvalidId;
-    if (out.primitive_ids) out.primitive_ids[i] = hit ? mesh_.face_of(prim) : kInvalidId;
-    if (out.primitive_uvs) {
-      out.primitive_uvs[2 * i] = hit ? static_cast<float>(c.at.u) : 0.0f;
-      out.primitive_uvs[2 * i + 1] = hit ? static_cast<float>(c.at.v) : 0.0f;
-    }
-    if (out.primitive_normals) {
-      const Vec3 normal = hit ? normals_[prim] : Vec3{0, 0, 0};
-      for (int a = 0; a < 3; ++a) out.primitive_normals[3 * i + a] = normal[a];
-    }
+      for (int a = 0; a < 3; ++a) out.points[3 * i + a] = on ? static_cast<float>(c.at.q[a]) : __builtin_nanf("");
+    if (out.distances) out.distances[i] = on ? static_cast<float>(std::sqrt(c.at.d2)) : kInf;
+    write_surface(mesh_, normals_, i, on, static_cast<uint32_t>(c.prim), static_cast<float>(c.at.u), static_cast<float>(c.at.v),
+                  out.geometry_ids, out.primitive_ids, out.primitive_uvs, out.primitive_normals);
   }
 }
 
@@ -263,12 +261,11 @@ void Scene::compute_occupancy(const float* points, size_t n, uint32_t samples, f
     throw ArgumentError("nsamples: expected an odd number of rays (1, 3, 5, ...), got " + std::to_string(samples));
   std::vector<uint32_t> inside(n, 0);
   std::vector<Ray> rays(n);
-  std::vector<int32_t> counts(n);
   for (uint32_t k = 0; k < samples; ++k) {
     const Vec3 d = occupancy_direction(k);
     for (size_t i = 0; i < n; ++i) rays[i] = {{points[3 * i], points[3 * i + 1], points[3 * i + 2]}, 0.0f, d, kInf};
-    count_intersections(RayRows(rays.data(), n), counts.data(), threads);
-    for (size_t i = 0; i < n; ++i) inside[i] += static_cast<uint32_t>(counts[i] & 1);
+    const AllHits all = trace_all_hits(octree_for_lists(), rays.data(), n, TraceOptions{Query::Closest, threads});  // as count_intersections()
+    for (size_t i = 0; i < n; ++i) inside[i] += static_cast<uint32_t>((all.first[i + 1] - all.first[i]) & 1);
   }
   for (size_t i = 0; i < n; ++i) occupancy[i] = 2 * inside[i] > samples ? 1.0f : 0.0f;
 }

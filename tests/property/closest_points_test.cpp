@@ -12,11 +12,7 @@ ClosestPoint closest_by_brute_force(const std::vector<Triangle>& tris, const flo
   const double p[3] = {point[0], point[1], point[2]};
   ClosestPoint best;
   if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) return best;
-  for (const Triangle& t : tris) {
-    const PointOnTriangle c = closest_on_triangle(p, t);
-    const auto prim = static_cast<int32_t>(t.prim);
-    if (c.d2 < best.at.d2 || (c.d2 == best.at.d2 && prim < best.prim)) best = {c, prim};
-  }
+  for (const Triangle& t : tris) best.consider(closest_on_triangle(p, t), static_cast<int32_t>(t.prim));
   return best;
 }
 

@@ -105,9 +105,11 @@ OCTRACE_HD inline bool intersect(const RayShear& s, const Triangle& tri, float t
   const double v = ax * cy - ay * cx;
   const double w = bx * ay - by * ax;
   const double det = u + v + w;
-  const double len = max_d(max_d(max_d(0.0, (abs_d(a[0]) + abs_d(a[1])) + abs_d(a[2])), (abs_d(b[0]) + abs_d(b[1])) + abs_d(b[2])),
-                           (abs_d(c[0]) + abs_d(c[1])) + abs_d(c[2]));
-  const double big = max_d(max_d(max_d(max_d(max_d(max_d(0.0, abs_d(ax)), abs_d(ay)), abs_d(bx)), abs_d(by)), abs_d(cx)), abs_d(cy));
+  const double* vertices[3] = {a, b, c};
+  const double sheared[6] = {ax, ay, bx, by, cx, cy};
+  double len = 0.0, big = 0.0;
+  for (const double* q : vertices) len = max_d(len, (abs_d(q[0]) + abs_d(q[1])) + abs_d(q[2]));
+  for (double p : sheared) big = max_d(big, abs_d(p));
   // Zero-area triangles, and triangles seen edge-on to within the rounding, are not hit (a NaN
   // det neither).
   if (!(abs_d(det) > det_rounding(len, big))) return false;
