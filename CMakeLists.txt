@@ -45,10 +45,10 @@ add_library(octrace STATIC
   src/io/file_io.cpp src/io/ply.cpp src/io/obj.cpp src/io/mesh_io.cpp src/io/npy.cpp
   src/io/stl.cpp src/io/off.cpp src/io/text_lines.cpp src/io/gltf.cpp
   src/scene/procedural.cpp src/scene/scene.cpp src/scene/leaf_blocks.cpp src/scene/closest_points.cpp
-  src/octree/build_tree.cpp src/octree/subdivide.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
+  src/octree/build_tree.cpp src/octree/subdivide.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/hierarchy.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
   src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/kernel_choice.cpp
-  src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp
+  src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp src/cpu/tile_descent.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp)
 target_include_directories(octrace PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
                            PRIVATE src ${XXHASH_INCLUDE_DIR})
@@ -58,7 +58,7 @@ target_compile_options(octrace PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=of
 target_link_libraries(octrace PUBLIC Threads::Threads PRIVATE ZLIB::ZLIB tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
 # The traversal kernels once more for each x86-64 level above the baseline, each in its own
 # namespace (OCTRACE_ISA, device/config.h), chosen by cpuid at run time (src/cpu/kernels.h).
-set(OCTRACE_KERNEL_SOURCES src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp)
+set(OCTRACE_KERNEL_SOURCES src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp src/cpu/tile_descent.cpp)
 set(OCTRACE_KERNEL_LEVELS "")
 if(NOT OCTRACE_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(OCTRACE_KERNEL_LEVELS avx2 avx512)

@@ -71,6 +71,8 @@ struct OctreeData {
   uint32_t locate_level = 0;
   LargeArray<LeafSlab> leaf_slabs;  ///< derived: the slab of each leaf's triangles, see LeafSlab
   LargeArray<uint32_t> bounds_map;  ///< derived: the scene bounds' cube map, see OctreeView
+  LargeArray<HierarchyNode> hierarchy;  ///< derived: the inner cells over the leaves, see HierarchyNode
+  uint32_t hierarchy_root = kNoCell;
   BoundsFace bounds_faces[6] = {};
   uint32_t bounds_level = 0;
   float scene_lo[3] = {0, 0, 0}, scene_hi[3] = {1, 1, 1};  ///< derived: padded bounds of the triangles, local frame
@@ -114,6 +116,7 @@ class Octree {
   uint32_t locate_level() const { return d_.locate_level; }
   const LargeArray<LeafSlab>& leaf_slabs() const { return d_.leaf_slabs; }
   const LargeArray<uint32_t>& bounds_map() const { return d_.bounds_map; }
+  const LargeArray<HierarchyNode>& hierarchy() const { return d_.hierarchy; }
   const auto& bounds_faces() const { return d_.bounds_faces; }
   uint32_t bounds_level() const { return d_.bounds_level; }
   const auto& scene_lo() const { return d_.scene_lo; }

@@ -11,6 +11,7 @@
 #include "octrace/device/traverse_bvh.h"
 #include "octrace/device/traverse_octree.h"
 #include "start_lanes.h"
+#include "tile_descent.h"
 #include "walk_lanes.h"
 
 #ifndef OCTRACE_ISA_ENTRY  // the library's own compilation: the baseline
@@ -71,15 +72,19 @@ void brute_force_rays(const Triangle* tris, uint32_t count, Query q, const Ray* 
 }
 
 #if OCTRACE_WALK_LANES
+void octree_tile_rays(const OctreeView& v, Query q, const Ray* rays, const int32_t* skip, Hit* hits, RayStats* stats, size_t begin, size_t end) {
+  if (q == Query::Any) trace_octree_tiles<Query::Any, kWidestLanes>(v, rays, hits, stats, begin, end, skip);
+  else trace_octree_tiles<Query::Closest, kWidestLanes>(v, rays, hits, stats, begin, end, skip);
+}
 void lanes_start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess) {
   start_walk_lanes<kWidestLanes>(v, rays, n, out, locate_guess);
 }
 uint32_t lanes_filter(const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n, float limit) {
   return filter_lanes(make_shear(ray), ray, TriangleBlock(run, first, n), limit);
 }
-constexpr Kernels kKernels{OCTRACE_ISA_NAME, kWidestLanes, octree_rays, bvh_rays, brute_force_rays, lanes_start, lanes_filter};
+constexpr Kernels kKernels{OCTRACE_ISA_NAME, kWidestLanes, octree_rays, octree_tile_rays, bvh_rays, brute_force_rays, lanes_start, lanes_filter};
 #else
-constexpr Kernels kKernels{OCTRACE_ISA_NAME, 0, octree_rays, bvh_rays, brute_force_rays, nullptr, nullptr};
+constexpr Kernels kKernels{OCTRACE_ISA_NAME, 0, octree_rays, nullptr, bvh_rays, brute_force_rays, nullptr, nullptr};
 #endif
 
 }  // namespace

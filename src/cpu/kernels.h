@@ -28,6 +28,11 @@ struct Kernels {
   /// not null (TraceOptions::skip_prims).
   void (*octree)(const OctreeView& v, Query q, bool in_lanes, const Ray* rays, const int32_t* skip, Hit* hits,
                  RayStats* stats, size_t begin, size_t end);
+  /// The same, the rays descending the octree's hierarchy a register at a time (tile_descent.h):
+  /// for rays in tiles from one viewpoint, where it is faster; the same answers. Null in a set
+  /// without lanes.
+  void (*octree_tiles)(const OctreeView& v, Query q, const Ray* rays, const int32_t* skip, Hit* hits, RayStats* stats,
+                       size_t begin, size_t end);
   /// The same over the baseline BVH.
   void (*bvh)(const BvhView& v, Query q, const Ray* rays, const int32_t* skip, Hit* hits, RayStats* stats, size_t begin,
               size_t end);

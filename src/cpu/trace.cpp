@@ -2,6 +2,7 @@
 // the kernels of this CPU's instruction set (kernels.h).
 #include "trace.h"
 
+#include "coherence.h"
 #include "kernels.h"
 #include "parallel.h"
 #include "ray_sort.h"
@@ -20,6 +21,9 @@ void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const
   const Kernels& k = kernels();
   const bool lanes = octree.cells().size() < (size_t{1} << 31);  // the lanes gather cells by signed 32-bit index
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
+    // Each chunk its own way: a batch may mix a camera's rays with others.
+    if (lanes && k.octree_tiles && from_one_viewpoint(rays + begin, end - begin))
+      return k.octree_tiles(v, options.query, rays, options.skip_prims, hits, stats, begin, end);
     k.octree(v, options.query, lanes, rays, options.skip_prims, hits, stats, begin, end);
   }, options.threads);
 }

@@ -196,6 +196,8 @@ OctreeView Octree::view() const {
   v.locate_level = o.locate_level;
   v.slabs = o.leaf_slabs.data();
   v.bounds_map = o.bounds_map.data();
+  v.nodes = o.hierarchy.data();
+  v.root_ref = o.hierarchy_root;
   for (int f = 0; f < 6; ++f) v.bounds_faces[f] = o.bounds_faces[f];
   v.bounds_res = o.bounds_map.empty() ? 0u : 1u << o.bounds_level;
   v.leaf_count = leaf_count();

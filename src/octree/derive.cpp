@@ -14,6 +14,7 @@
 #include "../cpu/clones.h"
 #include "../cpu/parallel.h"
 #include "bounds_map.h"
+#include "hierarchy.h"
 #include "octrace/error.h"
 #include "octrace/octree.h"
 
@@ -188,6 +189,7 @@ bool OctreeData::derive_from_index() {
     dop_hi[k] = none ? 1e30f : static_cast<float>(all.max(3 + k) + kPad);
   }
   derive_bounds_map(*this);
+  derive_hierarchy(*this);
   return true;
 }
 

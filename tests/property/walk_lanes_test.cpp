@@ -8,6 +8,7 @@
 // point of the walk. (trace() runs the widest set; the brute-force property tests check it too.)
 #include <filesystem>
 
+#include "cpu/coherence.h"
 #include "cpu/kernels.h"
 #include "helpers.h"
 #include "octrace/device/traverse_octree.h"
@@ -83,9 +84,12 @@ void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray
       for (bool counted : {true, false}) expect_same_walk(walked, run_walk(*k, v, Q, true, counted, rays, skip), rays, label + query);
     }
   }
-  // trace(): the chosen set over chunks on two threads.
+  // trace(): the chosen set over chunks on two threads. A camera's rays descend the hierarchy
+  // instead (tile_descent_test.cpp), which counts the leaves it enters, not the walk's: only
+  // their hits are compared.
   const WalkRun one = run_walk(kernels(), v, Q, false, true, rays);
-  for (bool counted : {true, false}) {
+  const bool descends = from_one_viewpoint(rays.data(), rays.size());
+  for (bool counted : {!descends, false}) {
     WalkRun traced{std::string("trace()") + (counted ? "" : " without counters"), std::vector<Hit>(rays.size()),
                    std::vector<RayStats>(counted ? rays.size() : 0)};
     trace(octree, rays.data(), traced.hits.data(), rays.size(), {Q, 2}, counted ? traced.stats.data() : nullptr);

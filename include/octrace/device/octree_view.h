@@ -84,6 +84,16 @@ OCTRACE_ISA_END
 
 constexpr uint32_t kNoCell = 0xFFFFFFFFu;
 
+/// One inner cell of the octree's implicit hierarchy (the cubes the subdivision split, §2.1),
+/// derived from the leaves' Morton keys for rays that descend it together (src/cpu/tile_descent.h).
+/// child[c] is the cube's octant c (bit a of c set: the high half on axis a): kNoCell where no
+/// triangle lies below, kLeafRef | address for a leaf with triangles (its record in `cells`),
+/// else the index of another inner cell.
+struct HierarchyNode {
+  uint32_t child[8];
+};
+constexpr uint32_t kLeafRef = 0x80000000u;
+
 /// The triangles' bounding k-DOP beyond their box (Kay & Kajiya 1986): ten more slab directions,
 /// the cube's six face diagonals and four body diagonals, with components -1, 0 and 1 so that
 /// n . p is a few additions. In one frame of the Bunny, 23% of the rays that cross the box
@@ -147,6 +157,9 @@ struct OctreeView {
   /// Derived: the k-DOP's slabs in the local frame, padded like the bounds (both 1e30, which
   /// no ray reaches, when there are no triangles).
   float dop_lo[kDopDirections] = {}, dop_hi[kDopDirections] = {};
+  /// Derived: the inner cells, and the root's reference (as a child's: kNoCell, a leaf or node 0).
+  const HierarchyNode* nodes = nullptr;
+  uint32_t root_ref = kNoCell;
   uint32_t leaf_count = 0;
   uint32_t map_res = 0;    ///< cube map cells per side of a root face (2^map_level)
   uint32_t key_level = 0;  ///< the deepest leaf level: resolution of `leaf_keys`

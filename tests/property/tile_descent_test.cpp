@@ -1,0 +1,216 @@
+// The tile descent (src/cpu/tile_descent), in every set of kernels this CPU runs that has it,
+// against the same set's one-ray walk: for every ray the same nearest hit, bit for bit, and for
+// any-hit a hit on the same rays, inside the window, on a triangle the ray really hits. The rays
+// are a camera's (tiles and rows, from outside and from inside the scene, straddling the axes'
+// octants), the awkward rays of the lane walk's tests (degenerate triangles, axis-parallel,
+// from far away, extreme scales, invalid), all of them skipping a triangle too, in registers
+// cut short. The derived hierarchy it descends is checked against the leaves it is made of.
+#include <filesystem>
+
+#include "cpu/coherence.h"
+#include "cpu/kernels.h"
+#include "helpers.h"
+#include "octrace/device/brute_force.h"
+#include "octrace/device/traverse_octree.h"
+#include "render/camera.h"
+#include "render/ray_order.h"
+
+namespace octrace::test {
+namespace {
+
+/// Every fifth ray replaced by one that misses the root or is invalid; every third along an
+/// axis or a plane; some with tmin past the scene; some from far away or with extreme scales.
+std::vector<Ray> awkward(std::vector<Ray> rays) {
+  const float nan = std::nanf("");
+  for (size_t i = 0; i < rays.size(); ++i) {
+    Ray& r = rays[i];
+    if (i % 3 == 1) r.dir[static_cast<int>(i % 3)] = 0.0f;
+    if (i % 6 == 1) r.dir[static_cast<int>((i + 1) % 3)] = -0.0f;
+    if (i % 11 == 2) r.tmin = 1e6f;
+    if (i % 13 == 3) {  // from 50 or 5000 root sizes back (kFarOrigin), some brought back by tmin
+      const float back = (i % 26 == 3 ? 50.0f : 5000.0f) / std::sqrt(dot(r.dir, r.dir));
+      r.org = r.org - r.dir * back;
+      if (i % 39 == 3) r.tmin += back, r.tmax += back;
+    }
+    if (i % 17 == 4) r.dir = r.dir * (i % 34 == 4 ? 1e34f : 1e-36f), r.tmax = kInf;
+    if (i % 19 == 5) r.dir = r.dir * (i % 38 == 5 ? 3e5f : 3e-6f);  // near kSmallest and kLargest
+    if (i % 5 == 0) {
+      switch (i / 5 % 4) {
+        case 0: r.org = {100.0f, 100.0f, 100.0f}, r.dir = {1.0f, 0.0f, 0.0f}; break;
+        case 1: r.dir = {0.0f, 0.0f, 0.0f}; break;
+        case 2: r.dir.y = nan; break;
+        default: r.tmin = r.tmax + 1.0f;
+      }
+    }
+  }
+  return rays;
+}
+
+/// The camera's rays in Morton order of their pixels: any 8 or 16 consecutive rays a tile.
+std::vector<Ray> in_tiles(const Camera& camera) {
+  const std::vector<Ray> rows = primary_rays(camera);
+  std::vector<uint32_t> pixel(rows.size());
+  for (size_t i = 0; i < pixel.size(); ++i) pixel[i] = static_cast<uint32_t>(i);
+  return permuted(rows, morton_order(pixel, camera.width));
+}
+
+/// The one-ray walk's answers and the descent's, in chunks that leave registers short.
+void expect_descent_is_the_walk(const Mesh& mesh, const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
+  const OctreeView v = octree.view();
+  const std::vector<Triangle> triangles = mesh.triangles();
+  int sets = 0;
+  for (const Kernels* k : runnable_kernels()) {
+    if (!k->octree_tiles) continue;
+    ++sets;
+    for (Query q : {Query::Closest, Query::Any}) {
+      std::vector<Hit> walked(rays.size()), descended(rays.size());
+      std::vector<RayStats> counts(rays.size());
+      k->octree(v, q, false, rays.data(), nullptr, walked.data(), nullptr, 0, rays.size());
+      std::vector<int32_t> own(rays.size());
+      for (size_t i = 0; i < rays.size(); ++i) own[i] = walked[i].prim;
+      for (const int32_t* skip : {static_cast<const int32_t*>(nullptr), static_cast<const int32_t*>(own.data())}) {
+        if (skip) k->octree(v, q, false, rays.data(), skip, walked.data(), nullptr, 0, rays.size());
+        // Chunks of 1 to 37 rays, so that registers start anywhere and end short.
+        for (size_t begin = 0, step = 1; begin < rays.size(); begin += step, step = step % 37 + 5) {
+          const size_t end = std::min(rays.size(), begin + step);
+          k->octree_tiles(v, q, rays.data(), skip, descended.data(), begin % 2 ? counts.data() : nullptr, begin, end);
+        }
+        size_t wrong = 0, hits = 0;
+        const std::string what = label + ", " + k->name + (q == Query::Any ? " any" : " closest") + (skip ? ", skipping" : "");
+        for (size_t i = 0; i < rays.size(); ++i) {
+          const Hit& w = walked[i];
+          const Hit& d = descended[i];
+          hits += w.hit();
+          bool same = std::memcmp(&w, &d, sizeof(Hit)) == 0;
+          if (q == Query::Any && !same && w.hit() == d.hit()) {
+            // Another triangle may answer first: it must be one the ray hits in its window.
+            const Ray& r = rays[i];
+            Nearest n;
+            n.skip = skip_of(skip, i);
+            same = d.prim >= 0 && static_cast<size_t>(d.prim) < triangles.size() &&
+                   intersect(make_shear(r), triangles[static_cast<size_t>(d.prim)], r.tmin, r.tmax, n) && n.hit.t == d.t;
+          }
+          if (!same && ++wrong <= 5)
+            ADD_FAILURE() << what << ", ray " << i << ": walk prim " << w.prim << " t " << w.t << ", descent prim " << d.prim << " t " << d.t;
+        }
+        EXPECT_EQ(wrong, 0u) << what;
+        if (!skip && rays.size() >= 100) {  // (skipping its first hit, a ray from inside a closed shell leaves through the hole)
+          EXPECT_GT(hits, rays.size() / 20) << what << ": too few hits to exercise the descent";
+        }
+      }
+    }
+  }
+  if (sets == 0) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
+}
+
+Camera camera_of(const Mesh& mesh, uint32_t width, uint32_t height) {
+  Vec3 lo, hi;
+  mesh.bounds(lo, hi);
+  return frame_box(lo, hi, 40.0f, width, height);
+}
+
+TEST(PropertyTileDescent, HierarchyHoldsEveryLeafWithTrianglesOnceInItsCube) {
+  for (const Mesh& mesh : {random_soup(3000, 61), make_procedural_scene({20000, 62})}) {
+    const Octree octree = build_octree(mesh);
+    const OctreeView v = octree.view();
+    std::vector<int> seen(octree.leaf_count(), 0);
+    struct Cube {
+      uint32_t ref;
+      float lo[3], size;
+    };
+    std::vector<Cube> todo{{v.root_ref, {0, 0, 0}, 1.0f}};
+    size_t nodes = 0;
+    while (!todo.empty()) {
+      const Cube c = todo.back();
+      todo.pop_back();
+      ASSERT_NE(c.ref, kNoCell);
+      if (c.ref & kLeafRef) {
+        const uint32_t address = c.ref & ~kLeafRef;
+        const uint32_t leaf = octree.cells()[address + cell::kLeafIndex];
+        ASSERT_LT(leaf, octree.leaf_count());
+        const LeafBox& b = octree.boxes()[leaf];
+        EXPECT_EQ(octree.leaf_cells()[leaf], address);
+        EXPECT_GT(octree.cells()[address + cell::kTriCount], 0u);
+        for (int a = 0; a < 3; ++a) EXPECT_EQ(b.lo[a], c.lo[a]);
+        EXPECT_EQ(b.size, c.size);
+        ++seen[leaf];
+        continue;
+      }
+      ++nodes;
+      ASSERT_LT(c.ref, octree.hierarchy().size());
+      bool any = false;
+      for (uint32_t k = 0; k < 8; ++k) {
+        const uint32_t child = octree.hierarchy()[c.ref].child[k];
+        if (child == kNoCell) continue;
+        any = true;
+        const float half = 0.5f * c.size;
+        todo.push_back({child, {c.lo[0] + (k & 1 ? half : 0), c.lo[1] + (k & 2 ? half : 0), c.lo[2] + (k & 4 ? half : 0)}, half});
+      }
+      EXPECT_TRUE(any) << "an inner cube with nothing below";
+    }
+    EXPECT_EQ(nodes, octree.hierarchy().size()) << "every inner cube reached once";
+    for (uint32_t leaf = 0; leaf < octree.leaf_count(); ++leaf) {
+      const bool full = octree.cells()[octree.leaf_cells()[leaf] + cell::kTriCount] > 0;
+      EXPECT_EQ(seen[leaf], full ? 1 : 0) << "leaf " << leaf;
+    }
+  }
+  EXPECT_EQ(build_octree(Mesh{}).view().root_ref, kNoCell);
+}
+
+TEST(PropertyTileDescent, SoupWithDegeneratesAndAwkwardRays) {
+  Mesh mesh = random_soup(3000, 63);
+  add_degenerates(mesh, 300, 64);
+  const Octree octree = build_octree(mesh);
+  expect_descent_is_the_walk(mesh, octree, awkward(random_rays(mesh, 30000, 65)), "soup");
+}
+
+TEST(PropertyTileDescent, CameraTilesRowsAndFromInside) {
+  const Mesh mesh = make_procedural_scene({60000, 66});
+  const Octree octree = build_octree(mesh);
+  const Camera outside = camera_of(mesh, 160, 120);
+  expect_descent_is_the_walk(mesh, octree, in_tiles(outside), "built-in tiles");
+  expect_descent_is_the_walk(mesh, octree, primary_rays(outside), "built-in rows");
+  Camera inside = outside;  // the eye at the scene's center, looking along the octants' borders
+  Vec3 lo, hi;
+  mesh.bounds(lo, hi);
+  inside.eye = (lo + hi) * 0.5f;
+  inside.target = inside.eye + Vec3{1.0f, 0.0f, 0.0f};
+  inside.fov_degrees = 120.0f;
+  expect_descent_is_the_walk(mesh, octree, in_tiles(inside), "built-in from inside");
+  Camera axis = outside;  // straight down an axis: tiles straddle the octants
+  axis.eye = outside.target + Vec3{0.0f, 0.0f, 3.0f * (hi.z - lo.z)};
+  expect_descent_is_the_walk(mesh, octree, in_tiles(axis), "built-in along z");
+}
+
+TEST(PropertyTileDescent, Bunny) {
+  const std::string file = mesh_path("bun_zipper_le.ply");
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not present";
+  const Mesh mesh = load_mesh(file);
+  const Octree octree = build_octree(mesh);
+  expect_descent_is_the_walk(mesh, octree, in_tiles(camera_of(mesh, 256, 256)), "bunny tiles");
+  expect_descent_is_the_walk(mesh, octree, random_rays(mesh, 20000, 67), "bunny random");
+}
+
+// trace() hands a camera's rays to the descent and other rays to the walk; either way the
+// answers are the walk's (above), so this checks only the choice.
+TEST(TileDescent, OneViewpointIsACamerasRays) {
+  const Mesh mesh = make_procedural_scene({10000, 68});
+  const Camera camera = camera_of(mesh, 64, 48);
+  const auto rows = primary_rays(camera), tiles = in_tiles(camera);
+  EXPECT_TRUE(from_one_viewpoint(rows.data(), rows.size()));
+  EXPECT_TRUE(from_one_viewpoint(tiles.data(), tiles.size()));
+  const auto random = random_rays(mesh, 1000, 69);
+  EXPECT_FALSE(from_one_viewpoint(random.data(), random.size()));
+  // A hemisphere of rays around one point shares the origin but not the direction.
+  std::vector<Ray> hemisphere(random.begin(), random.end());
+  for (Ray& r : hemisphere) r.org = rows[0].org;
+  EXPECT_FALSE(from_one_viewpoint(hemisphere.data(), hemisphere.size()));
+  std::vector<Ray> nan = rows;
+  for (Ray& r : nan) r.dir.x = std::nanf("");
+  EXPECT_FALSE(from_one_viewpoint(nan.data(), nan.size()));
+  EXPECT_FALSE(from_one_viewpoint(rows.data(), 1));
+  EXPECT_FALSE(from_one_viewpoint(rows.data(), 0));
+}
+
+}  // namespace
+}  // namespace octrace::test
