@@ -19,7 +19,8 @@ namespace octrace {
 std::vector<MemoryUse> memory_use(const Octree& octree) {
   const OctreeStatistics s = compute_statistics(octree);
   return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes},
-          {"boxes", s.boxes_bytes},       {"locator", s.locator_bytes}, {"slabs", s.slabs_bytes}};
+          {"boxes", s.boxes_bytes},       {"locator", s.locator_bytes}, {"slabs", s.slabs_bytes},
+          {"hierarchy", s.hierarchy_bytes}};
 }
 
 std::vector<MemoryUse> memory_use(const Bvh& bvh) {

@@ -153,15 +153,20 @@ void descend(const OctreeView& v, const Ray* rays, Tile<W>& s, int lanes, uint32
     }
     const F stop = F::load(s.stop);
     const HierarchyNode& node = v.nodes[e.ref];
-    for (int k = 7; k >= 0; --k) {
-      const uint32_t c = static_cast<uint32_t>(k) ^ flip, child = node.child[c];
+    int enters[8];  // first every octant's lanes (independent chains), then the pushes
+    for (int k = 0; k < 8; ++k) {
+      const uint32_t c = static_cast<uint32_t>(k) ^ flip;
       const int x = c & 1u, y = (c >> 1) & 1u, z = (c >> 2) & 1u;
       const F t_in = max_f(max_f(tmin, near[0][x]), max_f(near[1][y], near[2][z]));
       const F t_out = min_f(min_f(stop, far[0][x]), min_f(far[1][y], far[2][z]));
-      const int hit = child == kNoCell ? 0 : mask & (!(t_in > t_out)).bits();
+      enters[k] = node.child[c] == kNoCell ? 0 : mask & (!(t_in > t_out)).bits();
+    }
+    for (int k = 7; k >= 0; --k) {
+      const uint32_t c = static_cast<uint32_t>(k) ^ flip;
       // Written whatever the verdict, kept only where some lane enters: no branch to mispredict.
-      stack[top] = Pending{child, {e.lo[0] + (x ? half : 0.0f), e.lo[1] + (y ? half : 0.0f), e.lo[2] + (z ? half : 0.0f)}, half, hit};
-      top += hit != 0;
+      stack[top] = Pending{node.child[c], {e.lo[0] + ((c & 1u) ? half : 0.0f), e.lo[1] + ((c & 2u) ? half : 0.0f), e.lo[2] + ((c & 4u) ? half : 0.0f)},
+                           half, enters[k]};
+      top += enters[k] != 0;
     }
   }
 }

@@ -43,6 +43,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
   s.locator_bytes = o.leaf_keys().size() * sizeof(uint64_t) + o.leaf_cells().size() * sizeof(uint32_t) + o.locate_table().size() * sizeof(uint32_t) +
                     o.bounds_map().size() * sizeof(uint32_t);
   s.slabs_bytes = o.leaf_slabs().size() * sizeof(LeafSlab);
+  s.hierarchy_bytes = o.hierarchy().size() * sizeof(HierarchyNode);
   return s;
 }
 
