@@ -14,7 +14,7 @@ namespace {
 
 /// The rays of one register in the local frame (root = [0,1]^3), t in the rays' own units.
 template <class W>
-struct Tile {
+struct Register {
   static constexpr int kN = W::kWidth;
   alignas(64) float org[3][kN];
   alignas(64) float dir[3][kN];
@@ -28,25 +28,19 @@ struct Tile {
   RayStats stats[kN];
 };
 
-/// A cube waiting to be entered by the lanes of `mask`.
-struct Pending {
-  uint32_t ref;
-  float lo[3];
-  float size;
-  int mask;
-};
-
 /// The smallest direction component kept, relative to the largest (the walk's tilt, vec.h):
 /// 1 / d stays finite, and the line moves by 2^-60 of its length, far inside the pad.
 constexpr float kTilt = 8.6736174e-19f;  // 2^-60
 /// Directions whose largest component (over the root size) lies outside [2^-20, 2^20], and
 /// origins farther than kFarOrigin, take the one-ray walk, which handles them in double.
 constexpr float kSmallest = 9.5367432e-7f, kLargest = 1048576.0f;
+/// Rays that descend as one tile: an 8x8 tile of a camera's rays in Morton order.
+constexpr int kTileRays = 64;
 
 /// Sets lanes [0, n) from rays[0, n), in lanes (start_lanes.cpp gathers them the same way).
 /// Returns the lanes that descend; the others must take the one-ray walk.
 template <class W>
-int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, size_t first, Tile<W>& s) {
+int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, size_t first, Register<W>& s) {
   using F = lanes::Float<W>;
   using U = lanes::Uint<W>;
   using M = lanes::Mask<W>;
@@ -90,83 +84,140 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
   return lanes;
 }
 
-/// The lanes of `lanes`, all of one octant (`flip`), down the hierarchy, front to back.
+/// A leaf's triangles for the lanes of `mask` of one register: each lane's stretch through the
+/// padded box cut to its window, then the leaf's slab, then the walk's triangle test. Returns
+/// the lanes still looking (any-hit lanes leave with a hit).
 template <Query Q, class W>
-void descend(const OctreeView& v, const Ray* rays, Tile<W>& s, int lanes, uint32_t flip) {
+int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const float pad_f) {
   using F = lanes::Float<W>;
+  const uint32_t* rec = v.cells + (ref & ~kLeafRef);
+  const uint32_t leaf = rec[cell::kLeafIndex];
+  const LeafBox& box = v.boxes[leaf];
+  const F pad(pad_f);
   F o[3], d[3], inv[3];
   for (int a = 0; a < 3; ++a) o[a] = F::load(s.org[a]), d[a] = F::load(s.dir[a]), inv[a] = F::load(s.inv[a]);
-  const F tmin = F::load(s.tmin);
+  F t_in = F::load(s.tmin), t_out = F::load(s.stop);
+  for (int a = 0; a < 3; ++a) {
+    const F low = (F(box.lo[a]) - pad - o[a]) * inv[a], high = (F(box.lo[a] + box.size) + pad - o[a]) * inv[a];
+    t_in = max_f(t_in, min_f(low, high));
+    t_out = min_f(t_out, max_f(low, high));
+  }
+  int test = mask & (!(t_in > t_out)).bits();
+  if (!test) return mask;
+  const LeafSlab& slab = v.slabs[leaf];
+  const F lo[3] = {F(box.lo[0]), F(box.lo[1]), F(box.lo[2])}, n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
+  for (int m = test; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
+  test &= (!misses_slab(o, d, inv, lo, F(box.size), n, F(slab.lo), F(slab.hi))).bits();
+  const TriangleRun run = v.leaf_triangles(rec);
+  for (int m = test; m; m &= m - 1) {
+    const int l = __builtin_ctz(static_cast<unsigned>(m));
+    if (!(s.sheared >> l & 1)) s.shear[l] = make_shear(rays[l]), s.sheared |= 1 << l;
+    if (!intersect_leaf<Q>(s.shear[l], run, rays[l], s.best[l], s.stats[l])) continue;
+    if (Q == Query::Any) mask &= ~(1 << l);
+    else s.stop[l] = min_f(rays[l].tmax, float_at_least(s.best[l].t));
+  }
+  return mask;
+}
+
+/// The bounds, over a tile's lanes, of what each lane computes: its origin, 1 / direction (one
+/// sign per axis: the lanes share an octant), tmin and stop. Rounding is monotonic, so every
+/// lane's float t at a plane lies between the bounds' (plane_span); a cube that the bounds
+/// miss, no lane enters.
+struct Frustum {
+  float o_lo[3], o_hi[3], i_lo[3], i_hi[3];
+  float tmin, stop;
+
+  template <class W>
+  void take(const Register<W>& s, int mask) {
+    for (int m = mask; m; m &= m - 1) {
+      const int l = __builtin_ctz(static_cast<unsigned>(m));
+      for (int a = 0; a < 3; ++a) {
+        o_lo[a] = min_f(o_lo[a], s.org[a][l]), o_hi[a] = max_f(o_hi[a], s.org[a][l]);
+        i_lo[a] = min_f(i_lo[a], s.inv[a][l]), i_hi[a] = max_f(i_hi[a], s.inv[a][l]);
+      }
+      tmin = min_f(tmin, s.tmin[l]);
+      stop = max_f(stop, s.stop[l]);
+    }
+  }
+  /// [lo, hi] holding (plane - o) * inv of every lane, the plane given minus or plus the pad.
+  void plane_span(int a, float plane, float& lo, float& hi) const {
+    const float n_lo = plane - o_hi[a], n_hi = plane - o_lo[a];
+    const float p0 = n_lo * i_lo[a], p1 = n_lo * i_hi[a], p2 = n_hi * i_lo[a], p3 = n_hi * i_hi[a];
+    lo = min_f(min_f(p0, p1), min_f(p2, p3));
+    hi = max_f(max_f(p0, p1), max_f(p2, p3));
+  }
+};
+constexpr Frustum kEmptyFrustum{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}, {kInf, kInf, kInf}, {-kInf, -kInf, -kInf}, kInf, -kInf};
+
+/// A cube waiting to be entered by a tile.
+struct Cube {
+  uint32_t ref;
+  float lo[3];
+  float size;
+};
+
+/// The lanes of `masks` (one per register of the tile), all of one octant (`flip`), down the
+/// hierarchy, front to back: the inner cubes against the tile's frustum, the leaves against
+/// each lane (enter_leaf).
+template <Query Q, class W>
+void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count, int* masks, uint32_t flip) {
+  constexpr int kN = W::kWidth;
   // The cubes' pad, that of the triangle references (misses_slab): every point of a triangle
   // lies in the closed box of a leaf that references it, and each lane's line, computed in
   // float, lies within about 40 * 2^-24 of the ray's (coordinates below kFarOrigin + 1).
-  const F pad(1.0f / (1 << 18));
+  const float pad = 1.0f / (1 << 18);
+  Frustum f = kEmptyFrustum;
+  for (int r = 0; r < count; ++r) f.take(regs[r], masks[r]);
   constexpr int kDepth = 8 * 24;  // seven siblings waiting per level, 21 levels at most
-  Pending stack[kDepth];
+  Cube stack[kDepth];
   int top = 0;
-  stack[top++] = Pending{v.root_ref, {0.0f, 0.0f, 0.0f}, 1.0f, lanes};
-  int alive = lanes;  // any-hit lanes leave once they have a hit
+  stack[top++] = Cube{v.root_ref, {0.0f, 0.0f, 0.0f}, 1.0f};
   while (top) {
-    const Pending e = stack[--top];
-    int mask = e.mask & alive;
-    if (!mask) continue;
+    const Cube e = stack[--top];
     if (e.ref & kLeafRef) {
-      // Its cube was tested before it was pushed, but nearer hits may have been found since.
-      F t_in = tmin, t_out = F::load(s.stop);
-      for (int a = 0; a < 3; ++a) {
-        const F low = (F(e.lo[a]) - pad - o[a]) * inv[a], high = (F(e.lo[a] + e.size) + pad - o[a]) * inv[a];
-        t_in = max_f(t_in, min_f(low, high));
-        t_out = min_f(t_out, max_f(low, high));
+      bool any = false;
+      float stop = -kInf;
+      for (int r = 0; r < count; ++r) {
+        if (!masks[r]) continue;
+        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, pad);
+        any |= masks[r] != 0;
+        if (Q == Query::Closest)
+          for (int m = masks[r]; m; m &= m - 1) stop = max_f(stop, regs[r].stop[__builtin_ctz(static_cast<unsigned>(m))]);
       }
-      mask &= (!(t_in > t_out)).bits();
-      if (!mask) continue;
-      const uint32_t* rec = v.cells + (e.ref & ~kLeafRef);
-      const uint32_t leaf = rec[cell::kLeafIndex];
-      const LeafBox& box = v.boxes[leaf];
-      const LeafSlab& slab = v.slabs[leaf];
-      const F lo[3] = {F(box.lo[0]), F(box.lo[1]), F(box.lo[2])}, n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
-      for (int m = mask; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
-      mask &= (!misses_slab(o, d, inv, lo, F(box.size), n, F(slab.lo), F(slab.hi))).bits();
-      if (!mask) continue;
-      const TriangleRun run = v.leaf_triangles(rec);
-      for (int m = mask; m; m &= m - 1) {
-        const int l = __builtin_ctz(static_cast<unsigned>(m));
-        if (!(s.sheared >> l & 1)) s.shear[l] = make_shear(rays[l]), s.sheared |= 1 << l;
-        if (!intersect_leaf<Q>(s.shear[l], run, rays[l], s.best[l], s.stats[l])) continue;
-        if (Q == Query::Any) alive &= ~(1 << l);
-        else s.stop[l] = min_f(rays[l].tmax, float_at_least(s.best[l].t));
-      }
+      if (!any) return;
+      if (Q == Query::Closest) f.stop = stop;
       continue;
     }
-    // An inner cube: each lane's stretch through each of its octants, from the four planes per
-    // axis that bound the padded octants (low - pad, middle -+ pad, high + pad); the octants
-    // in an order every lane's line crosses them in (each axis's near half first), pushed so
-    // that the nearest is entered first.
+    // An inner cube: the tile's span of t at the four planes per axis that bound its padded
+    // octants (low - pad, middle -+ pad, high + pad); an octant is entered unless the span's
+    // latest entry comes after its earliest exit. Octants are pushed so that the nearest is
+    // entered first: the near half of each axis first.
     const float half = 0.5f * e.size;
-    F near[3][2], far[3][2];
+    float near[3][2], far[3][2];
     for (int a = 0; a < 3; ++a) {
       const float mid = e.lo[a] + half;
-      const F t0 = (F(e.lo[a]) - pad - o[a]) * inv[a], t1 = (F(mid) - pad - o[a]) * inv[a];
-      const F t2 = (F(mid) + pad - o[a]) * inv[a], t3 = (F(e.lo[a] + e.size) + pad - o[a]) * inv[a];
-      near[a][0] = min_f(t0, t2), far[a][0] = max_f(t0, t2);
-      near[a][1] = min_f(t1, t3), far[a][1] = max_f(t1, t3);
+      float l0, h0, l1, h1, l2, h2, l3, h3;
+      f.plane_span(a, e.lo[a] - pad, l0, h0);
+      f.plane_span(a, mid - pad, l1, h1);
+      f.plane_span(a, mid + pad, l2, h2);
+      f.plane_span(a, e.lo[a] + e.size + pad, l3, h3);
+      near[a][0] = min_f(l0, l2), far[a][0] = max_f(h0, h2);
+      near[a][1] = min_f(l1, l3), far[a][1] = max_f(h1, h3);
     }
-    const F stop = F::load(s.stop);
     const HierarchyNode& node = v.nodes[e.ref];
-    int enters[8];  // first every octant's lanes (independent chains), then the pushes
+    bool enters[8];  // first every octant's verdict, then the pushes
     for (int k = 0; k < 8; ++k) {
       const uint32_t c = static_cast<uint32_t>(k) ^ flip;
       const int x = c & 1u, y = (c >> 1) & 1u, z = (c >> 2) & 1u;
-      const F t_in = max_f(max_f(tmin, near[0][x]), max_f(near[1][y], near[2][z]));
-      const F t_out = min_f(min_f(stop, far[0][x]), min_f(far[1][y], far[2][z]));
-      enters[k] = node.child[c] == kNoCell ? 0 : mask & (!(t_in > t_out)).bits();
+      const float t_in = max_f(max_f(f.tmin, near[0][x]), max_f(near[1][y], near[2][z]));
+      const float t_out = min_f(min_f(f.stop, far[0][x]), min_f(far[1][y], far[2][z]));
+      enters[k] = node.child[c] != kNoCell && !(t_in > t_out);
     }
     for (int k = 7; k >= 0; --k) {
       const uint32_t c = static_cast<uint32_t>(k) ^ flip;
-      // Written whatever the verdict, kept only where some lane enters: no branch to mispredict.
-      stack[top] = Pending{node.child[c], {e.lo[0] + ((c & 1u) ? half : 0.0f), e.lo[1] + ((c & 2u) ? half : 0.0f), e.lo[2] + ((c & 4u) ? half : 0.0f)},
-                           half, enters[k]};
-      top += enters[k] != 0;
+      // Written whatever the verdict, kept only where the tile enters: no branch to mispredict.
+      stack[top] = Cube{node.child[c], {e.lo[0] + ((c & 1u) ? half : 0.0f), e.lo[1] + ((c & 2u) ? half : 0.0f), e.lo[2] + ((c & 4u) ? half : 0.0f)}, half};
+      top += enters[k];
     }
   }
 }
@@ -174,35 +225,47 @@ void descend(const OctreeView& v, const Ray* rays, Tile<W>& s, int lanes, uint32
 template <Query Q, class W>
 void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
   constexpr int kN = W::kWidth;
-  Tile<W> s;
-  for (size_t first = begin; first < end; first += kN) {
-    const int n = static_cast<int>(end - first < kN ? end - first : kN);
+  constexpr int kRegisters = kTileRays / kN;
+  Register<W> regs[kRegisters];
+  for (size_t first = begin; first < end; first += kTileRays) {
     const Ray* r = rays + first;
-    // The rays stream through once, 32 bytes each: fetched two registers ahead of their use.
-    for (int k = 0; k < kN; k += 2) __builtin_prefetch(r + 2 * kN + k);
-    int descending = v.root_ref == kNoCell ? 0 : set_lanes(v, r, n, skip, first, s);
-    for (int l = 0; l < n; ++l) {
-      if (descending >> l & 1) continue;
-      RayStats one;
-      hits[first + l] = v.root_ref == kNoCell ? Hit{} : trace_octree<Q, RayStats, HostLeaf>(v, r[l], one, skip_of(skip, first + l));
-      if (stats) stats[first + l] = v.root_ref == kNoCell ? RayStats{} : one;
-    }
-    const int all = descending;
-    while (descending) {  // one descent per octant among the lanes
-      const uint32_t flip = s.octant[__builtin_ctz(static_cast<unsigned>(descending))];
-      int same = 0;
-      for (int m = descending; m; m &= m - 1) {
-        const int l = __builtin_ctz(static_cast<unsigned>(m));
-        if (s.octant[l] == flip) same |= 1 << l;
+    // The rays stream through once, 32 bytes each: fetched a tile ahead of their use.
+    for (int k = 0; k < kTileRays; k += 2) __builtin_prefetch(r + kTileRays + k);
+    int descending[kRegisters] = {}, count = 0;
+    for (size_t at = first; at < end && count < kRegisters; at += kN, ++count) {
+      const int n = static_cast<int>(end - at < kN ? end - at : kN);
+      descending[count] = v.root_ref == kNoCell ? 0 : set_lanes(v, rays + at, n, skip, at, regs[count]);
+      for (int l = 0; l < n; ++l) {
+        if (descending[count] >> l & 1) continue;
+        RayStats one;
+        hits[at + l] = v.root_ref == kNoCell ? Hit{} : trace_octree<Q, RayStats, HostLeaf>(v, rays[at + l], one, skip_of(skip, at + l));
+        if (stats) stats[at + l] = v.root_ref == kNoCell ? RayStats{} : one;
       }
-      descend<Q>(v, r, s, same, flip);
-      descending &= ~same;
     }
-    for (int m = all; m; m &= m - 1) {
-      const int l = __builtin_ctz(static_cast<unsigned>(m));
-      hits[first + l] = s.best[l].hit;
-      if (stats) stats[first + l] = s.stats[l];
+    int all[kRegisters];
+    for (int k = 0; k < count; ++k) all[k] = descending[k];
+    for (;;) {  // one descent per octant among the lanes
+      int from = 0;
+      while (from < count && !descending[from]) ++from;
+      if (from == count) break;
+      const uint32_t flip = regs[from].octant[__builtin_ctz(static_cast<unsigned>(descending[from]))];
+      int same[kRegisters];
+      for (int k = 0; k < count; ++k) {
+        same[k] = 0;
+        for (int m = descending[k]; m; m &= m - 1) {
+          const int l = __builtin_ctz(static_cast<unsigned>(m));
+          if (regs[k].octant[l] == flip) same[k] |= 1 << l;
+        }
+        descending[k] &= ~same[k];
+      }
+      descend<Q>(v, r, regs, count, same, flip);
     }
+    for (int k = 0; k < count; ++k)
+      for (int m = all[k]; m; m &= m - 1) {
+        const int l = __builtin_ctz(static_cast<unsigned>(m));
+        hits[first + k * kN + l] = regs[k].best[l].hit;
+        if (stats) stats[first + k * kN + l] = regs[k].stats[l];
+      }
   }
 }
 
