@@ -84,15 +84,14 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
   return lanes;
 }
 
-/// A leaf's triangles for the lanes of `mask` of one register: each lane's stretch through the
+/// A leaf's triangles for the lanes of `mask` of one register (`box`: the leaf's, as the descent
+/// reached it): each lane's stretch through the
 /// padded box cut to its window, then the leaf's slab, then the walk's triangle test. Returns
 /// the lanes still looking (any-hit lanes leave with a hit).
 template <Query Q, class W>
-int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const float pad_f) {
+int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const LeafBox& box, const float pad_f) {
   using F = lanes::Float<W>;
   const uint32_t* rec = v.cells + (ref & ~kLeafRef);
-  const uint32_t leaf = rec[cell::kLeafIndex];
-  const LeafBox& box = v.boxes[leaf];
   const F pad(pad_f);
   F o[3], d[3], inv[3];
   for (int a = 0; a < 3; ++a) o[a] = F::load(s.org[a]), d[a] = F::load(s.dir[a]), inv[a] = F::load(s.inv[a]);
@@ -104,7 +103,7 @@ int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, u
   }
   int test = mask & (!(t_in > t_out)).bits();
   if (!test) return mask;
-  const LeafSlab& slab = v.slabs[leaf];
+  const LeafSlab& slab = v.slabs[rec[cell::kLeafIndex]];
   const F lo[3] = {F(box.lo[0]), F(box.lo[1]), F(box.lo[2])}, n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
   for (int m = test; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
   test &= (!misses_slab(o, d, inv, lo, F(box.size), n, F(slab.lo), F(slab.hi))).bits();
@@ -161,6 +160,8 @@ struct Cube {
 /// each lane (enter_leaf).
 template <Query Q, class W>
 void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count, int* masks, uint32_t flip) {
+  using F = lanes::Float<W>;
+  using M = lanes::Mask<W>;
   constexpr int kN = W::kWidth;
   // The cubes' pad, that of the triangle references (misses_slab): every point of a triangle
   // lies in the closed box of a leaf that references it, and each lane's line, computed in
@@ -175,17 +176,22 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
   while (top) {
     const Cube e = stack[--top];
     if (e.ref & kLeafRef) {
+      const LeafBox box{{e.lo[0], e.lo[1], e.lo[2]}, e.size};  // the leaf's box, exactly (its cube)
       bool any = false;
-      float stop = -kInf;
+      F stop(-kInf);
       for (int r = 0; r < count; ++r) {
         if (!masks[r]) continue;
-        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, pad);
+        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, box, pad);
         any |= masks[r] != 0;
-        if (Q == Query::Closest)
-          for (int m = masks[r]; m; m &= m - 1) stop = max_f(stop, regs[r].stop[__builtin_ctz(static_cast<unsigned>(m))]);
+        if (Q == Query::Closest) stop = max_f(stop, select(M::of_bits(masks[r]), F::load(regs[r].stop), F(-kInf)));
       }
       if (!any) return;
-      if (Q == Query::Closest) f.stop = stop;
+      if (Q == Query::Closest) {
+        alignas(64) float lanes[kN];
+        stop.store(lanes);
+        f.stop = -kInf;
+        for (int l = 0; l < kN; ++l) f.stop = max_f(f.stop, lanes[l]);
+      }
       continue;
     }
     // An inner cube: the tile's span of t at the four planes per axis that bound its padded
@@ -251,11 +257,7 @@ void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, siz
       const uint32_t flip = regs[from].octant[__builtin_ctz(static_cast<unsigned>(descending[from]))];
       int same[kRegisters];
       for (int k = 0; k < count; ++k) {
-        same[k] = 0;
-        for (int m = descending[k]; m; m &= m - 1) {
-          const int l = __builtin_ctz(static_cast<unsigned>(m));
-          if (regs[k].octant[l] == flip) same[k] |= 1 << l;
-        }
+        same[k] = descending[k] & (lanes::Uint<W>::load(regs[k].octant) == lanes::Uint<W>(flip)).bits();
         descending[k] &= ~same[k];
       }
       descend<Q>(v, r, regs, count, same, flip);
