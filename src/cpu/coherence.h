@@ -1,32 +1,58 @@
 // Which rays descend the octree's hierarchy together (tile_descent.h) and which walk it leaf by
 // leaf (walk_lanes.h). Both give the same answers; only the time differs. Measured on the Bunny
-// (docs/results.md, sixteenth session): a camera's rays in tiles or rows run faster descending,
-// secondary and random rays, which share no cube below the root's, about half as fast.
+// (docs/results.md, sixteenth session): a camera's rays, and shadow rays toward a light in
+// tiles of their pixels, run faster descending; bounces and random rays, which share no cube
+// below the root's, many times slower, and so do shadow rays in rows of pixels, whose tiles
+// span a long stretch of the surface.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 
 #include "octrace/device/ray.h"
 
 namespace octrace {
 
-/// True when at least three in four pairs of consecutive rays of rays[0, n) (every seventh
-/// pair: the choice needs no more) leave the same point in directions within about 2.6 degrees
-/// of each other: a camera's rays in tiles or rows (and a jump at the end of each row), not
-/// the rays of a hemisphere around a point.
-inline bool from_one_viewpoint(const Ray* rays, size_t n) {
-  constexpr size_t kStride = 7;
-  size_t alike = 0, pairs = 0;
-  for (size_t i = 1; i < n; i += kStride, ++pairs) {
-    const Ray& a = rays[i - 1];
-    const Ray& b = rays[i];
-    const float dot = a.dir.x * b.dir.x + a.dir.y * b.dir.y + a.dir.z * b.dir.z;
-    const float aa = a.dir.x * a.dir.x + a.dir.y * a.dir.y + a.dir.z * a.dir.z;
-    const float bb = b.dir.x * b.dir.x + b.dir.y * b.dir.y + b.dir.z * b.dir.z;
-    const bool same_origin = a.org.x == b.org.x && a.org.y == b.org.y && a.org.z == b.org.z;
-    alike += same_origin && dot > 0.0f && dot * dot >= 0.998f * (aa * bb);  // cos >= 0.999; NaN is not
+/// The rays that descend as one tile: an 8x8 tile of a camera's rays in Morton order.
+constexpr size_t kTileRays = 64;
+
+/// True when at least three in four tiles of rays[0, n) (kTileRays consecutive rays each) are
+/// narrow: their origins within 1/16 of `root_size` of each other on every axis, and the
+/// directions of every eighth ray (at unit length, e_k their differences from the first's)
+/// within 0.05 of the first (2.9 degrees), spanning parallelograms e_j x e_k of area at most
+/// 2e-4 (the tile's solid angle, about 0.8 degrees squared). Measured on the Bunny: 8x8 tiles
+/// of a camera descend faster from 512^2 pixels at 40 degrees up (areas to 1.2e-4) and break
+/// even at 256^2 (4.8e-4); rows of 64 pixels at 1024^2 (2.5 degrees long, no area) descend
+/// faster too; shadow rays toward a light from a tile of pixels are narrow, from a row of 64
+/// they are not (origins 0.08 of the root apart: 1/64 kept the tiles out too, and they descend
+/// 1.2x as fast); a hemisphere of rays around one point is not.
+inline bool worth_descending(const Ray* rays, size_t n, float root_size) {
+  constexpr size_t kStride = 8, kSamples = kTileRays / kStride;
+  size_t tiles = 0, narrow = 0;
+  for (size_t first = 0; first < n; first += kTileRays, ++tiles) {
+    const size_t end = std::min(n, first + kTileRays);
+    Vec3 lo = rays[first].org, hi = lo;
+    for (size_t i = first + 1; i < end; ++i)
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], rays[i].org[a]), hi[a] = std::max(hi[a], rays[i].org[a]);
+    const float near = root_size / 16;
+    if (!(hi.x - lo.x <= near && hi.y - lo.y <= near && hi.z - lo.z <= near)) continue;  // NaN is not near
+    auto unit = [](Vec3 d) { return d * (1.0f / std::sqrt(dot(d, d))); };
+    const Vec3 d0 = unit(rays[first].dir);
+    Vec3 e[kSamples];
+    size_t k = 0;
+    bool alike = true;
+    for (size_t i = first + kStride; i < end && alike; i += kStride, ++k) {
+      e[k] = unit(rays[i].dir) - d0;
+      alike = dot(e[k], e[k]) <= 0.0025f;  // NaN is not
+      for (size_t j = 0; j < k && alike; ++j) {
+        const Vec3 c = cross(e[j], e[k]);
+        alike = dot(c, c) <= 4e-8f;  // area <= 2e-4
+      }
+    }
+    narrow += alike;
   }
-  return pairs > 0 && 4 * alike >= 3 * pairs;
+  return tiles > 0 && 4 * narrow >= 3 * tiles;
 }
 
 }  // namespace octrace

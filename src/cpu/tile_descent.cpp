@@ -3,6 +3,7 @@
 
 #if OCTRACE_TILE_DESCENT
 
+#include "coherence.h"
 #include "host_leaf.h"
 #include "lane_types.h"
 #include "triangle_lanes.h"
@@ -34,8 +35,6 @@ constexpr float kTilt = 8.6736174e-19f;  // 2^-60
 /// Directions whose largest component (over the root size) lies outside [2^-20, 2^20], and
 /// origins farther than kFarOrigin, take the one-ray walk, which handles them in double.
 constexpr float kSmallest = 9.5367432e-7f, kLargest = 1048576.0f;
-/// Rays that descend as one tile: an 8x8 tile of a camera's rays in Morton order.
-constexpr int kTileRays = 64;
 
 /// Sets lanes [0, n) from rays[0, n), in lanes (start_lanes.cpp gathers them the same way).
 /// Returns the lanes that descend; the others must take the one-ray walk.
@@ -231,12 +230,12 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
 template <Query Q, class W>
 void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
   constexpr int kN = W::kWidth;
-  constexpr int kRegisters = kTileRays / kN;
+  constexpr int kRegisters = static_cast<int>(kTileRays) / kN;
   Register<W> regs[kRegisters];
   for (size_t first = begin; first < end; first += kTileRays) {
     const Ray* r = rays + first;
     // The rays stream through once, 32 bytes each: fetched a tile ahead of their use.
-    for (int k = 0; k < kTileRays; k += 2) __builtin_prefetch(r + kTileRays + k);
+    for (size_t k = 0; k < kTileRays; k += 2) __builtin_prefetch(r + kTileRays + k);
     int descending[kRegisters] = {}, count = 0;
     for (size_t at = first; at < end && count < kRegisters; at += kN, ++count) {
       const int n = static_cast<int>(end - at < kN ? end - at : kN);

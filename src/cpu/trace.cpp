@@ -22,7 +22,7 @@ void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const
   const bool lanes = octree.cells().size() < (size_t{1} << 31);  // the lanes gather cells by signed 32-bit index
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
     // Each chunk its own way: a batch may mix a camera's rays with others.
-    if (lanes && k.octree_tiles && from_one_viewpoint(rays + begin, end - begin))
+    if (lanes && k.octree_tiles && worth_descending(rays + begin, end - begin, v.root_size))
       return k.octree_tiles(v, options.query, rays, options.skip_prims, hits, stats, begin, end);
     k.octree(v, options.query, lanes, rays, options.skip_prims, hits, stats, begin, end);
   }, options.threads);

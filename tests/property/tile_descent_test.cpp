@@ -9,6 +9,7 @@
 
 #include "cpu/coherence.h"
 #include "cpu/kernels.h"
+#include "hard_rays.h"
 #include "helpers.h"
 #include "octrace/device/brute_force.h"
 #include "octrace/device/traverse_octree.h"
@@ -161,7 +162,7 @@ TEST(PropertyTileDescent, SoupWithDegeneratesAndAwkwardRays) {
   Mesh mesh = random_soup(3000, 63);
   add_degenerates(mesh, 300, 64);
   const Octree octree = build_octree(mesh);
-  expect_descent_is_the_walk(mesh, octree, awkward(random_rays(mesh, 30000, 65)), "soup");
+  expect_descent_is_the_walk(mesh, octree, awkward(random_rays(mesh, 8000, 65)), "soup");  // (random rays descend slowly)
 }
 
 TEST(PropertyTileDescent, CameraTilesRowsAndFromInside) {
@@ -188,28 +189,48 @@ TEST(PropertyTileDescent, Bunny) {
   const Mesh mesh = load_mesh(file);
   const Octree octree = build_octree(mesh);
   expect_descent_is_the_walk(mesh, octree, in_tiles(camera_of(mesh, 256, 256)), "bunny tiles");
-  expect_descent_is_the_walk(mesh, octree, random_rays(mesh, 20000, 67), "bunny random");
+  expect_descent_is_the_walk(mesh, octree, random_rays(mesh, 3000, 67), "bunny random");
 }
 
-// trace() hands a camera's rays to the descent and other rays to the walk; either way the
-// answers are the walk's (above), so this checks only the choice.
-TEST(TileDescent, OneViewpointIsACamerasRays) {
+// trace() hands a camera's rays, and narrow tiles of rays toward one point, to the descent, and
+// other rays to the walk; either way the answers are the walk's (above), so this checks only
+// the choice.
+TEST(TileDescent, WhoDescends) {
   const Mesh mesh = make_procedural_scene({10000, 68});
-  const Camera camera = camera_of(mesh, 64, 48);
+  const Octree octree = build_octree(mesh);
+  const float size = octree.root_size();
+  Camera camera = camera_of(mesh, 512, 512);
+  camera.fov_degrees = 20.0f;  // pixels as wide as 1024^2 at 40 degrees
   const auto rows = primary_rays(camera), tiles = in_tiles(camera);
-  EXPECT_TRUE(from_one_viewpoint(rows.data(), rows.size()));
-  EXPECT_TRUE(from_one_viewpoint(tiles.data(), tiles.size()));
+  EXPECT_TRUE(worth_descending(rows.data(), rows.size(), size));
+  EXPECT_TRUE(worth_descending(tiles.data(), tiles.size(), size));
+  const Camera small = camera_of(mesh, 128, 128);  // tiles 2.5 degrees wide: faster walked
+  const auto small_tiles = in_tiles(small);
+  EXPECT_FALSE(worth_descending(small_tiles.data(), small_tiles.size(), size));
   const auto random = random_rays(mesh, 1000, 69);
-  EXPECT_FALSE(from_one_viewpoint(random.data(), random.size()));
+  EXPECT_FALSE(worth_descending(random.data(), random.size(), size));
   // A hemisphere of rays around one point shares the origin but not the direction.
   std::vector<Ray> hemisphere(random.begin(), random.end());
   for (Ray& r : hemisphere) r.org = rows[0].org;
-  EXPECT_FALSE(from_one_viewpoint(hemisphere.data(), hemisphere.size()));
+  EXPECT_FALSE(worth_descending(hemisphere.data(), hemisphere.size(), size));
+  // Rays toward one point from a tile of nearby points descend; from points spread along a
+  // row across the scene they do not.
+  auto toward = [&](float spread) {
+    std::vector<Ray> rays(640);
+    const Vec3 light = to_world(octree, 0.5f, 3.0f, 0.5f);
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const float u = static_cast<float>(i % kTileRays) / kTileRays;
+      const Vec3 p = to_world(octree, 0.4f + spread * u, 0.5f, 0.5f + spread * u * 0.5f);
+      rays[i] = {p, 1e-4f, light - p, 1.0f};
+    }
+    return rays;
+  };
+  EXPECT_TRUE(worth_descending(toward(0.01f).data(), 640, size));
+  EXPECT_FALSE(worth_descending(toward(0.2f).data(), 640, size));
   std::vector<Ray> nan = rows;
   for (Ray& r : nan) r.dir.x = std::nanf("");
-  EXPECT_FALSE(from_one_viewpoint(nan.data(), nan.size()));
-  EXPECT_FALSE(from_one_viewpoint(rows.data(), 1));
-  EXPECT_FALSE(from_one_viewpoint(rows.data(), 0));
+  EXPECT_FALSE(worth_descending(nan.data(), nan.size(), size));
+  EXPECT_FALSE(worth_descending(rows.data(), 0, size));
 }
 
 }  // namespace

@@ -88,7 +88,7 @@ void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray
   // instead (tile_descent_test.cpp), which counts the leaves it enters, not the walk's: only
   // their hits are compared.
   const WalkRun one = run_walk(kernels(), v, Q, false, true, rays);
-  const bool descends = from_one_viewpoint(rays.data(), rays.size());
+  const bool descends = worth_descending(rays.data(), rays.size(), octree.root_size());
   for (bool counted : {!descends, false}) {
     WalkRun traced{std::string("trace()") + (counted ? "" : " without counters"), std::vector<Hit>(rays.size()),
                    std::vector<RayStats>(counted ? rays.size() : 0)};
