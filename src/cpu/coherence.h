@@ -20,13 +20,14 @@ constexpr size_t kTileRays = 64;
 /// True when at least three in four tiles of rays[0, n) (kTileRays consecutive rays each) are
 /// narrow: their origins within 1/16 of `root_size` of each other on every axis, and the
 /// directions of every eighth ray (at unit length, e_k their differences from the first's)
-/// within 0.05 of the first (2.9 degrees), spanning parallelograms e_j x e_k of area at most
-/// 2e-4 (the tile's solid angle, about 0.8 degrees squared). Measured on the Bunny: 8x8 tiles
-/// of a camera descend faster from 512^2 pixels at 40 degrees up (areas to 1.2e-4) and break
-/// even at 256^2 (4.8e-4); rows of 64 pixels at 1024^2 (2.5 degrees long, no area) descend
-/// faster too; shadow rays toward a light from a tile of pixels are narrow, from a row of 64
-/// they are not (origins 0.08 of the root apart: 1/64 kept the tiles out too, and they descend
-/// 1.2x as fast); a hemisphere of rays around one point is not.
+/// within 0.0176 of the first (1 degree), spanning parallelograms e_j x e_k of area at most
+/// 2e-4 (the tile's solid angle, about 0.8 degrees squared). Measured on the Bunny and the
+/// Dragon: 8x8 tiles of a camera descend faster from 512^2 pixels at 40 degrees up (0.9
+/// degrees across) and break even at 256^2 (1.8); rows of 64 pixels at 1024^2 (2.5 degrees
+/// long) descend 1.1x as fast on the Bunny but 0.8x on the Dragon, so rows walk; shadow rays
+/// toward a light from a tile of pixels are narrow, from a row of 64 they are not (origins
+/// 0.08 of the root apart: 1/64 kept the tiles out too, and on the Bunny they descend 1.2x as
+/// fast); a hemisphere of rays around one point is not.
 inline bool worth_descending(const Ray* rays, size_t n, float root_size) {
   constexpr size_t kStride = 8, kSamples = kTileRays / kStride;
   size_t tiles = 0, narrow = 0;
@@ -44,7 +45,7 @@ inline bool worth_descending(const Ray* rays, size_t n, float root_size) {
     bool alike = true;
     for (size_t i = first + kStride; i < end && alike; i += kStride, ++k) {
       e[k] = unit(rays[i].dir) - d0;
-      alike = dot(e[k], e[k]) <= 0.0025f;  // NaN is not
+      alike = dot(e[k], e[k]) <= 3.1e-4f;  // NaN is not
       for (size_t j = 0; j < k && alike; ++j) {
         const Vec3 c = cross(e[j], e[k]);
         alike = dot(c, c) <= 4e-8f;  // area <= 2e-4

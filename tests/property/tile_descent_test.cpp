@@ -202,7 +202,7 @@ TEST(TileDescent, WhoDescends) {
   Camera camera = camera_of(mesh, 512, 512);
   camera.fov_degrees = 20.0f;  // pixels as wide as 1024^2 at 40 degrees
   const auto rows = primary_rays(camera), tiles = in_tiles(camera);
-  EXPECT_TRUE(worth_descending(rows.data(), rows.size(), size));
+  EXPECT_FALSE(worth_descending(rows.data(), rows.size(), size));  // 2.5 degrees long: faster walked
   EXPECT_TRUE(worth_descending(tiles.data(), tiles.size(), size));
   const Camera small = camera_of(mesh, 128, 128);  // tiles 2.5 degrees wide: faster walked
   const auto small_tiles = in_tiles(small);
