@@ -3,6 +3,8 @@
 
 #if OCTRACE_TILE_DESCENT
 
+#include <algorithm>
+
 #include "coherence.h"
 #include "host_leaf.h"
 #include "lane_types.h"
@@ -29,9 +31,6 @@ struct Register {
   RayStats stats[kN];
 };
 
-/// The smallest direction component kept, relative to the largest (the walk's tilt, vec.h):
-/// 1 / d stays finite, and the line moves by 2^-60 of its length, far inside the pad.
-constexpr float kTilt = 8.6736174e-19f;  // 2^-60
 /// Directions whose largest component (over the root size) lies outside [2^-20, 2^20], and
 /// origins farther than kFarOrigin, take the one-ray walk, which handles them in double.
 constexpr float kSmallest = 9.5367432e-7f, kLargest = 1048576.0f;
@@ -60,7 +59,9 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
     far = max_f(far, abs_f(o[a]));
   }
   ok = ok & nonzero & !(big < F(kSmallest)) & !(big > F(kLargest)) & !(far > F(kFarOrigin));
-  const F tilt = F(kTilt) * big;
+  // The walk's tilt (vec.h), relative to the largest component: 1 / d stays finite, and the
+  // line moves by 2^-60 of its length, far inside the pad.
+  const F tilt = F(kDirectionTilt) * big;
   U octant(0u);
   for (int a = 0; a < 3; ++a) {
     const F t = select(abs_f(d[a]) < tilt, select(d[a] < F(0.0f), F(0.0f) - tilt, tilt), d[a]);
@@ -84,26 +85,22 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
 }
 
 /// A leaf's triangles for the lanes of `mask` of one register (`box`: the leaf's, as the descent
-/// reached it): each lane's stretch through the
-/// padded box cut to its window, then the leaf's slab, then the walk's triangle test. Returns
-/// the lanes still looking (any-hit lanes leave with a hit).
+/// reached it): each lane's stretch through the padded box cut to its window, then the leaf's
+/// slab, then the walk's triangle test. Returns the lanes still looking (any-hit lanes leave
+/// with a hit).
 template <Query Q, class W>
-int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const LeafBox& box, const float pad_f) {
+int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const LeafBox& box) {
   using F = lanes::Float<W>;
   const uint32_t* rec = v.cells + (ref & ~kLeafRef);
-  const F pad(pad_f);
   F o[3], d[3], inv[3];
   for (int a = 0; a < 3; ++a) o[a] = F::load(s.org[a]), d[a] = F::load(s.dir[a]), inv[a] = F::load(s.inv[a]);
+  const F lo[3] = {F(box.lo[0]), F(box.lo[1]), F(box.lo[2])};
   F t_in = F::load(s.tmin), t_out = F::load(s.stop);
-  for (int a = 0; a < 3; ++a) {
-    const F low = (F(box.lo[a]) - pad - o[a]) * inv[a], high = (F(box.lo[a] + box.size) + pad - o[a]) * inv[a];
-    t_in = max_f(t_in, min_f(low, high));
-    t_out = min_f(t_out, max_f(low, high));
-  }
+  padded_stretch(o, inv, lo, F(box.size), t_in, t_out);
   int test = mask & (!(t_in > t_out)).bits();
   if (!test) return mask;
   const LeafSlab& slab = v.slabs[rec[cell::kLeafIndex]];
-  const F lo[3] = {F(box.lo[0]), F(box.lo[1]), F(box.lo[2])}, n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
+  const F n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
   for (int m = test; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
   test &= (!misses_slab(o, d, inv, lo, F(box.size), n, F(slab.lo), F(slab.hi))).bits();
   const TriangleRun run = v.leaf_triangles(rec);
@@ -162,10 +159,10 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
   using F = lanes::Float<W>;
   using M = lanes::Mask<W>;
   constexpr int kN = W::kWidth;
-  // The cubes' pad, that of the triangle references (misses_slab): every point of a triangle
-  // lies in the closed box of a leaf that references it, and each lane's line, computed in
-  // float, lies within about 40 * 2^-24 of the ray's (coordinates below kFarOrigin + 1).
-  const float pad = 1.0f / (1 << 18);
+  // The cubes' pad, that of the triangle references: every point of a triangle lies in the
+  // closed box of a leaf that references it, and each lane's line, computed in float, lies
+  // within about 40 * 2^-24 of the ray's (coordinates below kFarOrigin + 1).
+  const float pad = kReferencePad;
   Frustum f = kEmptyFrustum;
   for (int r = 0; r < count; ++r) f.take(regs[r], masks[r]);
   constexpr int kDepth = 8 * 24;  // seven siblings waiting per level, 21 levels at most
@@ -180,7 +177,7 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
       F stop(-kInf);
       for (int r = 0; r < count; ++r) {
         if (!masks[r]) continue;
-        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, box, pad);
+        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, box);
         any |= masks[r] != 0;
         if (Q == Query::Closest) stop = max_f(stop, select(M::of_bits(masks[r]), F::load(regs[r].stop), F(-kInf)));
       }
@@ -231,6 +228,11 @@ template <Query Q, class W>
 void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
   constexpr int kN = W::kWidth;
   constexpr int kRegisters = static_cast<int>(kTileRays) / kN;
+  if (v.root_ref == kNoCell) {  // no triangle: every ray misses
+    for (size_t i = begin; i < end; ++i) hits[i] = Hit{};
+    if (stats) std::fill(stats + begin, stats + end, RayStats{});
+    return;
+  }
   Register<W> regs[kRegisters];
   for (size_t first = begin; first < end; first += kTileRays) {
     const Ray* r = rays + first;
@@ -239,12 +241,12 @@ void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, siz
     int descending[kRegisters] = {}, count = 0;
     for (size_t at = first; at < end && count < kRegisters; at += kN, ++count) {
       const int n = static_cast<int>(end - at < kN ? end - at : kN);
-      descending[count] = v.root_ref == kNoCell ? 0 : set_lanes(v, rays + at, n, skip, at, regs[count]);
+      descending[count] = set_lanes(v, rays + at, n, skip, at, regs[count]);
       for (int l = 0; l < n; ++l) {
         if (descending[count] >> l & 1) continue;
         RayStats one;
-        hits[at + l] = v.root_ref == kNoCell ? Hit{} : trace_octree<Q, RayStats, HostLeaf>(v, rays[at + l], one, skip_of(skip, at + l));
-        if (stats) stats[at + l] = v.root_ref == kNoCell ? RayStats{} : one;
+        hits[at + l] = trace_octree<Q, RayStats, HostLeaf>(v, rays[at + l], one, skip_of(skip, at + l));
+        if (stats) stats[at + l] = one;
       }
     }
     int all[kRegisters];

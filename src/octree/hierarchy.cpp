@@ -5,18 +5,12 @@
 // the empty space the walk steps through leaf by leaf.
 #include "hierarchy.h"
 
-#include <cmath>
-
 namespace octrace {
 
 namespace {
 
 struct Builder {
   OctreeData& o;
-
-  uint32_t level_of(size_t leaf) const {  // a leaf's box is 2^-level: exact in float
-    return static_cast<uint32_t>(std::lround(-std::log2(static_cast<double>(o.boxes[leaf].size))));
-  }
 
   /// The reference of the cube at `level` over leaves [first, last) (in key order).
   uint32_t cube(size_t first, size_t last, uint32_t level) {

@@ -89,7 +89,7 @@ void expect_lanes_match_one_ray_walk(const Octree& octree, const std::vector<Ray
   // their hits are compared.
   const WalkRun one = run_walk(kernels(), v, Q, false, true, rays);
   const bool descends = worth_descending(rays.data(), rays.size(), octree.root_size());
-  for (bool counted : {!descends, false}) {
+  for (bool counted : descends ? std::vector<bool>{false} : std::vector<bool>{true, false}) {
     WalkRun traced{std::string("trace()") + (counted ? "" : " without counters"), std::vector<Hit>(rays.size()),
                    std::vector<RayStats>(counted ? rays.size() : 0)};
     trace(octree, rays.data(), traced.hits.data(), rays.size(), {Q, 2}, counted ? traced.stats.data() : nullptr);

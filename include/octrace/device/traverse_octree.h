@@ -387,16 +387,28 @@ OCTRACE_HD inline LeafExit leaf_exit(const WalkRay& w, const LeafBox& box, float
 /// a few units in the local frame), and the slab's bounds are padded by 2^-16, more than both.
 /// A slab with n = 0 has infinite bounds and culls nothing. The lanes (src/cpu/walk_lanes.cpp)
 /// call misses_slab too, on lane types, so both walks skip the same leaves.
+/// The pad of the triangle references: a leaf references every triangle that meets its box
+/// grown by this much (in root sizes).
+constexpr float kReferencePad = 1.0f / (1 << 18);
+
+/// [t_in, t_out] cut to the stretch of the line org + t dir through the box at `lo` of side
+/// `size`, padded by kReferencePad (inv = 1 / dir). The walk's slab test and the tile
+/// descent's leaves (src/cpu/tile_descent.cpp) take it.
 template <class F>
-OCTRACE_HD inline auto misses_slab(const F org[3], const F dir[3], const F inv[3], const F lo[3], F size, const F n[3], F slab_lo,
-                                   F slab_hi) {
-  const F pad(1.0f / (1 << 18));
-  F t_in(-kInf), t_out(kInf);
+OCTRACE_HD inline void padded_stretch(const F org[3], const F inv[3], const F lo[3], F size, F& t_in, F& t_out) {
+  const F pad(kReferencePad);
   for (int a = 0; a < 3; ++a) {
     const F low = (lo[a] - pad - org[a]) * inv[a], high = (lo[a] + size + pad - org[a]) * inv[a];
     t_in = max_f(t_in, min_f(low, high));
     t_out = min_f(t_out, max_f(low, high));
   }
+}
+
+template <class F>
+OCTRACE_HD inline auto misses_slab(const F org[3], const F dir[3], const F inv[3], const F lo[3], F size, const F n[3], F slab_lo,
+                                   F slab_hi) {
+  F t_in(-kInf), t_out(kInf);
+  padded_stretch(org, inv, lo, size, t_in, t_out);
   const F at_origin = n[0] * org[0] + n[1] * org[1] + n[2] * org[2];
   const F rate = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
   const F d_in = at_origin + t_in * rate, d_out = at_origin + t_out * rate;
