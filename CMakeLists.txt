@@ -47,7 +47,7 @@ add_library(octrace STATIC
   src/scene/procedural.cpp src/scene/scene.cpp src/scene/leaf_blocks.cpp src/scene/closest_points.cpp
   src/octree/build_tree.cpp src/octree/subdivide.cpp src/octree/pack.cpp src/octree/build.cpp src/octree/derive.cpp src/octree/hierarchy.cpp src/octree/bounds_map.cpp src/octree/validate.cpp
   src/octree/octree_file.cpp src/octree/statistics.cpp
-  src/cpu/parallel.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/kernel_choice.cpp
+  src/cpu/parallel.cpp src/cpu/ray_grid.cpp src/cpu/ray_sort.cpp src/cpu/trace.cpp src/cpu/all_hits.cpp src/cpu/kernel_choice.cpp
   src/cpu/kernels.cpp src/cpu/walk_lanes.cpp src/cpu/start_lanes.cpp src/cpu/tile_descent.cpp
   src/bvh/build_bvh.cpp src/backends/backends.cpp src/backends/embree_backend.cpp)
 target_include_directories(octrace PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>

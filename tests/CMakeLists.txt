@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 add_executable(octrace_tests
   unit/tables_test.cpp unit/triangle_test.cpp unit/ply_test.cpp unit/npy_test.cpp unit/octree_structure_test.cpp
-  unit/octree_file_test.cpp unit/procedural_test.cpp unit/cli_test.cpp unit/cli_input_test.cpp unit/stl_off_test.cpp unit/gltf_test.cpp unit/walk_step_test.cpp unit/fuzz_regression_test.cpp unit/ray_order_test.cpp unit/triangle_filter_test.cpp unit/reference_test.cpp unit/leaf_blocks_test.cpp
+  unit/octree_file_test.cpp unit/procedural_test.cpp unit/cli_test.cpp unit/cli_input_test.cpp unit/stl_off_test.cpp unit/gltf_test.cpp unit/walk_step_test.cpp unit/fuzz_regression_test.cpp unit/ray_order_test.cpp unit/triangle_filter_test.cpp unit/reference_test.cpp unit/leaf_blocks_test.cpp unit/ray_grid_test.cpp
   property/traverse_random_test.cpp property/traverse_degenerate_test.cpp property/real_mesh_test.cpp property/embree_test.cpp property/concurrency_test.cpp
   property/walk_lanes_test.cpp property/tile_descent_test.cpp property/slab_test.cpp property/bounds_map_test.cpp property/dop_test.cpp property/sixteen_test.cpp
   property/contract_test.cpp property/reorder_test.cpp property/scene_test.cpp property/skip_test.cpp property/kernels_test.cpp

@@ -11,6 +11,7 @@
 #include <cstddef>
 
 #include "octrace/device/ray.h"
+#include "ray_grid.h"
 
 namespace octrace {
 
@@ -54,6 +55,23 @@ inline bool worth_descending(const Ray* rays, size_t n, float root_size) {
     narrow += alike;
   }
   return tiles > 0 && 4 * narrow >= 3 * tiles;
+}
+
+/// The grid of a batch (ray_grid.h) to be traced in its tiles, or none: where its rows do not
+/// descend but its tiles do, judged on one chunk of each order, of kProbe rays, from the
+/// middle of the batch. A batch already in tiles keeps its order (Morton order's steps can
+/// look like rows of 128), and so does an image whose tiles would walk too (128^2 pixels).
+inline RayGrid grid_worth_tiling(const Ray* rays, size_t n, float root_size) {
+  constexpr size_t kProbe = 1024;
+  const RayGrid grid = find_grid(rays, n, root_size);
+  if (!grid.width || n < kProbe) return {};
+  const size_t from = (n - kProbe) / 2 / kTileRays * kTileRays;
+  if (worth_descending(rays + from, kProbe, root_size)) return {};
+  size_t at[kProbe];
+  tiled_indices(grid, from, kProbe, at);
+  Ray tiled[kProbe];
+  for (size_t j = 0; j < kProbe; ++j) tiled[j] = rays[at[j]];
+  return worth_descending(tiled, kProbe, root_size) ? grid : RayGrid{};
 }
 
 }  // namespace octrace

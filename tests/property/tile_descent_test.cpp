@@ -9,6 +9,7 @@
 
 #include "cpu/coherence.h"
 #include "cpu/kernels.h"
+#include "cpu/trace.h"
 #include "hard_rays.h"
 #include "helpers.h"
 #include "octrace/device/brute_force.h"
@@ -55,6 +56,44 @@ std::vector<Ray> in_tiles(const Camera& camera) {
   return permuted(rows, morton_order(pixel, camera.width));
 }
 
+/// The rays on which `other` differs from the walk's answers `walked`, each reported (the first
+/// five): for the nearest hit, any bit; for any hit, a hit where the walk has none or the
+/// reverse, or a hit on a triangle the ray does not meet in its window. `hits` counts the walk's.
+size_t differences(const std::vector<Ray>& rays, const std::vector<Triangle>& triangles, Query q, const int32_t* skip,
+                   const std::vector<Hit>& walked, const std::vector<Hit>& other, const std::string& what, size_t& hits) {
+  size_t wrong = 0;
+  hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Hit& w = walked[i];
+    const Hit& d = other[i];
+    hits += w.hit();
+    bool same = std::memcmp(&w, &d, sizeof(Hit)) == 0;
+    if (q == Query::Any && !same && w.hit() == d.hit()) {
+      // Another triangle may answer first: it must be one the ray hits in its window.
+      const Ray& r = rays[i];
+      Nearest n;
+      n.skip = skip_of(skip, i);
+      same = d.prim >= 0 && static_cast<size_t>(d.prim) < triangles.size() &&
+             intersect(make_shear(r), triangles[static_cast<size_t>(d.prim)], r.tmin, r.tmax, n) && n.hit.t == d.t;
+    }
+    if (!same && ++wrong <= 5)
+      ADD_FAILURE() << what << ", ray " << i << ": walk prim " << w.prim << " t " << w.t << ", other prim " << d.prim << " t " << d.t;
+  }
+  return wrong;
+}
+
+/// The walk's answers for `rays`, and the walk's own first hits, for skipping.
+std::vector<Hit> walk(const Kernels& k, const OctreeView& v, Query q, const std::vector<Ray>& rays, const int32_t* skip) {
+  std::vector<Hit> walked(rays.size());
+  k.octree(v, q, false, rays.data(), skip, walked.data(), nullptr, 0, rays.size());
+  return walked;
+}
+std::vector<int32_t> first_hits(const std::vector<Hit>& hits) {
+  std::vector<int32_t> own(hits.size());
+  for (size_t i = 0; i < hits.size(); ++i) own[i] = hits[i].prim;
+  return own;
+}
+
 /// The one-ray walk's answers and the descent's, in chunks that leave registers short.
 void expect_descent_is_the_walk(const Mesh& mesh, const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
   const OctreeView v = octree.view();
@@ -64,37 +103,19 @@ void expect_descent_is_the_walk(const Mesh& mesh, const Octree& octree, const st
     if (!k->octree_tiles) continue;
     ++sets;
     for (Query q : {Query::Closest, Query::Any}) {
-      std::vector<Hit> walked(rays.size()), descended(rays.size());
+      std::vector<Hit> descended(rays.size());
       std::vector<RayStats> counts(rays.size());
-      k->octree(v, q, false, rays.data(), nullptr, walked.data(), nullptr, 0, rays.size());
-      std::vector<int32_t> own(rays.size());
-      for (size_t i = 0; i < rays.size(); ++i) own[i] = walked[i].prim;
+      const std::vector<int32_t> own = first_hits(walk(*k, v, q, rays, nullptr));
       for (const int32_t* skip : {static_cast<const int32_t*>(nullptr), static_cast<const int32_t*>(own.data())}) {
-        if (skip) k->octree(v, q, false, rays.data(), skip, walked.data(), nullptr, 0, rays.size());
+        const std::vector<Hit> walked = walk(*k, v, q, rays, skip);
         // Chunks of 1 to 37 rays, so that registers start anywhere and end short.
         for (size_t begin = 0, step = 1; begin < rays.size(); begin += step, step = step % 37 + 5) {
           const size_t end = std::min(rays.size(), begin + step);
           k->octree_tiles(v, q, rays.data(), skip, descended.data(), begin % 2 ? counts.data() : nullptr, begin, end);
         }
-        size_t wrong = 0, hits = 0;
         const std::string what = label + ", " + k->name + (q == Query::Any ? " any" : " closest") + (skip ? ", skipping" : "");
-        for (size_t i = 0; i < rays.size(); ++i) {
-          const Hit& w = walked[i];
-          const Hit& d = descended[i];
-          hits += w.hit();
-          bool same = std::memcmp(&w, &d, sizeof(Hit)) == 0;
-          if (q == Query::Any && !same && w.hit() == d.hit()) {
-            // Another triangle may answer first: it must be one the ray hits in its window.
-            const Ray& r = rays[i];
-            Nearest n;
-            n.skip = skip_of(skip, i);
-            same = d.prim >= 0 && static_cast<size_t>(d.prim) < triangles.size() &&
-                   intersect(make_shear(r), triangles[static_cast<size_t>(d.prim)], r.tmin, r.tmax, n) && n.hit.t == d.t;
-          }
-          if (!same && ++wrong <= 5)
-            ADD_FAILURE() << what << ", ray " << i << ": walk prim " << w.prim << " t " << w.t << ", descent prim " << d.prim << " t " << d.t;
-        }
-        EXPECT_EQ(wrong, 0u) << what;
+        size_t hits = 0;
+        EXPECT_EQ(differences(rays, triangles, q, skip, walked, descended, what, hits), 0u) << what;
         if (!skip && rays.size() >= 100) {  // (skipping its first hit, a ray from inside a closed shell leaves through the hole)
           EXPECT_GT(hits, rays.size() / 20) << what << ": too few hits to exercise the descent";
         }
@@ -190,6 +211,44 @@ TEST(PropertyTileDescent, Bunny) {
   const Octree octree = build_octree(mesh);
   expect_descent_is_the_walk(mesh, octree, in_tiles(camera_of(mesh, 256, 256)), "bunny tiles");
   expect_descent_is_the_walk(mesh, octree, random_rays(mesh, 3000, 67), "bunny random");
+}
+
+// trace() given a camera's rays row by row traces them in 8x8 tiles (ray_grid.h): each ray's
+// answer, and its counts, where it belongs, the answers the walk's; an image whose width is no
+// multiple of 8 and rays after it.
+TEST(PropertyTileDescent, TraceTilesACamerasRows) {
+  const Mesh mesh = make_procedural_scene({60000, 71});
+  const Octree octree = build_octree(mesh);
+  const OctreeView v = octree.view();
+  const Kernels& k = kernels();
+  if (!k.octree_tiles) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
+  Camera camera = camera_of(mesh, 517, 300);
+  camera.fov_degrees = 12.0f;  // pixels as narrow as 1024^2 at 24 degrees: its tiles descend
+  std::vector<Ray> rays = primary_rays(camera);
+  const std::vector<Ray> more = random_rays(mesh, 7, 72);
+  rays.insert(rays.end(), more.begin(), more.end());
+  ASSERT_EQ(grid_worth_tiling(rays.data(), rays.size(), octree.root_size()).width, 517u);
+  const std::vector<Triangle> triangles = mesh.triangles();
+  for (Query q : {Query::Closest, Query::Any}) {
+    const std::vector<int32_t> own = first_hits(walk(k, v, q, rays, nullptr));
+    for (const int32_t* skip : {static_cast<const int32_t*>(nullptr), static_cast<const int32_t*>(own.data())}) {
+      TraceOptions options;
+      options.query = q;
+      options.skip_prims = skip;
+      std::vector<Hit> traced(rays.size());
+      std::vector<RayStats> counts(rays.size());
+      trace(octree, rays.data(), traced.data(), rays.size(), options, counts.data());
+      const std::string what = std::string("camera rows") + (q == Query::Any ? ", any" : ", closest") + (skip ? ", skipping" : "");
+      size_t hits = 0;
+      EXPECT_EQ(differences(rays, triangles, q, skip, walk(k, v, q, rays, skip), traced, what, hits), 0u) << what;
+      if (!skip) {
+        EXPECT_GT(hits, rays.size() / 5) << what;
+      }
+      size_t misplaced = 0;  // a ray that hit was counted visiting a leaf and testing a triangle
+      for (size_t i = 0; i < rays.size(); ++i) misplaced += traced[i].hit() && (counts[i].cells == 0 || counts[i].tris == 0);
+      EXPECT_EQ(misplaced, 0u) << what;
+    }
+  }
 }
 
 // trace() hands a camera's rays, and narrow tiles of rays toward one point, to the descent, and
