@@ -70,6 +70,28 @@ struct Ops8 {
   static I truncate(F x) { return _mm256_cvttps_epi32(x); }
   static I min(I a, I b) { return _mm256_min_epu32(a, b); }  ///< unsigned
   static I lane_index() { return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7); }
+  /// The eight words of each of n <= 8 consecutive rays (Ray: org, tmin, dir, tmax), transposed:
+  /// word k of ray l in lane l of field[k]; lanes from n on 0. Eight loads and an 8 x 8
+  /// transpose in registers, where eight gathers cost several times as much (the ray setup was
+  /// a tenth of a camera's frame).
+  static void load_rays(const float* rays, int n, F (&field)[8]) {
+    F r[8];
+    for (int l = 0; l < 8; ++l) r[l] = l < n ? _mm256_loadu_ps(rays + 8 * l) : _mm256_setzero_ps();
+    F t[8], q[8];
+    for (int h = 0; h < 2; ++h) {  // rays 4h .. 4h + 3: words k and k + 4 of each in q[4h + k]
+      const F* x = r + 4 * h;
+      t[4 * h] = _mm256_unpacklo_ps(x[0], x[1]), t[4 * h + 1] = _mm256_unpackhi_ps(x[0], x[1]);
+      t[4 * h + 2] = _mm256_unpacklo_ps(x[2], x[3]), t[4 * h + 3] = _mm256_unpackhi_ps(x[2], x[3]);
+      q[4 * h] = _mm256_shuffle_ps(t[4 * h], t[4 * h + 2], _MM_SHUFFLE(1, 0, 1, 0));
+      q[4 * h + 1] = _mm256_shuffle_ps(t[4 * h], t[4 * h + 2], _MM_SHUFFLE(3, 2, 3, 2));
+      q[4 * h + 2] = _mm256_shuffle_ps(t[4 * h + 1], t[4 * h + 3], _MM_SHUFFLE(1, 0, 1, 0));
+      q[4 * h + 3] = _mm256_shuffle_ps(t[4 * h + 1], t[4 * h + 3], _MM_SHUFFLE(3, 2, 3, 2));
+    }
+    for (int k = 0; k < 4; ++k) {
+      field[k] = _mm256_permute2f128_ps(q[k], q[4 + k], 0x20);
+      field[k + 4] = _mm256_permute2f128_ps(q[k], q[4 + k], 0x31);
+    }
+  }
   // Doubles, half a register at a time (the start point of far origins, start_lanes.cpp): the
   // arithmetic of the triangle test's double lanes, and the conversions to and from them.
   using Doubles = simd::TriangleLanes4;
@@ -131,6 +153,13 @@ struct Ops16 {
   static I truncate(F x) { return _mm512_maskz_cvttps_epi32(kAll, x); }
   static I min(I a, I b) { return _mm512_maskz_min_epu32(kAll, a, b); }
   static I lane_index() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
+  /// Ops8::load_rays for n <= 16 rays: eight at a time, the halves joined.
+  static void load_rays(const float* rays, int n, F (&field)[8]) {
+    Ops8::F low[8], high[8];
+    Ops8::load_rays(rays, n < 8 ? n : 8, low);
+    Ops8::load_rays(rays + 64, n > 8 ? n - 8 : 0, high);
+    for (int k = 0; k < 8; ++k) field[k] = _mm512_maskz_insertf32x8(kAll, _mm512_castps256_ps512(low[k]), high[k], 1);
+  }
   using Doubles = simd::TriangleLanes8;
   static Doubles::D half_to_double(F x, int half) {
     return _mm512_maskz_cvtps_pd(0xFF, half ? _mm512_maskz_extractf32x8_ps(0xFF, x, 1) : _mm512_maskz_extractf32x8_ps(0xFF, x, 0));

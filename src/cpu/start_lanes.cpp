@@ -25,16 +25,12 @@ void start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint3
     out[l].org[3] = out[l].dir[3] = out[l].high[3] = out[l].sign[3] = out[l].inv[3] = 0.0f;
   }
   if (v.leaf_count == 0 || n == 0) return;
-  // The rays, transposed: field k of ray l is word 8 l + k. Lanes past n read nothing.
+  // The rays, transposed: word k of ray l in lane l of field[k]. Lanes past n read nothing.
   const M used = W::mask(static_cast<int>((1u << n) - 1u));
-  const I at = W::shift_left(W::lane_index(), 3);
-  const float* base = &rays[0].org.x;
-  F org[3], dir[3];
-  for (int a = 0; a < 3; ++a) {
-    org[a] = W::gather(used, base + a, at);
-    dir[a] = W::gather(used, base + 4 + a, at);
-  }
-  const F tmin = W::gather(used, base + 3, at), tmax = W::gather(used, base + 7, at);
+  F field[8];
+  W::load_rays(&rays[0].org.x, static_cast<int>(n), field);
+  const F org[3] = {field[0], field[1], field[2]}, dir[3] = {field[4], field[5], field[6]};
+  const F tmin = field[3], tmax = field[7];
   const F zero = W::f(0.0f), one = W::f(1.0f);
 
   // is_valid()

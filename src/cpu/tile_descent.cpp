@@ -35,7 +35,7 @@ struct Register {
 /// origins farther than kFarOrigin, take the one-ray walk, which handles them in double.
 constexpr float kSmallest = 9.5367432e-7f, kLargest = 1048576.0f;
 
-/// Sets lanes [0, n) from rays[0, n), in lanes (start_lanes.cpp gathers them the same way).
+/// Sets lanes [0, n) from rays[0, n), in lanes (start_lanes.cpp loads them the same way).
 /// Returns the lanes that descend; the others must take the one-ray walk.
 template <class W>
 int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, size_t first, Register<W>& s) {
@@ -43,14 +43,14 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
   using U = lanes::Uint<W>;
   using M = lanes::Mask<W>;
   const M used = M::of_bits(static_cast<int>((1u << n) - 1u));
-  const U at = U(W::lane_index()) << 3;  // field k of ray l is word 8 l + k
-  const float* base = &rays[0].org.x;
+  typename W::F field[8];  // word k of ray l in lane l of field[k]
+  W::load_rays(&rays[0].org.x, n, field);
   auto finite = [](F x) { return abs_f(x) < F(kInf); };  // false for NaN and inf
-  const F tmin = gather(used, base + 3, at), tmax = gather(used, base + 7, at);
+  const F tmin(field[3]), tmax(field[7]);
   M ok = used & finite(tmin) & !(tmin > tmax), nonzero = M::of_bits(0);
   F o[3], d[3], big(0.0f), far(0.0f);
   for (int a = 0; a < 3; ++a) {
-    const F org = gather(used, base + a, at), dir = gather(used, base + 4 + a, at);
+    const F org(field[a]), dir(field[4 + a]);
     ok = ok & finite(org) & finite(dir);
     nonzero = nonzero | (dir > F(0.0f)) | (dir < F(0.0f));
     o[a] = (org - F(v.root_lo[a])) / F(v.root_size);
@@ -86,10 +86,11 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
 
 /// A leaf's triangles for the lanes of `mask` of one register (`box`: the leaf's, as the descent
 /// reached it): each lane's stretch through the padded box cut to its window, then the leaf's
-/// slab, then the walk's triangle test. Returns the lanes still looking (any-hit lanes leave
-/// with a hit).
+/// slab, then the walk's triangle test, on the leaf's blocks made by the first lane of the tile
+/// that tests it (`blocks`, count 0 until then). Returns the lanes still looking (any-hit lanes
+/// leave with a hit).
 template <Query Q, class W>
-int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const LeafBox& box) {
+int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const LeafBox& box, LeafBlocks& blocks) {
   using F = lanes::Float<W>;
   const uint32_t* rec = v.cells + (ref & ~kLeafRef);
   F o[3], d[3], inv[3];
@@ -103,11 +104,16 @@ int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, u
   const F n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
   for (int m = test; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
   test &= (!misses_slab(o, d, inv, lo, F(box.size), n, F(slab.lo), F(slab.hi))).bits();
+  if (!test) return mask;
   const TriangleRun run = v.leaf_triangles(rec);
+  const bool in_blocks = LeafBlocks::fits(run);
+  if (in_blocks && !blocks.count) blocks.make(run);
   for (int m = test; m; m &= m - 1) {
     const int l = __builtin_ctz(static_cast<unsigned>(m));
     if (!(s.sheared >> l & 1)) s.shear[l] = make_shear(rays[l]), s.sheared |= 1 << l;
-    if (!intersect_leaf<Q>(s.shear[l], run, rays[l], s.best[l], s.stats[l])) continue;
+    const bool found = in_blocks ? intersect_blocks<Q>(s.shear[l], blocks, rays[l], s.best[l], s.stats[l])
+                                 : intersect_leaf<Q>(s.shear[l], run, rays[l], s.best[l], s.stats[l]);
+    if (!found) continue;
     if (Q == Query::Any) mask &= ~(1 << l);
     else s.stop[l] = min_f(rays[l].tmax, float_at_least(s.best[l].t));
   }
@@ -167,6 +173,7 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
   for (int r = 0; r < count; ++r) f.take(regs[r], masks[r]);
   constexpr int kDepth = 8 * 24;  // seven siblings waiting per level, 21 levels at most
   Cube stack[kDepth];
+  LeafBlocks blocks;  // the leaf's triangles, transposed once for the whole tile
   int top = 0;
   stack[top++] = Cube{v.root_ref, {0.0f, 0.0f, 0.0f}, 1.0f};
   while (top) {
@@ -175,9 +182,10 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
       const LeafBox box{{e.lo[0], e.lo[1], e.lo[2]}, e.size};  // the leaf's box, exactly (its cube)
       bool any = false;
       F stop(-kInf);
+      blocks.count = 0;
       for (int r = 0; r < count; ++r) {
         if (!masks[r]) continue;
-        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, box);
+        masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, box, blocks);
         any |= masks[r] != 0;
         if (Q == Query::Closest) stop = max_f(stop, select(M::of_bits(masks[r]), F::load(regs[r].stop), F(-kInf)));
       }

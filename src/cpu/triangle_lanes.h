@@ -31,6 +31,7 @@ struct TriangleBlock {
   const uint32_t* prims = nullptr;  ///< the block's references (mesh indices)
   uint32_t n = 0;
 
+  TriangleBlock() = default;
   TriangleBlock(const TriangleRun& run, uint32_t first, uint32_t count) : prims(run.prims + first), n(count) {
     // Each reference's three vertices as float offsets, eight references at a time; lanes past
     // `count` read some vertex of the leaf (masked later).
@@ -157,6 +158,33 @@ inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, c
   for (uint32_t h = 0; h < k; h += Lanes::kWidth) {
     if (!((maybe >> h) & ((1u << Lanes::kWidth) - 1u))) continue;
     found |= intersect_lanes<Lanes>(shear, block, h, k - h < Lanes::kWidth ? k - h : Lanes::kWidth, ray.tmin, ray.tmax, best);
+    if (Q == Query::Any && found) return true;
+  }
+  return found;
+}
+
+/// A leaf's run in blocks, made once for every ray that tests the leaf (the tile descent's lanes),
+/// where it has at most kMaxBlocks of them.
+struct LeafBlocks {
+  static constexpr uint32_t kMaxBlocks = 4;
+  TriangleBlock block[kMaxBlocks];
+  uint32_t count = 0;
+  static bool fits(const TriangleRun& run) { return run.n <= kMaxBlocks * kFilterGroup; }
+  void make(const TriangleRun& run) {
+    count = (run.n + kFilterGroup - 1) / kFilterGroup;
+    for (uint32_t b = 0; b < count; ++b) {
+      const uint32_t first = b * kFilterGroup;
+      block[b] = TriangleBlock(run, first, run.n - first < kFilterGroup ? run.n - first : kFilterGroup);
+    }
+  }
+};
+
+/// intersect_leaf() on a leaf already in blocks: the same tests in the same order.
+template <Query Q, class Stats>
+inline bool intersect_blocks(const RayShear& shear, const LeafBlocks& blocks, const Ray& ray, Nearest& best, Stats& stats) {
+  bool found = false;
+  for (uint32_t b = 0; b < blocks.count; ++b) {
+    found |= intersect_block<Q>(shear, blocks.block[b], ray, best, stats);
     if (Q == Query::Any && found) return true;
   }
   return found;
