@@ -120,93 +120,104 @@ int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, u
   return mask;
 }
 
-/// The bounds, over a tile's lanes, of what each lane computes: its origin, 1 / direction (one
-/// sign per axis: the lanes share an octant), tmin and stop. Rounding is monotonic, so every
-/// lane's float t at a plane lies between the bounds' (plane_span); a cube that the bounds
-/// miss, no lane enters.
-struct Frustum {
-  float o_lo[3], o_hi[3], i_lo[3], i_hi[3];
-  float tmin, stop;
+/// The frusta of a tile's registers side by side, register r in lane r: for each, the bounds
+/// over its lanes of what each lane computes, its origin, 1 / direction (one sign per axis: the
+/// lanes share an octant), tmin and stop. Rounding is monotonic, so every lane's float t at a
+/// plane lies between its register's bounds' (plane_span); a cube that a register's bounds
+/// miss, none of its lanes enters. Tested side by side, the eight frusta cost little more than
+/// one, and a register that crosses few of the tile's leaves tests only those: shadow rays of a
+/// tile, from 64 points of the surface toward a light, cross 49 leaves, a register of them few.
+struct Frusta {
+  using V = vfloat<8>;
+  static constexpr int kMaxRegisters = 8;
+  alignas(32) float o_lo[3][8], o_hi[3][8], i_lo[3][8], i_hi[3][8], tmin[8], stop[8];
 
+  /// Register r's bounds over the lanes of `mask` (not empty).
   template <class W>
-  void take(const Register<W>& s, int mask) {
+  void take(int r, const Register<W>& s, int mask) {
+    for (int a = 0; a < 3; ++a) o_lo[a][r] = i_lo[a][r] = kInf, o_hi[a][r] = i_hi[a][r] = -kInf;
+    tmin[r] = kInf;
     for (int m = mask; m; m &= m - 1) {
       const int l = __builtin_ctz(static_cast<unsigned>(m));
       for (int a = 0; a < 3; ++a) {
-        o_lo[a] = min_f(o_lo[a], s.org[a][l]), o_hi[a] = max_f(o_hi[a], s.org[a][l]);
-        i_lo[a] = min_f(i_lo[a], s.inv[a][l]), i_hi[a] = max_f(i_hi[a], s.inv[a][l]);
+        o_lo[a][r] = min_f(o_lo[a][r], s.org[a][l]), o_hi[a][r] = max_f(o_hi[a][r], s.org[a][l]);
+        i_lo[a][r] = min_f(i_lo[a][r], s.inv[a][l]), i_hi[a][r] = max_f(i_hi[a][r], s.inv[a][l]);
       }
-      tmin = min_f(tmin, s.tmin[l]);
-      stop = max_f(stop, s.stop[l]);
+      tmin[r] = min_f(tmin[r], s.tmin[l]);
     }
+    take_stop(r, s, mask);
   }
-  /// [lo, hi] holding (plane - o) * inv of every lane, the plane given minus or plus the pad.
-  void plane_span(int a, float plane, float& lo, float& hi) const {
-    const float n_lo = plane - o_hi[a], n_hi = plane - o_lo[a];
-    const float p0 = n_lo * i_lo[a], p1 = n_lo * i_hi[a], p2 = n_hi * i_lo[a], p3 = n_hi * i_hi[a];
+  /// Register r's latest stop over the lanes of `mask`: after its lanes found nearer hits.
+  template <class W>
+  void take_stop(int r, const Register<W>& s, int mask) {
+    stop[r] = -kInf;
+    for (int m = mask; m; m &= m - 1) stop[r] = max_f(stop[r], s.stop[__builtin_ctz(static_cast<unsigned>(m))]);
+  }
+  /// [lo, hi] holding (plane - o) * inv of every lane of each register, the plane given minus or
+  /// plus the pad.
+  void plane_span(int a, float plane, V& lo, V& hi) const {
+    const V n_lo = V(plane) - V::load(o_hi[a]), n_hi = V(plane) - V::load(o_lo[a]);
+    const V in_lo = V::load(i_lo[a]), in_hi = V::load(i_hi[a]);
+    const V p0 = n_lo * in_lo, p1 = n_lo * in_hi, p2 = n_hi * in_lo, p3 = n_hi * in_hi;
     lo = min_f(min_f(p0, p1), min_f(p2, p3));
     hi = max_f(max_f(p0, p1), max_f(p2, p3));
   }
 };
-constexpr Frustum kEmptyFrustum{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}, {kInf, kInf, kInf}, {-kInf, -kInf, -kInf}, kInf, -kInf};
 
-/// A cube waiting to be entered by a tile.
+/// A cube waiting to be entered by the registers of `regs` (bit r: register r).
 struct Cube {
   uint32_t ref;
   float lo[3];
   float size;
+  int regs;
 };
 
 /// The lanes of `masks` (one per register of the tile), all of one octant (`flip`), down the
-/// hierarchy, front to back: the inner cubes against the tile's frustum, the leaves against
-/// each lane (enter_leaf).
+/// hierarchy, front to back: the inner cubes against each register's frustum, side by side,
+/// the leaves against each lane of the registers that reach them (enter_leaf).
 template <Query Q, class W>
 void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count, int* masks, uint32_t flip) {
-  using F = lanes::Float<W>;
-  using M = lanes::Mask<W>;
+  using V = Frusta::V;
   constexpr int kN = W::kWidth;
+  static_assert(kTileRays / kN <= Frusta::kMaxRegisters, "a register per lane of the frusta");
   // The cubes' pad, that of the triangle references: every point of a triangle lies in the
   // closed box of a leaf that references it, and each lane's line, computed in float, lies
   // within about 40 * 2^-24 of the ray's (coordinates below kFarOrigin + 1).
   const float pad = kReferencePad;
-  Frustum f = kEmptyFrustum;
-  for (int r = 0; r < count; ++r) f.take(regs[r], masks[r]);
+  Frusta f{};
+  int live = 0;  // the registers with lanes still looking
+  for (int r = 0; r < count; ++r)
+    if (masks[r]) f.take(r, regs[r], masks[r]), live |= 1 << r;
   constexpr int kDepth = 8 * 24;  // seven siblings waiting per level, 21 levels at most
   Cube stack[kDepth];
   LeafBlocks blocks;  // the leaf's triangles, transposed once for the whole tile
   int top = 0;
-  stack[top++] = Cube{v.root_ref, {0.0f, 0.0f, 0.0f}, 1.0f};
+  stack[top++] = Cube{v.root_ref, {0.0f, 0.0f, 0.0f}, 1.0f, live};
   while (top) {
     const Cube e = stack[--top];
+    const int in = e.regs & live;
+    if (!in) continue;
     if (e.ref & kLeafRef) {
       const LeafBox box{{e.lo[0], e.lo[1], e.lo[2]}, e.size};  // the leaf's box, exactly (its cube)
-      bool any = false;
-      F stop(-kInf);
       blocks.count = 0;
-      for (int r = 0; r < count; ++r) {
-        if (!masks[r]) continue;
+      for (int m = in; m; m &= m - 1) {
+        const int r = __builtin_ctz(static_cast<unsigned>(m));
         masks[r] = enter_leaf<Q>(v, rays + r * kN, regs[r], masks[r], e.ref, box, blocks);
-        any |= masks[r] != 0;
-        if (Q == Query::Closest) stop = max_f(stop, select(M::of_bits(masks[r]), F::load(regs[r].stop), F(-kInf)));
+        if (!masks[r]) live &= ~(1 << r);
+        else if (Q == Query::Closest) f.take_stop(r, regs[r], masks[r]);
       }
-      if (!any) return;
-      if (Q == Query::Closest) {
-        alignas(64) float lanes[kN];
-        stop.store(lanes);
-        f.stop = -kInf;
-        for (int l = 0; l < kN; ++l) f.stop = max_f(f.stop, lanes[l]);
-      }
+      if (!live) return;
       continue;
     }
-    // An inner cube: the tile's span of t at the four planes per axis that bound its padded
-    // octants (low - pad, middle -+ pad, high + pad); an octant is entered unless the span's
-    // latest entry comes after its earliest exit. Octants are pushed so that the nearest is
-    // entered first: the near half of each axis first.
+    // An inner cube: each register's span of t at the four planes per axis that bound its
+    // padded octants (low - pad, middle -+ pad, high + pad); a register enters an octant unless
+    // its span's latest entry comes after its earliest exit. Octants are pushed so that the
+    // nearest is entered first: the near half of each axis first.
     const float half = 0.5f * e.size;
-    float near[3][2], far[3][2];
+    V near[3][2], far[3][2];
     for (int a = 0; a < 3; ++a) {
       const float mid = e.lo[a] + half;
-      float l0, h0, l1, h1, l2, h2, l3, h3;
+      V l0, h0, l1, h1, l2, h2, l3, h3;
       f.plane_span(a, e.lo[a] - pad, l0, h0);
       f.plane_span(a, mid - pad, l1, h1);
       f.plane_span(a, mid + pad, l2, h2);
@@ -214,20 +225,21 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
       near[a][0] = min_f(l0, l2), far[a][0] = max_f(h0, h2);
       near[a][1] = min_f(l1, l3), far[a][1] = max_f(h1, h3);
     }
+    const V tmin = V::load(f.tmin), stop = V::load(f.stop);
     const HierarchyNode& node = v.nodes[e.ref];
-    bool enters[8];  // first every octant's verdict, then the pushes
+    int enters[8];  // first every octant's verdict, then the pushes
     for (int k = 0; k < 8; ++k) {
       const uint32_t c = static_cast<uint32_t>(k) ^ flip;
       const int x = c & 1u, y = (c >> 1) & 1u, z = (c >> 2) & 1u;
-      const float t_in = max_f(max_f(f.tmin, near[0][x]), max_f(near[1][y], near[2][z]));
-      const float t_out = min_f(min_f(f.stop, far[0][x]), min_f(far[1][y], far[2][z]));
-      enters[k] = node.child[c] != kNoCell && !(t_in > t_out);
+      const V t_in = max_f(max_f(tmin, near[0][x]), max_f(near[1][y], near[2][z]));
+      const V t_out = min_f(min_f(stop, far[0][x]), min_f(far[1][y], far[2][z]));
+      enters[k] = in & (!(t_in > t_out)).bits() & -static_cast<int>(node.child[c] != kNoCell);
     }
     for (int k = 7; k >= 0; --k) {
       const uint32_t c = static_cast<uint32_t>(k) ^ flip;
-      // Written whatever the verdict, kept only where the tile enters: no branch to mispredict.
-      stack[top] = Cube{node.child[c], {e.lo[0] + ((c & 1u) ? half : 0.0f), e.lo[1] + ((c & 2u) ? half : 0.0f), e.lo[2] + ((c & 4u) ? half : 0.0f)}, half};
-      top += enters[k];
+      // Written whatever the verdict, kept only where a register enters: no branch to mispredict.
+      stack[top] = Cube{node.child[c], {e.lo[0] + ((c & 1u) ? half : 0.0f), e.lo[1] + ((c & 2u) ? half : 0.0f), e.lo[2] + ((c & 4u) ? half : 0.0f)}, half, enters[k]};
+      top += enters[k] != 0;
     }
   }
 }
