@@ -1,7 +1,8 @@
 // Coherent rays descending the octree's hierarchy together (host only): the 64 rays of a tile
 // (kTileRays, in several registers of lanes) enter each cube of the subdivision at once, front
-// to back, tested against the tile's frustum, and each ray tests a leaf's triangles only where
-// its own stretch through the leaf meets its slab.
+// to back, each register tested against the cube by its own frustum (the eight side by side),
+// and each ray tests a leaf's triangles only where its own stretch through the leaf meets its
+// slab.
 //
 // The leaf-to-leaf walk (walk_lanes.h) gives every ray its own chain of steps through the empty
 // leaves before the surface, each a record that misses the cache: for a primary ray 6.5-8.6 of
