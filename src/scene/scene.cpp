@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "../cpu/parallel.h"
+#include "../cpu/ray_grid.h"
 #include "octrace/error.h"
 #include "../cpu/trace.h"
 #include "closest_points.h"
@@ -13,6 +14,22 @@
 namespace octrace {
 
 namespace {
+
+/// Rays per slice on the CPU: 4096, small enough to stay in the cache between reading the rays,
+/// tracing them and writing the answers; for a camera's rays in rows (ray_grid.h), whole bands
+/// of 8 rows, so that the octree traces each slice in its tiles (docs/design.md, "A camera's
+/// rays: the descent"): Open3D's create_rays_pinhole lays its rays out so.
+size_t cpu_slice(const RayRows& rays, const Accelerator& accel) {
+  constexpr size_t kSlice = 4096, kProbe = size_t{1} << 17;
+  const Octree* octree = accel.octree();
+  if (!octree || rays.count < 2 * kSlice) return kSlice;
+  std::vector<Ray> probe(std::min(rays.count, kProbe));
+  for (size_t i = 0; i < probe.size(); ++i) probe[i] = rays[i];
+  const RayGrid grid = find_grid(probe.data(), probe.size(), octree->root_size());
+  if (!grid.width) return kSlice;
+  const size_t band = 8 * grid.width;
+  return band * ((kSlice + band - 1) / band);
+}
 
 bool is_octree_path(const std::string& path) { return path.size() >= 4 && path.compare(path.size() - 4, 4, ".oct") == 0; }
 
@@ -115,10 +132,9 @@ const Accelerator& Scene::accelerator() {
 template <class Answer>
 void Scene::trace_in_slices(const RayRows& rays, Query query, unsigned threads, const Answer& answer) {
   commit();
-  // Slices small enough to stay in the cache between reading the rays, tracing them and
-  // writing the answers; a GPU backend takes the batch whole (one upload, one launch).
+  // Slices (cpu_slice); a GPU backend takes the batch whole (one upload, one launch).
   const bool device = backend_ == Backend::CudaOctree || backend_ == Backend::CudaBvh;
-  const size_t slice = device ? std::max<size_t>(rays.count, 1) : 4096;
+  const size_t slice = device ? std::max<size_t>(rays.count, 1) : cpu_slice(rays, *accel_);
   parallel_for(rays.count, slice, [&](size_t begin, size_t end) {
     std::vector<Ray> r(end - begin);
     std::vector<Hit> h(end - begin);

@@ -10,6 +10,7 @@
 #include "hard_rays.h"
 #include "helpers.h"
 #include "octrace/scene.h"
+#include "render/camera.h"
 
 namespace octrace::test {
 namespace {
@@ -166,6 +167,34 @@ TEST(Scene, ReadsRaysInPlace) {
   size_t seen = 0;
   for (size_t i = 0; i < rays.size(); ++i) seen += (occluded[i] != 0) == want[i].hit();
   EXPECT_EQ(seen, rays.size());
+}
+
+// A camera's rays in rows (as create_rays_pinhole lays them out) are cast in slices of whole
+// bands of rows, which the octree traces in tiles: every ray's answer still its own.
+TEST(Scene, CastsACamerasRowsInBands) {
+  const Mesh m = make_procedural_scene({30000, 28});
+  Scene scene;
+  scene.add_mesh(m);
+  Vec3 lo, hi;
+  m.bounds(lo, hi);
+  Camera camera = frame_box(lo, hi, 12.0f, 600, 410);  // narrow pixels: the tiles descend
+  const std::vector<Ray> rays = primary_rays(camera);
+  std::vector<float> six;
+  for (const Ray& r : rays) six.insert(six.end(), {r.org.x, r.org.y, r.org.z, r.dir.x, r.dir.y, r.dir.z});
+  std::vector<Hit> want(rays.size());
+  TraceOptions walked;
+  walked.threads = 1;
+  scene.accelerator().trace(rays.data(), want.data(), rays.size(), walked);
+  std::vector<float> t(rays.size());
+  std::vector<uint32_t> prim(rays.size());
+  scene.cast_rays(RayRows(six.data(), rays.size(), 6), CastResult{t.data(), nullptr, prim.data()});
+  size_t wrong = 0, hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    hits += want[i].hit();
+    wrong += t[i] != want[i].t || prim[i] != (want[i].hit() ? static_cast<uint32_t>(want[i].prim) : kInvalidId);
+  }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_GT(hits, rays.size() / 5);
 }
 
 TEST(Scene, RefusesBadArgumentsByName) {
