@@ -96,14 +96,17 @@ int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, u
   F o[3], d[3], inv[3];
   for (int a = 0; a < 3; ++a) o[a] = F::load(s.org[a]), d[a] = F::load(s.dir[a]), inv[a] = F::load(s.inv[a]);
   const F lo[3] = {F(box.lo[0]), F(box.lo[1]), F(box.lo[2])};
-  F t_in = F::load(s.tmin), t_out = F::load(s.stop);
-  padded_stretch(o, inv, lo, F(box.size), t_in, t_out);
+  // The stretch through the padded box once: cut to each lane's window for the box test, whole
+  // for the slab's (misses_slab's own, bit for bit: max and min round nothing).
+  F t_lo(-kInf), t_hi(kInf);
+  padded_stretch(o, inv, lo, F(box.size), t_lo, t_hi);
+  const F t_in = max_f(F::load(s.tmin), t_lo), t_out = min_f(F::load(s.stop), t_hi);
   int test = mask & (!(t_in > t_out)).bits();
   if (!test) return mask;
   const LeafSlab& slab = v.slabs[rec[cell::kLeafIndex]];
   const F n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
   for (int m = test; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
-  test &= (!misses_slab(o, d, inv, lo, F(box.size), n, F(slab.lo), F(slab.hi))).bits();
+  test &= (!stretch_misses_slab(o, d, t_lo, t_hi, n, F(slab.lo), F(slab.hi))).bits();
   if (!test) return mask;
   const TriangleRun run = v.leaf_triangles(rec);
   const bool in_blocks = LeafBlocks::fits(run);

@@ -135,9 +135,15 @@ void Scene::trace_in_slices(const RayRows& rays, Query query, unsigned threads, 
   // Slices (cpu_slice); a GPU backend takes the batch whole (one upload, one launch).
   const bool device = backend_ == Backend::CudaOctree || backend_ == Backend::CudaBvh;
   const size_t slice = device ? std::max<size_t>(rays.count, 1) : cpu_slice(rays, *accel_);
-  parallel_for(rays.count, slice, [&](size_t begin, size_t end) {
-    std::vector<Ray> r(end - begin);
-    std::vector<Hit> h(end - begin);
+  struct Scratch {
+    std::vector<Ray> rays;
+    std::vector<Hit> hits;
+  };
+  std::vector<Scratch> scratch(worker_count(rays.count, slice, device ? 1 : threads));
+  parallel_for_workers(rays.count, slice, [&](size_t begin, size_t end, unsigned worker) {
+    std::vector<Ray>& r = scratch[worker].rays;  // kept from slice to slice: no allocation (and no page faults) per slice
+    std::vector<Hit>& h = scratch[worker].hits;
+    r.resize(end - begin), h.resize(end - begin);
     for (size_t i = begin; i < end; ++i) r[i - begin] = rays[i];
     TraceOptions options{query, device ? threads : 1};
     options.skip_prims = rays.skip ? rays.skip + begin : nullptr;

@@ -404,15 +404,22 @@ OCTRACE_HD inline void padded_stretch(const F org[3], const F inv[3], const F lo
   }
 }
 
+/// True where the line's stretch [t_in, t_out] through the leaf's padded box (padded_stretch
+/// from [-inf, inf]) lies wholly on one side of the slab.
+template <class F>
+OCTRACE_HD inline auto stretch_misses_slab(const F org[3], const F dir[3], F t_in, F t_out, const F n[3], F slab_lo, F slab_hi) {
+  const F at_origin = n[0] * org[0] + n[1] * org[1] + n[2] * org[2];
+  const F rate = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
+  const F d_in = at_origin + t_in * rate, d_out = at_origin + t_out * rate;
+  return ((d_in < slab_lo) & (d_out < slab_lo)) | ((slab_hi < d_in) & (slab_hi < d_out));
+}
+
 template <class F>
 OCTRACE_HD inline auto misses_slab(const F org[3], const F dir[3], const F inv[3], const F lo[3], F size, const F n[3], F slab_lo,
                                    F slab_hi) {
   F t_in(-kInf), t_out(kInf);
   padded_stretch(org, inv, lo, size, t_in, t_out);
-  const F at_origin = n[0] * org[0] + n[1] * org[1] + n[2] * org[2];
-  const F rate = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
-  const F d_in = at_origin + t_in * rate, d_out = at_origin + t_out * rate;
-  return ((d_in < slab_lo) & (d_out < slab_lo)) | ((slab_hi < d_in) & (slab_hi < d_out));
+  return stretch_misses_slab(org, dir, t_in, t_out, n, slab_lo, slab_hi);
 }
 OCTRACE_HD inline bool leaf_misses_slab(const float org[3], const float dir[3], const float inv[3], const LeafBox& box, const LeafSlab& slab) {
   return misses_slab(org, dir, inv, box.lo, box.size, slab.n, slab.lo, slab.hi);
