@@ -21,7 +21,9 @@ struct TraceOptions {
   /// or secondary rays in their pixels' order) gain nothing and pay for the sort (20-40 ms a
   /// million rays). Batches under 4096 rays are traced as given. Without being asked, the
   /// octree traces a camera's rays laid out row by row (an image's grid, recognized from the
-  /// rays) in 8x8 tiles, where that is faster (docs/design.md, "A camera's rays: the descent").
+  /// rays) in 8x8 tiles, and sorts a batch whose rays descend sorted but not as given (shadow
+  /// rays toward a light in the rows of their pixels), where that is faster (docs/design.md,
+  /// "A camera's rays: the descent").
   bool reorder = false;
   /// Per ray, a triangle it ignores (its mesh index, Hit::prim; kNoSkip = -1: none), or null:
   /// the surface a secondary ray leaves, so that it starts at tmin = 0 on that surface with no

@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include "octrace/device/ray.h"
 #include "ray_grid.h"
+#include "ray_sort.h"
 
 namespace octrace {
 
@@ -67,11 +69,33 @@ inline RayGrid grid_worth_tiling(const Ray* rays, size_t n, float root_size) {
   if (!grid.width || n < kProbe) return {};
   const size_t from = (n - kProbe) / 2 / kTileRays * kTileRays;
   if (worth_descending(rays + from, kProbe, root_size)) return {};
-  size_t at[kProbe];
-  tiled_indices(grid, from, kProbe, at);
-  Ray tiled[kProbe];
+  std::vector<size_t> at(kProbe);  // (on the heap: a caller's thread may have a small stack)
+  tiled_indices(grid, from, kProbe, at.data());
+  std::vector<Ray> tiled(kProbe);
   for (size_t j = 0; j < kProbe; ++j) tiled[j] = rays[at[j]];
-  return worth_descending(tiled, kProbe, root_size) ? grid : RayGrid{};
+  return worth_descending(tiled.data(), kProbe, root_size) ? grid : RayGrid{};
+}
+
+/// True where a batch in no order that descends would descend sorted by origin (ray_sort.h):
+/// shadow rays toward a light, one per hit pixel in the image's rows, whose 64 consecutive rays
+/// spread along a row but whose neighbours in space share a tile's narrow frustum. Judged on
+/// one chunk of kProbe rays from the middle of the batch, as given and sorted as the whole batch
+/// would sort them (in the batch's bounds: the probe's own, a strip of a few rows, would stretch
+/// its cells along the strip); where a probe, sparser than the batch, sorts into narrow tiles,
+/// the batch does. The sort of the whole batch (sorting, tracing, putting back) then costs less
+/// than the walk it saves (docs/results.md, seventeenth session). Bounces and random rays stay
+/// wide sorted, and a camera's rays share one origin, which sorting does not reorder.
+inline bool worth_sorting(const Ray* rays, size_t n, float root_size) {
+  constexpr size_t kProbe = 4096;
+  if (!worth_reordering(n) || n < kProbe) return false;
+  const Ray* probe = rays + (n - kProbe) / 2 / kTileRays * kTileRays;
+  if (worth_descending(probe, kProbe, root_size)) return false;
+  float lo[3], hi[3];
+  origin_bounds(rays, n, lo, hi);
+  const std::vector<uint32_t> order = coherent_order(probe, kProbe, lo, hi);
+  std::vector<Ray> sorted(kProbe);
+  for (size_t j = 0; j < kProbe; ++j) sorted[j] = probe[order[j]];
+  return worth_descending(sorted.data(), kProbe, root_size);
 }
 
 }  // namespace octrace

@@ -14,12 +14,9 @@ constexpr int kAxisBits = 9;                     // 3 x 9 Morton bits and the oc
 constexpr int kDigitBits = 10, kDigits = 3;      // sorted in three passes of ten bits
 constexpr uint32_t kAxisCells = 1u << kAxisBits;
 
-/// The key of each ray in its high 32 bits, its index in the low.
-std::vector<uint64_t> keyed(const Ray* rays, size_t n) {
-  float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (size_t i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-      if (std::isfinite(rays[i].org[a])) lo[a] = std::min(lo[a], rays[i].org[a]), hi[a] = std::max(hi[a], rays[i].org[a]);
+/// The key of each ray in its high 32 bits, its index in the low: the origin's Morton code in
+/// [lo, hi].
+std::vector<uint64_t> keyed(const Ray* rays, size_t n, const float lo[3], const float hi[3]) {
   double scale[3];
   for (int a = 0; a < 3; ++a) scale[a] = hi[a] > lo[a] ? kAxisCells / (static_cast<double>(hi[a]) - lo[a]) : 0.0;
   std::vector<uint64_t> items(n);
@@ -43,8 +40,21 @@ std::vector<uint64_t> keyed(const Ray* rays, size_t n) {
 
 }  // namespace
 
+void origin_bounds(const Ray* rays, size_t n, float lo[3], float hi[3]) {
+  for (int a = 0; a < 3; ++a) lo[a] = INFINITY, hi[a] = -INFINITY;
+  for (size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      if (std::isfinite(rays[i].org[a])) lo[a] = std::min(lo[a], rays[i].org[a]), hi[a] = std::max(hi[a], rays[i].org[a]);
+}
+
 std::vector<uint32_t> coherent_order(const Ray* rays, size_t n) {
-  std::vector<uint64_t> items = keyed(rays, n), other(n);
+  float lo[3], hi[3];
+  origin_bounds(rays, n, lo, hi);
+  return coherent_order(rays, n, lo, hi);
+}
+
+std::vector<uint32_t> coherent_order(const Ray* rays, size_t n, const float lo[3], const float hi[3]) {
+  std::vector<uint64_t> items = keyed(rays, n, lo, hi), other(n);
   // Least significant digit first: each pass is stable, so ties keep the caller's order.
   for (int d = 0; d < kDigits; ++d) {
     const int shift = 32 + d * kDigitBits;

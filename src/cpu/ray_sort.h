@@ -27,6 +27,11 @@ inline bool worth_reordering(size_t n) { return n >= kReorderMin && n < kReorder
 /// bounding box (9 bits an axis), then by the direction's octant, stable. Rays with a
 /// non-finite origin sort first. n < kReorderMax. order[j] is the index of the j-th ray to trace.
 std::vector<uint32_t> coherent_order(const Ray* rays, size_t n);
+/// The same with the origins quantized in [lo, hi] rather than in their own bounds: a sample of
+/// a batch ordered as within the whole batch (its bounds, origin_bounds()).
+std::vector<uint32_t> coherent_order(const Ray* rays, size_t n, const float lo[3], const float hi[3]);
+/// The bounds of the finite origins of rays[0, n), axis by axis.
+void origin_bounds(const Ray* rays, size_t n, float lo[3], float hi[3]);
 
 /// The traversal a backend runs on rays as given: (rays, hits, n, stats or null, options).
 using TraceAsGiven = std::function<void(const Ray*, Hit*, size_t, RayStats*, const TraceOptions&)>;

@@ -68,6 +68,11 @@ void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const
   if (lanes && k.octree_tiles) {
     const RayGrid grid = grid_worth_tiling(rays, count, v.root_size);
     if (grid.width) return trace_tiled(v, k, grid, rays, hits, count, options, stats);
+    if (!options.reorder && worth_sorting(rays, count, v.root_size)) {  // (the sorted batch is not sorted again: reorder is off in it)
+      TraceOptions sorted = options;
+      sorted.reorder = true;
+      return trace(octree, rays, hits, count, sorted, stats);
+    }
   }
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
     trace_chunk(v, k, lanes, options.query, rays, options.skip_prims, hits, stats, begin, end);

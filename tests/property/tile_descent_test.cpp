@@ -6,6 +6,7 @@
 // from far away, extreme scales, invalid), all of them skipping a triangle too, in registers
 // cut short. The derived hierarchy it descends is checked against the leaves it is made of.
 #include <filesystem>
+#include <random>
 
 #include "cpu/coherence.h"
 #include "cpu/kernels.h"
@@ -251,6 +252,38 @@ TEST(PropertyTileDescent, TraceTilesACamerasRows) {
   }
 }
 
+// trace() given shadow rays toward a light from points of a surface in rows, some points
+// missing (as the pixels that hit are: no grid), sorts them by origin (worth_sorting) and traces
+// them sorted: every ray's answer where it belongs, the walk's, nearest and any.
+TEST(PropertyTileDescent, TraceSortsShadowRaysInRows) {
+  const Mesh mesh = make_procedural_scene({60000, 73});
+  const Octree octree = build_octree(mesh);
+  const OctreeView v = octree.view();
+  const Kernels& k = kernels();
+  if (!k.octree_tiles) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
+  const Vec3 light = to_world(octree, 0.6f, 10.0f, 0.4f);
+  std::mt19937 rng(75);
+  std::vector<Ray> rays;
+  for (int y = 0; y < 300; ++y)
+    for (int x = 0; x < 300; ++x) {
+      if (rng() % 10 < 3) continue;  // three in ten points missing
+      const Vec3 p = to_world(octree, 0.2f + 0.002f * x, 0.3f, 0.2f + 0.002f * y);
+      rays.push_back({p, 1e-4f, light - p, 1.0f});
+    }
+  ASSERT_TRUE(worth_sorting(rays.data(), rays.size(), octree.root_size()));
+  const std::vector<Triangle> triangles = mesh.triangles();
+  for (Query q : {Query::Any, Query::Closest}) {
+    TraceOptions options;
+    options.query = q;
+    std::vector<Hit> traced(rays.size());
+    trace(octree, rays.data(), traced.data(), rays.size(), options);
+    const std::string what = std::string("shadow rows") + (q == Query::Any ? ", any" : ", closest");
+    size_t hits = 0;
+    EXPECT_EQ(differences(rays, triangles, q, nullptr, walk(k, v, q, rays, nullptr), traced, what, hits), 0u) << what;
+    EXPECT_GT(hits, rays.size() / 20) << what;
+  }
+}
+
 // trace() hands a camera's rays, and narrow tiles of rays toward one point, to the descent, and
 // other rays to the walk; either way the answers are the walk's (above), so this checks only
 // the choice.
@@ -290,6 +323,15 @@ TEST(TileDescent, WhoDescends) {
   for (Ray& r : nan) r.dir.x = std::nanf("");
   EXPECT_FALSE(worth_descending(nan.data(), nan.size(), size));
   EXPECT_FALSE(worth_descending(rows.data(), 0, size));
+  // Sorting by origin makes no narrow tiles of a camera's rays (one origin), of random rays or
+  // of a hemisphere, and is not asked of rays already in tiles.
+  EXPECT_FALSE(worth_sorting(rows.data(), rows.size(), size));
+  EXPECT_FALSE(worth_sorting(tiles.data(), tiles.size(), size));
+  const auto many = random_rays(mesh, 20000, 74);
+  EXPECT_FALSE(worth_sorting(many.data(), many.size(), size));
+  std::vector<Ray> hemispheres(many.begin(), many.end());
+  for (size_t i = 0; i < hemispheres.size(); ++i) hemispheres[i].org = many[i / 64 * 64].org;
+  EXPECT_FALSE(worth_sorting(hemispheres.data(), hemispheres.size(), size));
 }
 
 }  // namespace
