@@ -56,27 +56,38 @@ void trace_tiled(const OctreeView& v, const Kernels& k, const RayGrid& grid, con
     }
   }, options.threads);
 }
-}  // namespace
 
-void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
-  if (trace_sorted_if_asked(rays, hits, count, stats, options,
-                            [&](const Ray* r, Hit* h, size_t n, RayStats* s, const TraceOptions& o) { trace(octree, r, h, n, o, s); }))
-    return;
+/// rays[0, count) in the order given, or, where `may_sort` and sorted they would descend and
+/// as given not (worth_sorting), sorted: trace_sorted_if_asked, whose sorted batch comes back
+/// here with `may_sort` false.
+void trace_batch(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats,
+                 bool may_sort) {
   const OctreeView v = octree.view();
   const Kernels& k = kernels();
   const bool lanes = octree.cells().size() < (size_t{1} << 31);  // the lanes gather cells by signed 32-bit index
   if (lanes && k.octree_tiles) {
     const RayGrid grid = grid_worth_tiling(rays, count, v.root_size);
     if (grid.width) return trace_tiled(v, k, grid, rays, hits, count, options, stats);
-    if (!options.reorder && worth_sorting(rays, count, v.root_size)) {  // (the sorted batch is not sorted again: reorder is off in it)
+    if (may_sort && worth_sorting(rays, count, v.root_size)) {
       TraceOptions sorted = options;
       sorted.reorder = true;
-      return trace(octree, rays, hits, count, sorted, stats);
+      trace_sorted_if_asked(rays, hits, count, stats, sorted,
+                            [&](const Ray* r, Hit* h, size_t n, RayStats* s, const TraceOptions& o) { trace_batch(octree, r, h, n, o, s, false); });
+      return;
     }
   }
   parallel_for(count, kGrain, [&](size_t begin, size_t end) {
     trace_chunk(v, k, lanes, options.query, rays, options.skip_prims, hits, stats, begin, end);
   }, options.threads);
+}
+}  // namespace
+
+void trace(const Octree& octree, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options, RayStats* stats) {
+  if (trace_sorted_if_asked(rays, hits, count, stats, options, [&](const Ray* r, Hit* h, size_t n, RayStats* s, const TraceOptions& o) {
+        trace_batch(octree, r, h, n, o, s, false);
+      }))
+    return;
+  trace_batch(octree, rays, hits, count, options, stats, true);
 }
 
 void trace_brute_force(const Mesh& mesh, const Ray* rays, Hit* hits, size_t count, const TraceOptions& options) {
