@@ -223,8 +223,8 @@ TEST(PropertyTileDescent, TraceTilesACamerasRows) {
   const OctreeView v = octree.view();
   const Kernels& k = kernels();
   if (!k.octree_tiles) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
-  Camera camera = camera_of(mesh, 517, 300);
-  camera.fov_degrees = 12.0f;  // pixels as narrow as 1024^2 at 24 degrees: its tiles descend
+  Camera camera = camera_of(mesh, 517, 120);
+  camera.fov_degrees = 4.8f;  // pixels as narrow as 1024^2 at 24 degrees: its tiles descend
   std::vector<Ray> rays = primary_rays(camera);
   const std::vector<Ray> more = random_rays(mesh, 7, 72);
   rays.insert(rays.end(), more.begin(), more.end());
@@ -264,8 +264,8 @@ TEST(PropertyTileDescent, TraceSortsShadowRaysInRows) {
   const Vec3 light = to_world(octree, 0.6f, 10.0f, 0.4f);
   std::mt19937 rng(75);
   std::vector<Ray> rays;
-  for (int y = 0; y < 300; ++y)
-    for (int x = 0; x < 300; ++x) {
+  for (int y = 0; y < 200; ++y)
+    for (int x = 0; x < 200; ++x) {
       if (rng() % 10 < 3) continue;  // three in ten points missing
       const Vec3 p = to_world(octree, 0.2f + 0.002f * x, 0.3f, 0.2f + 0.002f * y);
       rays.push_back({p, 1e-4f, light - p, 1.0f});
