@@ -59,6 +59,14 @@ inline bool worth_descending(const Ray* rays, size_t n, float root_size) {
   return tiles > 0 && 4 * narrow >= 3 * tiles;
 }
 
+/// rays[at[j]] for each j: a probe of a batch in another order.
+template <class Index>
+std::vector<Ray> gathered(const Ray* rays, const std::vector<Index>& at) {
+  std::vector<Ray> out(at.size());
+  for (size_t j = 0; j < at.size(); ++j) out[j] = rays[at[j]];
+  return out;
+}
+
 /// The grid of a batch (ray_grid.h) to be traced in its tiles, or none: where its rows do not
 /// descend but its tiles do, judged on one chunk of each order, of kProbe rays, from the
 /// middle of the batch. A batch already in tiles keeps its order (Morton order's steps can
@@ -71,9 +79,7 @@ inline RayGrid grid_worth_tiling(const Ray* rays, size_t n, float root_size) {
   if (worth_descending(rays + from, kProbe, root_size)) return {};
   std::vector<size_t> at(kProbe);  // (on the heap: a caller's thread may have a small stack)
   tiled_indices(grid, from, kProbe, at.data());
-  std::vector<Ray> tiled(kProbe);
-  for (size_t j = 0; j < kProbe; ++j) tiled[j] = rays[at[j]];
-  return worth_descending(tiled.data(), kProbe, root_size) ? grid : RayGrid{};
+  return worth_descending(gathered(rays, at).data(), kProbe, root_size) ? grid : RayGrid{};
 }
 
 /// True where a batch in no order that descends would descend sorted by origin (ray_sort.h):
@@ -92,10 +98,7 @@ inline bool worth_sorting(const Ray* rays, size_t n, float root_size) {
   if (worth_descending(probe, kProbe, root_size)) return false;
   float lo[3], hi[3];
   origin_bounds(rays, n, lo, hi);
-  const std::vector<uint32_t> order = coherent_order(probe, kProbe, lo, hi);
-  std::vector<Ray> sorted(kProbe);
-  for (size_t j = 0; j < kProbe; ++j) sorted[j] = probe[order[j]];
-  return worth_descending(sorted.data(), kProbe, root_size);
+  return worth_descending(gathered(probe, coherent_order(probe, kProbe, lo, hi)).data(), kProbe, root_size);
 }
 
 }  // namespace octrace

@@ -134,6 +134,27 @@ TEST(Scene, NamesGeometriesAndFaces) {
 
 // Rays read in place as six or eight columns, the window replaced or not, on more rays than
 // one slice: the answers of the Ray array traced as it is.
+/// `rays` as (N, 6) rows through Scene::cast_rays against the scene's accelerator on the Rays
+/// themselves (`options`): the rows whose t or face differ; `hits` counts the accelerator's hits.
+size_t cast_differences(Scene& scene, const std::vector<Ray>& rays, const TraceOptions& options, size_t& hits,
+                        std::vector<float>* rows = nullptr) {
+  std::vector<float> six;
+  for (const Ray& r : rays) six.insert(six.end(), {r.org.x, r.org.y, r.org.z, r.dir.x, r.dir.y, r.dir.z});
+  std::vector<Hit> want(rays.size());
+  scene.accelerator().trace(rays.data(), want.data(), rays.size(), options);
+  std::vector<float> t(rays.size());
+  std::vector<uint32_t> prim(rays.size());
+  scene.cast_rays(RayRows(six.data(), rays.size(), 6), CastResult{t.data(), nullptr, prim.data()});
+  size_t wrong = 0;
+  hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    hits += want[i].hit();
+    wrong += t[i] != want[i].t || prim[i] != (want[i].hit() ? static_cast<uint32_t>(want[i].prim) : kInvalidId);
+  }
+  if (rows) *rows = std::move(six);
+  return wrong;
+}
+
 TEST(Scene, ReadsRaysInPlace) {
   const Mesh m = random_soup(2000, 26);
   Scene scene;
@@ -141,19 +162,11 @@ TEST(Scene, ReadsRaysInPlace) {
   std::vector<Ray> rays = random_rays(m, 20000, 27);
   for (Ray& r : rays) r.tmin = 0, r.tmax = kInf;
   std::vector<float> six;
-  for (const Ray& r : rays) six.insert(six.end(), {r.org.x, r.org.y, r.org.z, r.dir.x, r.dir.y, r.dir.z});
+  size_t hits = 0;
+  EXPECT_EQ(cast_differences(scene, rays, {}, hits, &six), 0u);
+  EXPECT_GT(hits, rays.size() / 4);
   std::vector<Hit> want(rays.size());
   scene.accelerator().trace(rays.data(), want.data(), rays.size(), {});
-  std::vector<float> t(rays.size());
-  std::vector<uint32_t> prim(rays.size());
-  scene.cast_rays(RayRows(six.data(), rays.size(), 6), CastResult{t.data(), nullptr, prim.data()});
-  size_t wrong = 0, hits = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    hits += want[i].hit();
-    wrong += t[i] != want[i].t || prim[i] != (want[i].hit() ? static_cast<uint32_t>(want[i].prim) : kInvalidId);
-  }
-  EXPECT_EQ(wrong, 0u);
-  EXPECT_GT(hits, rays.size() / 4);
   // A window that ends before every hit sees nothing; the rows' own window sees the hits.
   RayRows early(six.data(), rays.size(), 6);
   early.tfar = 0.0f;
@@ -178,23 +191,11 @@ TEST(Scene, CastsACamerasRowsInBands) {
   Vec3 lo, hi;
   m.bounds(lo, hi);
   Camera camera = frame_box(lo, hi, 3.5f, 600, 120);  // narrow pixels (1024^2 at 31 degrees): the tiles descend
-  const std::vector<Ray> rays = primary_rays(camera);
-  std::vector<float> six;
-  for (const Ray& r : rays) six.insert(six.end(), {r.org.x, r.org.y, r.org.z, r.dir.x, r.dir.y, r.dir.z});
-  std::vector<Hit> want(rays.size());
-  TraceOptions walked;
-  walked.threads = 1;
-  scene.accelerator().trace(rays.data(), want.data(), rays.size(), walked);
-  std::vector<float> t(rays.size());
-  std::vector<uint32_t> prim(rays.size());
-  scene.cast_rays(RayRows(six.data(), rays.size(), 6), CastResult{t.data(), nullptr, prim.data()});
-  size_t wrong = 0, hits = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    hits += want[i].hit();
-    wrong += t[i] != want[i].t || prim[i] != (want[i].hit() ? static_cast<uint32_t>(want[i].prim) : kInvalidId);
-  }
-  EXPECT_EQ(wrong, 0u);
-  EXPECT_GT(hits, rays.size() / 20);
+  TraceOptions whole;  // the batch in one piece, on one thread
+  whole.threads = 1;
+  size_t hits = 0;
+  EXPECT_EQ(cast_differences(scene, primary_rays(camera), whole, hits), 0u);
+  EXPECT_GT(hits, primary_rays(camera).size() / 20);
 }
 
 TEST(Scene, RefusesBadArgumentsByName) {

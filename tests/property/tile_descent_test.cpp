@@ -95,6 +95,16 @@ std::vector<int32_t> first_hits(const std::vector<Hit>& hits) {
   return own;
 }
 
+/// trace()'s answers (and counts, where `counts` is not null) for `rays`, as a caller gets them.
+std::vector<Hit> traced(const Octree& octree, const std::vector<Ray>& rays, Query q, const int32_t* skip, RayStats* counts = nullptr) {
+  TraceOptions options;
+  options.query = q;
+  options.skip_prims = skip;
+  std::vector<Hit> hits(rays.size());
+  trace(octree, rays.data(), hits.data(), rays.size(), options, counts);
+  return hits;
+}
+
 /// The one-ray walk's answers and the descent's, in chunks that leave registers short.
 void expect_descent_is_the_walk(const Mesh& mesh, const Octree& octree, const std::vector<Ray>& rays, const std::string& label) {
   const OctreeView v = octree.view();
@@ -233,20 +243,16 @@ TEST(PropertyTileDescent, TraceTilesACamerasRows) {
   for (Query q : {Query::Closest, Query::Any}) {
     const std::vector<int32_t> own = first_hits(walk(k, v, q, rays, nullptr));
     for (const int32_t* skip : {static_cast<const int32_t*>(nullptr), static_cast<const int32_t*>(own.data())}) {
-      TraceOptions options;
-      options.query = q;
-      options.skip_prims = skip;
-      std::vector<Hit> traced(rays.size());
       std::vector<RayStats> counts(rays.size());
-      trace(octree, rays.data(), traced.data(), rays.size(), options, counts.data());
+      const std::vector<Hit> found = traced(octree, rays, q, skip, counts.data());
       const std::string what = std::string("camera rows") + (q == Query::Any ? ", any" : ", closest") + (skip ? ", skipping" : "");
       size_t hits = 0;
-      EXPECT_EQ(differences(rays, triangles, q, skip, walk(k, v, q, rays, skip), traced, what, hits), 0u) << what;
+      EXPECT_EQ(differences(rays, triangles, q, skip, walk(k, v, q, rays, skip), found, what, hits), 0u) << what;
       if (!skip) {
         EXPECT_GT(hits, rays.size() / 5) << what;
       }
       size_t misplaced = 0;  // a ray that hit was counted visiting a leaf and testing a triangle
-      for (size_t i = 0; i < rays.size(); ++i) misplaced += traced[i].hit() && (counts[i].cells == 0 || counts[i].tris == 0);
+      for (size_t i = 0; i < rays.size(); ++i) misplaced += found[i].hit() && (counts[i].cells == 0 || counts[i].tris == 0);
       EXPECT_EQ(misplaced, 0u) << what;
     }
   }
@@ -273,13 +279,9 @@ TEST(PropertyTileDescent, TraceSortsShadowRaysInRows) {
   ASSERT_TRUE(worth_sorting(rays.data(), rays.size(), octree.root_size()));
   const std::vector<Triangle> triangles = mesh.triangles();
   for (Query q : {Query::Any, Query::Closest}) {
-    TraceOptions options;
-    options.query = q;
-    std::vector<Hit> traced(rays.size());
-    trace(octree, rays.data(), traced.data(), rays.size(), options);
     const std::string what = std::string("shadow rows") + (q == Query::Any ? ", any" : ", closest");
     size_t hits = 0;
-    EXPECT_EQ(differences(rays, triangles, q, nullptr, walk(k, v, q, rays, nullptr), traced, what, hits), 0u) << what;
+    EXPECT_EQ(differences(rays, triangles, q, nullptr, walk(k, v, q, rays, nullptr), traced(octree, rays, q, nullptr), what, hits), 0u) << what;
     EXPECT_GT(hits, rays.size() / 20) << what;
   }
 }
