@@ -52,9 +52,11 @@ class Reference {
     }
   }
 
-  /// trace_brute_force<Q>() over every triangle, bit for bit.
+  /// trace_brute_force<Q>() over every triangle, bit for bit; over every triangle but the one
+  /// named `without`, where given, left out by this loop itself (not through Nearest::skip, which
+  /// the structures' own skip relies on).
   template <Query Q = Query::Closest>
-  Hit trace(const Ray& ray) const {
+  Hit trace(const Ray& ray, int32_t without = kNoSkip) const {
     Nearest best;
     if (!is_valid(ray)) return best.hit;
     const RayShear shear = make_shear(ray);
@@ -76,7 +78,9 @@ class Reference {
       const size_t m = std::min(kBlock, n - first);
       line.meets(lo_, hi_, first, m, keep);
       for (size_t k = 0; k < m; ++k)
-        if (keep[k] && intersect(shear, tris_[first + k], ray.tmin, ray.tmax, best) && Q == Query::Any) return best.hit;
+        if (keep[k] && static_cast<int32_t>(tris_[first + k].prim) != without && intersect(shear, tris_[first + k], ray.tmin, ray.tmax, best) &&
+            Q == Query::Any)
+          return best.hit;
     }
     return best.hit;
   }

@@ -44,20 +44,16 @@ SurfaceRays surface_rays(const Mesh& mesh, size_t count, uint32_t seed, bool int
   return s;
 }
 
-/// Every triangle but the skipped one, with the shared test and tie rule: the loop leaves it
-/// out itself, so it does not rely on Nearest::skip.
+/// Every triangle but the skipped one, with the shared test and tie rule: the reference's loop
+/// (reference.h) leaves it out itself, so it does not rely on Nearest::skip.
 std::vector<Hit> brute_force_without(const std::vector<Triangle>& tris, const SurfaceRays& s, Query q) {
+  const Reference reference(tris);
   std::vector<Hit> ref(s.rays.size());
   parallel_for(s.rays.size(), 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      Nearest best;
       const Ray& ray = s.rays[i];
-      if (is_valid(ray)) {
-        const RayShear shear = make_shear(ray);
-        for (const Triangle& t : tris)
-          if (static_cast<int32_t>(t.prim) != s.skip[i] && intersect(shear, t, ray.tmin, ray.tmax, best) && q == Query::Any) break;
-      }
-      ref[i] = q == Query::Any ? occlusion_answer(ray, best.hit.hit()) : best.hit;
+      ref[i] = q == Query::Any ? occlusion_answer(ray, reference.trace<Query::Any>(ray, s.skip[i]).hit())
+                               : reference.trace<Query::Closest>(ray, s.skip[i]);
     }
   });
   return ref;
@@ -86,15 +82,20 @@ TEST(PropertySkip, EveryExactBackendAnswersAsTheBruteForceWithoutTheTriangle) {
           EXPECT_EQ(count_wrong(got, want), 0u) << mesh.name << " " << a->name() << (q == Query::Any ? " any" : " closest")
                                                 << (reorder ? " reordered" : "");
         }
-      // The one-ray walk (the device's path) and the brute force's own skip.
+      // The one-ray walk (the device's path), and the brute force's own skip on every fourth ray
+      // (4 is prime to the 5, 11 and 13 that vary the rays: every kind is among them). The
+      // brute force tests every triangle, unculled: on all rays it was a sixth of the suite's time
+      // under the sanitizers.
       const OctreeView v = octree->octree()->view();
       size_t walk_wrong = 0, brute_wrong = 0;
       for (size_t i = 0; i < s.rays.size(); ++i) {
         Hit walk = q == Query::Any ? trace_octree<Query::Any>(v, s.rays[i], s.skip[i]) : trace_octree<Query::Closest>(v, s.rays[i], s.skip[i]);
+        if (q == Query::Any) walk = occlusion_answer(s.rays[i], walk.hit());
+        walk_wrong += std::memcmp(&walk, &want[i], sizeof(Hit)) != 0;
+        if (i % 4) continue;
         Hit brute = q == Query::Any ? trace_brute_force<Query::Any>(tris.data(), static_cast<uint32_t>(tris.size()), s.rays[i], s.skip[i])
                                     : trace_brute_force<Query::Closest>(tris.data(), static_cast<uint32_t>(tris.size()), s.rays[i], s.skip[i]);
-        if (q == Query::Any) walk = occlusion_answer(s.rays[i], walk.hit()), brute = occlusion_answer(s.rays[i], brute.hit());
-        walk_wrong += std::memcmp(&walk, &want[i], sizeof(Hit)) != 0;
+        if (q == Query::Any) brute = occlusion_answer(s.rays[i], brute.hit());
         brute_wrong += std::memcmp(&brute, &want[i], sizeof(Hit)) != 0;
       }
       EXPECT_EQ(walk_wrong, 0u) << mesh.name << " one-ray walk";

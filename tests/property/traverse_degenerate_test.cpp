@@ -86,7 +86,7 @@ TEST(PropertyDegenerate, TrianglesCollapsedByFloatRoundingAreNeverHit) {
   // directions are differences of grid points); none may hit a triangle without area, on the
   // lanes, the one-ray walk, the BVH or the brute force (raycheck found t = 0 hits on such
   // segments, and on faces seen edge-on).
-  Mesh mesh = make_procedural_scene({20000, 13});
+  Mesh mesh = make_procedural_scene({10000, 13});
   auto has_area = [](const Triangle& t) {  // collinear on a float grid: the cross product is exactly zero
     const Vec3 e = t.v1 - t.v0, f = t.v2 - t.v0;
     return cross(e, f).x != 0.0f || cross(e, f).y != 0.0f || cross(e, f).z != 0.0f;

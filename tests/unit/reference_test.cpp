@@ -3,7 +3,8 @@
 // where a cull could go wrong: along the axes (zero and negative-zero components), grazing
 // faces, aimed exactly at vertices and edges from near and from far, with tiny and huge
 // directions, from points on the triangles, and on triangles that are degenerate, huge, tiny
-// or not finite; on a soup, and on a mesh whose blocks of nearby triangles are skipped whole.
+// or not finite; on a soup, and on a mesh whose blocks of nearby triangles are skipped whole;
+// and leaving out a triangle it names (the skip tests' reference) as a plain loop leaves it out.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -53,19 +54,40 @@ std::vector<Ray> awkward_rays(const Mesh& mesh, const std::vector<Triangle>& tri
   return rays;
 }
 
+/// Every triangle but `without`, the loop leaving it out itself.
+template <Query Q>
+Hit plain_without(const std::vector<Triangle>& tris, const Ray& ray, int32_t without) {
+  Nearest best;
+  if (!is_valid(ray)) return best.hit;
+  const RayShear shear = make_shear(ray);
+  for (const Triangle& t : tris)
+    if (static_cast<int32_t>(t.prim) != without && intersect(shear, t, ray.tmin, ray.tmax, best) && Q == Query::Any) break;
+  return best.hit;
+}
+
 template <Query Q>
 void expect_reference_is_brute_force(const std::vector<Triangle>& tris, const std::vector<Ray>& rays) {
   const Reference reference(tris);
-  size_t wrong = 0, hits = 0;
+  size_t wrong = 0, hits = 0, wrong_without = 0, asked_without = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
     const Hit culled = reference.trace<Q>(rays[i]), every = trace_brute_force<Q>(tris.data(), static_cast<uint32_t>(tris.size()), rays[i]);
     hits += every.hit();
     if (std::memcmp(&culled, &every, sizeof(Hit)) != 0 && ++wrong <= 5)
       ADD_FAILURE() << "ray " << i << ": culled prim " << culled.prim << " t " << culled.t << ", every triangle prim " << every.prim << " t "
                     << every.t;
+    // Without the triangle it hit (every third such ray, for the time): the next one behind it.
+    if (!every.hit() || i % 3 || Q == Query::Any) continue;
+    ++asked_without;
+    const Hit left = reference.trace<Q>(rays[i], every.prim), plain = plain_without<Q>(tris, rays[i], every.prim);
+    if (std::memcmp(&left, &plain, sizeof(Hit)) != 0 && ++wrong_without <= 5)
+      ADD_FAILURE() << "ray " << i << " without " << every.prim << ": culled prim " << left.prim << ", every other triangle prim " << plain.prim;
   }
   EXPECT_EQ(wrong, 0u) << (Q == Query::Any ? "any" : "closest");
   EXPECT_GT(hits, rays.size() / 4);
+  EXPECT_EQ(wrong_without, 0u);
+  if (Q == Query::Closest) {
+    EXPECT_GT(asked_without, rays.size() / 20);
+  }
 }
 
 TEST(Reference, CullChangesNoAnswer) {
