@@ -46,7 +46,7 @@ case "${1:-}" in
     # 0. The CPU kernels of that host, every set it runs (AVX-512 there, most likely, which the
     #    development machine lacks), against the brute force and each other.
     "$octrace" info builtin --triangles 10000 | grep "CPU kernels" | tee "$out/cpu-kernels.txt"
-    { (cd "$bundle" && OCTRACE_MESH_DIR=meshes ./octrace_tests --gtest_filter='PropertyKernels.*:PropertyWalkLanes.*:TriangleFilter.*') 2>&1 ||
+    { (cd "$bundle" && OCTRACE_MESH_DIR=meshes ./octrace_tests --gtest_filter='PropertyKernels.*:PropertyWalkLanes.*:PropertyTileDescent.*:PropertySixteen.*:TriangleFilter.*:LeafBlocks.*') 2>&1 ||
       echo "octrace: the CPU kernel tests FAILED"; } | tail -5 | tee "$out/cpu-kernel-tests.txt"
     # 1. CUDA against CPU, ray by ray. Exit 77 means no device: that is a failure here.
     (cd "$bundle" && OCTRACE_MESH_DIR=meshes ./octrace_gpu_tests) 2>&1 | tee "$out/gpu-tests.txt"
