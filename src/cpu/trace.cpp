@@ -25,7 +25,10 @@ void trace_chunk(const OctreeView& v, const Kernels& k, bool lanes, Query q, con
 }
 
 /// A grid's rays (ray_grid.h) a chunk of its tiled order at a time: gathered into the worker's
-/// scratch, traced as any chunk, their answers put back where they came from.
+/// scratch, descending in their tiles, their answers put back where they came from. The grid's
+/// tiles were judged once (grid_worth_tiling), so its chunks are not judged again: asking
+/// worth_descending of each cost 2-3% of `octrace trace` on a camera's 6.3M rays (built-in
+/// scene, one thread, this session's docs/results.md).
 void trace_tiled(const OctreeView& v, const Kernels& k, const RayGrid& grid, const Ray* rays, Hit* hits, size_t count,
                  const TraceOptions& options, RayStats* stats) {
   struct Scratch {
@@ -47,8 +50,8 @@ void trace_tiled(const OctreeView& v, const Kernels& k, const RayGrid& grid, con
         s.rays[j] = rays[s.from[j]];
         if (options.skip_prims) s.skip[j] = options.skip_prims[s.from[j]];
       }
-      trace_chunk(v, k, true, options.query, s.rays.data(), options.skip_prims ? s.skip.data() : nullptr, s.hits.data(),
-                  stats ? s.stats.data() : nullptr, 0, n);
+      k.octree_tiles(v, options.query, s.rays.data(), options.skip_prims ? s.skip.data() : nullptr, s.hits.data(),
+                     stats ? s.stats.data() : nullptr, 0, n);
       for (size_t j = 0; j < n; ++j) {
         hits[s.from[j]] = s.hits[j];
         if (stats) stats[s.from[j]] = s.stats[j];
