@@ -177,6 +177,11 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   gather(go, v.cells, at).store(s.next);
   steps.store(s.steps);
   s.may_go = go.bits();
+  // The next leaf's record, the head of the next step's chain of loads, on its way during the
+  // triangle round: 5-8% of `octrace trace` on the Dragon's bounces and rays from inside, at
+  // one thread (docs/results.md, eighteenth session). Fetching the leaf's triangles here too
+  // gained nothing.
+  for (int m = s.may_go; m; m &= m - 1) __builtin_prefetch(v.cells + s.next[__builtin_ctz(static_cast<unsigned>(m))]);
 }
 
 /// The second half, once the leaf's triangles are tested: the stop test of leaf_exit()
