@@ -132,41 +132,41 @@ TEST(Scene, NamesGeometriesAndFaces) {
   EXPECT_TRUE(std::equal(primitive, primitive + 4, primitive2));
 }
 
-// Rays read in place as six or eight columns, the window replaced or not, on more rays than
-// one slice: the answers of the Ray array traced as it is.
-/// `rays` as (N, 6) rows through Scene::cast_rays against the scene's accelerator on the Rays
-/// themselves (`options`): the rows whose t or face differ; `hits` counts the accelerator's hits.
-size_t cast_differences(Scene& scene, const std::vector<Ray>& rays, const TraceOptions& options, size_t& hits,
-                        std::vector<float>* rows = nullptr) {
+/// The rays as (N, 6) rows: origin, direction.
+std::vector<float> six_columns(const std::vector<Ray>& rays) {
   std::vector<float> six;
   for (const Ray& r : rays) six.insert(six.end(), {r.org.x, r.org.y, r.org.z, r.dir.x, r.dir.y, r.dir.z});
-  std::vector<Hit> want(rays.size());
-  scene.accelerator().trace(rays.data(), want.data(), rays.size(), options);
-  std::vector<float> t(rays.size());
-  std::vector<uint32_t> prim(rays.size());
-  scene.cast_rays(RayRows(six.data(), rays.size(), 6), CastResult{t.data(), nullptr, prim.data()});
+  return six;
+}
+
+/// The rows of `six` whose t or face from Scene::cast_rays differ from `want`'s.
+size_t cast_differences(Scene& scene, const std::vector<float>& six, const std::vector<Hit>& want) {
+  std::vector<float> t(want.size());
+  std::vector<uint32_t> prim(want.size());
+  scene.cast_rays(RayRows(six.data(), want.size(), 6), CastResult{t.data(), nullptr, prim.data()});
   size_t wrong = 0;
-  hits = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    hits += want[i].hit();
+  for (size_t i = 0; i < want.size(); ++i)
     wrong += t[i] != want[i].t || prim[i] != (want[i].hit() ? static_cast<uint32_t>(want[i].prim) : kInvalidId);
-  }
-  if (rows) *rows = std::move(six);
   return wrong;
 }
 
+size_t hit_count(const std::vector<Hit>& hits) {
+  return static_cast<size_t>(std::count_if(hits.begin(), hits.end(), [](const Hit& h) { return h.hit(); }));
+}
+
+// Rays read in place as six or eight columns, the window replaced or not, on more rays than
+// one slice: the answers of the Ray array traced as it is.
 TEST(Scene, ReadsRaysInPlace) {
   const Mesh m = random_soup(2000, 26);
   Scene scene;
   scene.add_mesh(m);
   std::vector<Ray> rays = random_rays(m, 20000, 27);
   for (Ray& r : rays) r.tmin = 0, r.tmax = kInf;
-  std::vector<float> six;
-  size_t hits = 0;
-  EXPECT_EQ(cast_differences(scene, rays, {}, hits, &six), 0u);
-  EXPECT_GT(hits, rays.size() / 4);
+  const std::vector<float> six = six_columns(rays);
   std::vector<Hit> want(rays.size());
   scene.accelerator().trace(rays.data(), want.data(), rays.size(), {});
+  EXPECT_EQ(cast_differences(scene, six, want), 0u);
+  EXPECT_GT(hit_count(want), rays.size() / 4);
   // A window that ends before every hit sees nothing; the rows' own window sees the hits.
   RayRows early(six.data(), rays.size(), 6);
   early.tfar = 0.0f;
@@ -190,12 +190,14 @@ TEST(Scene, CastsACamerasRowsInBands) {
   scene.add_mesh(m);
   Vec3 lo, hi;
   m.bounds(lo, hi);
-  Camera camera = frame_box(lo, hi, 3.5f, 600, 120);  // narrow pixels (1024^2 at 31 degrees): the tiles descend
+  const Camera camera = frame_box(lo, hi, 3.5f, 600, 120);  // narrow pixels (1024^2 at 31 degrees): the tiles descend
+  const std::vector<Ray> rays = primary_rays(camera);
   TraceOptions whole;  // the batch in one piece, on one thread
   whole.threads = 1;
-  size_t hits = 0;
-  EXPECT_EQ(cast_differences(scene, primary_rays(camera), whole, hits), 0u);
-  EXPECT_GT(hits, primary_rays(camera).size() / 20);
+  std::vector<Hit> want(rays.size());
+  scene.accelerator().trace(rays.data(), want.data(), rays.size(), whole);
+  EXPECT_EQ(cast_differences(scene, six_columns(rays), want), 0u);
+  EXPECT_GT(hit_count(want), rays.size() / 20);
 }
 
 TEST(Scene, RefusesBadArgumentsByName) {
