@@ -121,6 +121,14 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
     high[k] = F::load(s.high[k]);
   }
   const F size = gather(active, boxes + 3, box_at);
+  // leaf_misses_slab()'s slab, for the lanes with triangles: gathered beside the box, so that
+  // its cache miss overlaps the box's instead of following the exit face's arithmetic.
+  const M with_triangles = active & !(tri_count == U(0u));
+  const float* slabs = &v.slabs[0].n[0];
+  const U slab_at = leaf * U(sizeof(LeafSlab) / sizeof(float));  // < the cell words: records are longer
+  F n[3];
+  for (int k = 0; k < 3; ++k) n[k] = gather(with_triangles, slabs + k, slab_at);
+  const F slab_lo = gather(with_triangles, slabs + 3, slab_at), slab_hi = gather(with_triangles, slabs + 4, slab_at);
 
   // leaf_exit: the exit face from three signs (§4.2.1), a lookup in the ray's packed row of
   // the table (3 bits an entry), and the median signs of the three candidate faces (§4.2.2).
@@ -134,15 +142,9 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   for (int k = 0; k < 3; ++k) r[k].store(s.corner_offset[k]);
 
   // leaf_misses_slab(), for the lanes with triangles.
-  const M with_triangles = active & !(tri_count == U(0u));
-  const float* slabs = &v.slabs[0].n[0];
-  const U slab_at = leaf * U(sizeof(LeafSlab) / sizeof(float));  // < the cell words: records are longer
-  F inv[3], n[3];
-  for (int k = 0; k < 3; ++k) {
-    inv[k] = F::load(s.inv[k]);
-    n[k] = gather(with_triangles, slabs + k, slab_at);
-  }
-  const M misses = misses_slab(o, d, inv, lo, size, n, gather(with_triangles, slabs + 3, slab_at), gather(with_triangles, slabs + 4, slab_at));
+  F inv[3];
+  for (int k = 0; k < 3; ++k) inv[k] = F::load(s.inv[k]);
+  const M misses = misses_slab(o, d, inv, lo, size, n, slab_lo, slab_hi);
   s.test = (with_triangles & !misses).bits();
 
   // next_leaf (§4.2.3): entry (n / 4) q + (n / 16) s of the exit face's addresses: the only
