@@ -1,5 +1,5 @@
 // Recomputes an .oct file's checksums over whatever bytes it holds, so that fuzzed files reach
-// the structural validation instead of stopping at the checksum. Layout (version 6):
+// the structural validation instead of stopping at the checksum. Layout (versions 6 and 7):
 // src/octree/octree_file.cpp (array sizes at 56..87, the five checksum slots at 136..175 (the
 // third unused), the header's at 176 over 0..175; after the arrays, the
 // geometry table: counts at 8..23, the checksums of its two arrays at 24..39 and its own at 40

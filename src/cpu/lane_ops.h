@@ -68,6 +68,8 @@ struct Ops8 {
   static M equal(I a, I b) { return _mm256_cmpeq_epi32(a, b); }
   static M either(M a, M b) { return _mm256_or_si256(a, b); }
   static I truncate(F x) { return _mm256_cvttps_epi32(x); }
+  static F to_float(I x) { return _mm256_cvtepi32_ps(x); }
+  static F bits_to_float(I x) { return _mm256_castsi256_ps(x); }
   static I min(I a, I b) { return _mm256_min_epu32(a, b); }  ///< unsigned
   static I lane_index() { return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7); }
   /// The eight words of each of n <= 8 consecutive rays (Ray: org, tmin, dir, tmax), transposed:
@@ -151,6 +153,8 @@ struct Ops16 {
   static M equal(I a, I b) { return _mm512_cmpeq_epi32_mask(a, b); }
   static M either(M a, M b) { return a | b; }
   static I truncate(F x) { return _mm512_maskz_cvttps_epi32(kAll, x); }
+  static F to_float(I x) { return _mm512_maskz_cvtepi32_ps(kAll, x); }  // maskz: GCC 12 warns of the plain form's undefined source
+  static F bits_to_float(I x) { return _mm512_castsi512_ps(x); }
   static I min(I a, I b) { return _mm512_maskz_min_epu32(kAll, a, b); }
   static I lane_index() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
   /// Ops8::load_rays for n <= 16 rays: eight at a time, the halves joined.

@@ -92,6 +92,16 @@ template <class W>
 Uint<W> to_uint(Float<W> x) {
   return Uint<W>(W::truncate(x.v));
 }
+/// As a float, for 0 <= x < 2^31 (a signed conversion).
+template <class W>
+Float<W> to_float(Uint<W> x) {
+  return Float<W>(W::to_float(x.v));
+}
+/// The floats whose bits are x.
+template <class W>
+Float<W> bits_to_float(Uint<W> x) {
+  return Float<W>(W::bits_to_float(x.v));
+}
 template <class W>
 Uint<W> min_u(Uint<W> a, Uint<W> b) {
   return Uint<W>(W::min(a.v, b.v));

@@ -103,7 +103,6 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   using F = lanes::Float<W>;
   using U = lanes::Uint<W>;
   using M = lanes::Mask<W>;
-  const float* boxes = &v.boxes[0].lo[0];
   const U addr = U::load(s.cell);
   const U leaf = gather(active, v.cells + cell::kLeafIndex, addr);
   const U counts = gather(active, v.cells + cell::kNeighborCounts, addr);
@@ -112,17 +111,16 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   const U tri_count = gather(active, v.cells + cell::kTriCount, addr);
   tri_count.store(s.tri_count);
   gather(active, v.cells + cell::kTriOffset, addr).store(s.tri_offset);
-  const U box_at = leaf << 2;
-  F lo[3], o[3], d[3], high[3], r[3], m[3];
+  // The leaf's box from its record's words (cell::decode_box): no load after the record's.
+  F lo[3], size, o[3], d[3], high[3], r[3], m[3];
+  cell::decode_box(gather(active, v.cells + cell::kBoxCode, addr), gather(active, v.cells + cell::kBoxCode + 1, addr), counts, lo, size);
   for (int k = 0; k < 3; ++k) {
-    lo[k] = gather(active, boxes + k, box_at);
     o[k] = F::load(s.org[k]);
     d[k] = F::load(s.dir[k]);
     high[k] = F::load(s.high[k]);
   }
-  const F size = gather(active, boxes + 3, box_at);
-  // leaf_misses_slab()'s slab, for the lanes with triangles: gathered beside the box, so that
-  // its cache miss overlaps the box's instead of following the exit face's arithmetic.
+  // leaf_misses_slab()'s slab, for the lanes with triangles: gathered before the exit face's
+  // arithmetic, so that its cache miss is on its way during it.
   const M with_triangles = active & !(tri_count == U(0u));
   const float* slabs = &v.slabs[0].n[0];
   const U slab_at = leaf * U(sizeof(LeafSlab) / sizeof(float));  // < the cell words: records are longer

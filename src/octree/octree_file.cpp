@@ -33,9 +33,10 @@ constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
 // 1: triangles as 40-byte records (AoS). 2: the 2:1 balance. 3: the 4:1 balance (faces of 16
 // neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load). 5: the
 // geometry table after the arrays (GeometryTable). 6: a block per leaf, its triangles over
-// its shared vertices, instead of a copy of each triangle per reference (triangle_run.h). A
-// file older than 6 is refused with the command that rebuilds it.
-constexpr uint32_t kVersion = 6, kOldestVersion = 6;
+// its shared vertices, instead of a copy of each triangle per reference (triangle_run.h). 7:
+// each record holds its leaf's box (cell::kBoxCode, octree_view.h). A file older than 7 is
+// refused with the command that rebuilds it.
+constexpr uint32_t kVersion = 7, kOldestVersion = 7;
 
 struct FileHeader {
   char magic[8];

@@ -113,6 +113,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   uint32_t deepest = 0;
   for (uint32_t n : order) deepest = std::max(deepest, tree.nodes[n].level);
   out.key_level = deepest;
+  OCTRACE_CHECK(deepest <= kMaxDepthLimit);  // the box code's 20 bits a coordinate, 5 of level
   out.cells.resize(address[leaves]);
   out.triangles.resize(tri_offset[leaves] + 1);
   out.triangles.back() = 0;  // the pad word of triangle_run.h
@@ -126,7 +127,8 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       rec[cell::kTriCount] = static_cast<uint32_t>(node.tris.size());
       rec[cell::kTriOffset] = static_cast<uint32_t>(tri_offset[i]);
       rec[cell::kLeafIndex] = static_cast<uint32_t>(i);
-      rec[cell::kNeighborCounts] = counts[i];
+      rec[cell::kNeighborCounts] = counts[i] | node.level << cell::kLevelShift;
+      cell::encode_box(node.x, node.y, node.z, rec + cell::kBoxCode);
       for (uint32_t j = 0, k = cell::total_neighbors(counts[i]); j < k; ++j)
         rec[cell::kHeaderWords + j] = static_cast<uint32_t>(address[leaf_of[*neighbor++]]);
       LeafBlock(mesh, node.tris.data(), static_cast<uint32_t>(node.tris.size()), scratch).write(out.triangles.data() + tri_offset[i]);

@@ -1,6 +1,7 @@
 #include "validate.h"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <functional>
 
@@ -84,7 +85,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
     const uint32_t* rec = o.cells.data() + start[k];
     if (rec[cell::kLeafIndex] != k) fail("leaf " + std::to_string(k) + " record has index " + std::to_string(rec[cell::kLeafIndex]));
     const uint32_t counts = rec[cell::kNeighborCounts];
-    if (counts >> 24) fail("leaf " + std::to_string(k) + " neighbor counts have stray bits");
+    if (counts >> (cell::kLevelShift + 5) || rec[cell::kBoxCode + 1] >> 28) fail("leaf " + std::to_string(k) + " neighbor counts or box code have stray bits");
     for (int f = 0; f < 6; ++f) {
       const uint32_t n = cell::neighbor_count(counts, f);
       if (n != 0 && n != 1 && n != 4 && n != 16) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));
@@ -100,7 +101,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
   std::vector<Cell> cells(leaves);
   const uint32_t K = o.key_level;
   keys.resize(leaves);
-  enum BoxFault : uint8_t { kBoxOk, kNotDyadic, kOffGrid };
+  enum BoxFault : uint8_t { kBoxOk, kNotDyadic, kOffGrid, kCodeDiffers };
   std::vector<uint8_t> box_fault(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) {
@@ -119,12 +120,16 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
       }
       const uint32_t shift = K - c.level;
       keys[k] = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
+      // The record's copy of the box, which the walks read (octree_view.h), bit for bit.
+      const LeafBox r = record_box(o.cells.data() + start[k]);
+      if (std::memcmp(&r, &b, sizeof r) != 0 && box_fault[k] == kBoxOk) box_fault[k] = kCodeDiffers;
     }
   });
   uint64_t next_key = 0;
   for (size_t k = 0; k < leaves; ++k) {
     if (box_fault[k] == kNotDyadic) fail("leaf " + std::to_string(k) + " box size is not 2^-level");
     if (box_fault[k] == kOffGrid) fail("leaf " + std::to_string(k) + " box is off the grid");
+    if (box_fault[k] == kCodeDiffers) fail("leaf " + std::to_string(k) + " record's box code is not its box");
     if (keys[k] != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
     next_key += 1ull << (3 * (K - cells[k].level));
   }

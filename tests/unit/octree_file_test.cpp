@@ -59,7 +59,7 @@ void expect_rejected(const std::string& name, const std::string& bytes, const st
 }
 
 TEST(OctreeFile, RejectsDamagedFiles) {
-  constexpr size_t kHeader = 184;  // the header's size in versions 4 to 6
+  constexpr size_t kHeader = 184;  // the header's size in versions 4 to 7
   const std::string path = ::testing::TempDir() + "good.oct";
   save_octree(build_octree(random_soup(300, 1)), path);
   const std::string good = io::read_file_bytes(path);
@@ -72,9 +72,9 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   expect_rejected("magic.oct", flipped(0), "bad magic");
   std::string version = good;
   version[8] = 9;
-  expect_rejected("version.oct", version, "file format version 9, this octrace reads version 6");
-  version[8] = 5;  // the format before this one (a copy of each triangle per reference): named, with the fix
-  expect_rejected("version5.oct", version, "this octrace reads version 6: rebuild it with `octrace build`");
+  expect_rejected("version.oct", version, "file format version 9, this octrace reads version 7");
+  version[8] = 6;  // the format before this one (records without their box): named, with the fix
+  expect_rejected("version6.oct", version, "this octrace reads version 7: rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
   expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "bytes, its header describes " + std::to_string(good.size()) + " (truncated or corrupt)");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");

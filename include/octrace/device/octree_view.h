@@ -12,13 +12,18 @@
 namespace octrace {
 
 OCTRACE_ISA_BEGIN
-/// Words of a leaf record in `cells` (paper eq. 3): tCount | tOffset | i | nCount | N...
-/// nCount packs the neighbor count of face f in bits [4f, 4f+4): 0, 1, 4, or kSixteen for
-/// sixteen; the neighbor addresses follow face by face, four in quadrant order, sixteen in
-/// quadrant order within quadrant order (tables.h).
+/// Words of a leaf record in `cells` (paper eq. 3, with the box): tCount | tOffset | i | nCount |
+/// box code (2 words) | N... nCount packs the neighbor count of face f in bits [4f, 4f+4): 0, 1,
+/// 4, or kSixteen for sixteen, and the leaf's level in bits [24, 29); the neighbor addresses
+/// follow face by face, four in quadrant order, sixteen in quadrant order within quadrant order
+/// (tables.h). The box is in the record, not only in `boxes`, so that a leaf step's box arrives
+/// with its record instead of one cache miss after it (docs/results.md, nineteenth session).
 namespace cell {
-constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3;
-constexpr uint32_t kHeaderWords = 4;
+constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3, kBoxCode = 4;
+constexpr uint32_t kHeaderWords = 6;
+constexpr uint32_t kLevelShift = 24;  ///< the leaf's level in nCount, 5 bits (levels 0 to 20)
+constexpr uint32_t kLevelMask = 31;
+constexpr uint32_t kCoordinateMask = (1u << 20) - 1u;  ///< a cell coordinate at level 20 or above
 /// Leaves across a face differ by at most this many levels: the paper's 2:1 balance (§2.2)
 /// has one, octrace has two (4:1), so that the walk crosses fewer of the small empty leaves
 /// that grade down to the surface (docs/results.md). A face then has 0, 1, 4 or 16 neighbors.
@@ -54,6 +59,35 @@ struct LeafBox {
 static_assert(sizeof(LeafBox) == 16, "serialized box record");
 
 OCTRACE_ISA_BEGIN
+namespace cell {
+/// The box code of the leaf at (x, y, z) of its level (each below 2^20): x in bits [0, 20) of
+/// the first word, y's low 12 bits above it, y's high 8 bits in bits [0, 8) of the second and z
+/// in bits [8, 28).
+inline void encode_box(uint32_t x, uint32_t y, uint32_t z, uint32_t code[2]) {
+  code[0] = x | (y << 20);
+  code[1] = (y >> 12) | (z << 8);
+}
+/// The leaf's box (LeafBox) from its record's words, for one lane (F = float, U = uint32_t) or
+/// many (src/cpu/lane_types.h): size 2^-level made from its exponent bits, lo = coordinate x
+/// size, both exact in float, and so equal to the box pack.cpp stores.
+template <class F, class U>
+OCTRACE_HD inline void decode_box(U code0, U code1, U counts, F lo[3], F& size) {
+  const U level = (counts >> kLevelShift) & U(kLevelMask);
+  size = bits_to_float((U(127u) - level) << 23);
+  const U x = code0 & U(kCoordinateMask), y = (code0 >> 20) | ((code1 & U(0xFFu)) << 12), z = (code1 >> 8) & U(kCoordinateMask);
+  lo[0] = to_float(x) * size;
+  lo[1] = to_float(y) * size;
+  lo[2] = to_float(z) * size;
+}
+}  // namespace cell
+
+/// A leaf's box, from its record (cell::decode_box), read-only on the device.
+OCTRACE_HD inline LeafBox record_box(const uint32_t* rec) {
+  LeafBox b;
+  cell::decode_box(read_only(rec + cell::kBoxCode), read_only(rec + cell::kBoxCode + 1), read_only(rec + cell::kNeighborCounts), b.lo, b.size);
+  return b;
+}
+
 /// A leaf's box, in one 16-byte read-only load on the device (read_only, config.h).
 OCTRACE_HD inline LeafBox load_box(const LeafBox* p) {
 #if defined(__CUDA_ARCH__)

@@ -43,6 +43,16 @@ OCTRACE_HD inline uint32_t next_axis(uint32_t a) { return a == 2u ? 0u : a + 1u;
 /// The float truncated toward zero, for 0 <= x < 2^31 (the lanes convert as signed).
 OCTRACE_HD inline uint32_t to_uint(float x) { return static_cast<uint32_t>(x); }
 OCTRACE_HD inline uint32_t min_u(uint32_t a, uint32_t b) { return a < b ? a : b; }
+/// x as a float, for 0 <= x < 2^31 (the lanes convert as signed): exact below 2^24.
+OCTRACE_HD inline float to_float(uint32_t x) { return static_cast<float>(static_cast<int32_t>(x)); }
+/// The float whose bits are x.
+OCTRACE_HD inline float bits_to_float(uint32_t x) {
+#if defined(__CUDA_ARCH__)
+  return __uint_as_float(x);
+#else
+  return __builtin_bit_cast(float, x);
+#endif
+}
 
 /// A direction component of a direction scaled so its largest component is 1, with a zero (or
 /// vanishing) value replaced by +-2^-60: an infinitesimal tilt that keeps every Plücker product
