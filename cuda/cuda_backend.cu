@@ -91,7 +91,6 @@ struct DeviceOctree {
   DeviceBuffer<uint32_t> cells, triangles, cube_map, leaf_cells, locate_table, bounds_map;
   DeviceBuffer<LeafBox> boxes;
   DeviceBuffer<uint64_t> leaf_keys;
-  DeviceBuffer<LeafSlab> slabs;
   OctreeView view;
 
   explicit DeviceOctree(const Octree& o) : view(o.view()) {  // the scalars; each pointer then names the device's copy
@@ -102,7 +101,6 @@ struct DeviceOctree {
     upload(leaf_keys, o.leaf_keys(), view.leaf_keys);
     upload(leaf_cells, o.leaf_cells(), view.leaf_cells);
     upload(locate_table, o.locate_table(), view.locate_table);
-    upload(slabs, o.leaf_slabs(), view.slabs);
     upload(bounds_map, o.bounds_map(), view.bounds_map);
   }
 

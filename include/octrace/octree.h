@@ -69,7 +69,6 @@ struct OctreeData {
   LargeArray<uint32_t> leaf_cells;  ///< derived: record address of each leaf
   LargeArray<uint32_t> locate_table;  ///< derived: first leaf of each coarse cell, see OctreeView
   uint32_t locate_level = 0;
-  LargeArray<LeafSlab> leaf_slabs;  ///< derived: the slab of each leaf's triangles, see LeafSlab
   LargeArray<uint32_t> bounds_map;  ///< derived: the scene bounds' cube map, see OctreeView
   LargeArray<HierarchyNode> hierarchy;  ///< derived: the inner cells over the leaves, see HierarchyNode
   uint32_t hierarchy_root = kNoCell;
@@ -89,7 +88,8 @@ struct OctreeData {
   BuildStats stats;
 
   /// The build's: recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the
-  /// leaves' slabs, the bounds map) and the scene bounds and k-DOP from cells, boxes and tris.
+  /// bounds map), the slab words of the records (cell::kSlabWords) and the scene bounds and
+  /// k-DOP from cells, boxes and tris.
   void derive_arrays();
   /// The loader's: the same from leaf_keys and leaf_cells already set (its checks find them as
   /// they check the records and the boxes). Returns false, and derives no bounds map, when a
@@ -114,7 +114,12 @@ class Octree {
   const LargeArray<uint32_t>& leaf_cells() const { return d_.leaf_cells; }
   const LargeArray<uint32_t>& locate_table() const { return d_.locate_table; }
   uint32_t locate_level() const { return d_.locate_level; }
-  const LargeArray<LeafSlab>& leaf_slabs() const { return d_.leaf_slabs; }
+  /// Leaf k's slab: its record's (cell::kSlabWords), or none (n = 0, infinite bounds) for a leaf
+  /// without triangles.
+  LeafSlab leaf_slab(uint32_t k) const {
+    const uint32_t* rec = d_.cells.data() + d_.leaf_cells[k];
+    return rec[cell::kTriCount] ? record_slab(rec) : LeafSlab{{0.0f, 0.0f, 0.0f}, -kInf, kInf};
+  }
   const LargeArray<uint32_t>& bounds_map() const { return d_.bounds_map; }
   const LargeArray<HierarchyNode>& hierarchy() const { return d_.hierarchy; }
   const auto& bounds_faces() const { return d_.bounds_faces; }

@@ -103,7 +103,7 @@ int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, u
   const F t_in = max_f(F::load(s.tmin), t_lo), t_out = min_f(F::load(s.stop), t_hi);
   int test = mask & (!(t_in > t_out)).bits();
   if (!test) return mask;
-  const LeafSlab& slab = v.slabs[rec[cell::kLeafIndex]];
+  const LeafSlab slab = record_slab(rec);
   const F n[3] = {F(slab.n[0]), F(slab.n[1]), F(slab.n[2])};
   for (int m = test; m; m &= m - 1) s.stats[__builtin_ctz(static_cast<unsigned>(m))].cell();
   test &= (!stretch_misses_slab(o, d, t_lo, t_hi, n, F(slab.lo), F(slab.hi))).bits();

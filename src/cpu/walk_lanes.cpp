@@ -104,7 +104,6 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   using U = lanes::Uint<W>;
   using M = lanes::Mask<W>;
   const U addr = U::load(s.cell);
-  const U leaf = gather(active, v.cells + cell::kLeafIndex, addr);
   const U counts = gather(active, v.cells + cell::kNeighborCounts, addr);
   // The leaf's triangles from the record just gathered: read here and not with the next leaf's
   // address in the previous step, where they were a second cache miss in the step's chain.
@@ -119,14 +118,14 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
     d[k] = F::load(s.dir[k]);
     high[k] = F::load(s.high[k]);
   }
-  // leaf_misses_slab()'s slab, for the lanes with triangles: gathered before the exit face's
-  // arithmetic, so that its cache miss is on its way during it.
+  // leaf_misses_slab()'s slab, for the lanes with triangles, from the record's last words
+  // (cell::kSlabWords): gathered before the exit face's arithmetic.
   const M with_triangles = active & !(tri_count == U(0u));
-  const float* slabs = &v.slabs[0].n[0];
-  const U slab_at = leaf * U(sizeof(LeafSlab) / sizeof(float));  // < the cell words: records are longer
+  const float* words = reinterpret_cast<const float*>(v.cells);
+  const U slab_at = addr + cell::slab_offset(counts);
   F n[3];
-  for (int k = 0; k < 3; ++k) n[k] = gather(with_triangles, slabs + k, slab_at);
-  const F slab_lo = gather(with_triangles, slabs + 3, slab_at), slab_hi = gather(with_triangles, slabs + 4, slab_at);
+  for (int k = 0; k < 3; ++k) n[k] = gather(with_triangles, words + k, slab_at);
+  const F slab_lo = gather(with_triangles, words + 3, slab_at), slab_hi = gather(with_triangles, words + 4, slab_at);
 
   // leaf_exit: the exit face from three signs (§4.2.1), a lookup in the ray's packed row of
   // the table (3 bits an entry), and the median signs of the three candidate faces (§4.2.2).

@@ -194,7 +194,6 @@ OctreeView Octree::view() const {
   v.leaf_cells = o.leaf_cells.data();
   v.locate_table = o.locate_table.data();
   v.locate_level = o.locate_level;
-  v.slabs = o.leaf_slabs.data();
   v.bounds_map = o.bounds_map.data();
   v.nodes = o.hierarchy.data();
   v.root_ref = o.hierarchy_root;

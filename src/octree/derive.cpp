@@ -8,6 +8,7 @@
 // so the loops are elementwise and vectorize. This was half of an .oct's load time.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #include <vector>
 
@@ -117,7 +118,7 @@ OCTRACE_CLONE_INLINE LeafSlab slab_of(const LocalRun& r) {
   return slab;
 }
 
-/// The slabs of leaves [begin, end) into o.leaf_slabs, and their vertices' bounds into `part`:
+/// The slabs of leaves [begin, end) into their records, and their vertices' bounds into `part`:
 /// false when a vertex lies outside the root.
 OCTRACE_AVX2_CLONES bool derive_leaves(OctreeData& o, size_t begin, size_t end, double inv_size, LaneBounds& part) {
   LocalRun local;
@@ -127,7 +128,9 @@ OCTRACE_AVX2_CLONES bool derive_leaves(OctreeData& o, size_t begin, size_t end, 
     const TriangleRun run = triangle_run(o.triangles.data(), o.cells[at + cell::kTriOffset], o.cells[at + cell::kTriCount]);
     inside &= local.assign(run, o.root_lo, o.root_size, inv_size);
     if (run.n > 0) part.add(local);
-    o.leaf_slabs[leaf] = slab_of(local);
+    if (run.n == 0) continue;
+    const LeafSlab slab = slab_of(local);  // the record's last words (cell::kSlabWords)
+    std::memcpy(o.cells.data() + at + cell::slab_offset(o.cells[at + cell::kNeighborCounts]), &slab, sizeof slab);
   }
   return inside;
 }
@@ -141,7 +144,7 @@ void OctreeData::derive_arrays() {
   size_t address = 0;
   for (size_t i = 0; i < n; ++i) {  // a record's address is the sum of the sizes before it
     leaf_cells[i] = static_cast<uint32_t>(address);
-    address += cell::kHeaderWords + cell::total_neighbors(cells[address + cell::kNeighborCounts]);
+    address += cell::record_words(cells[address + cell::kTriCount], cells[address + cell::kNeighborCounts]);
   }
   const float res = static_cast<float>(1u << key_level);
   parallel_for(n, 4096, [&](size_t begin, size_t end) {
@@ -167,7 +170,6 @@ bool OctreeData::derive_from_index() {
   // The triangles' box and k-DOP (empty, lo > hi, when there are none) and each leaf's slab,
   // on every core: min and max in any order give the same bounds.
   const double inv_size = 1.0 / root_size;
-  leaf_slabs.resize(n);
   LaneBounds all;
   bool inside = true;
   std::mutex merging;

@@ -34,8 +34,9 @@ constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
 // neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load). 5: the
 // geometry table after the arrays (GeometryTable). 6: a block per leaf, its triangles over
 // its shared vertices, instead of a copy of each triangle per reference (triangle_run.h). 7:
-// each record holds its leaf's box (cell::kBoxCode, octree_view.h). A file older than 7 is
-// refused with the command that rebuilds it.
+// each record holds its leaf's box (cell::kBoxCode, octree_view.h) and, for a leaf with
+// triangles, their slab (cell::kSlabWords: derived again at load, never trusted). A file
+// older than 7 is refused with the command that rebuilds it.
 constexpr uint32_t kVersion = 7, kOldestVersion = 7;
 
 struct FileHeader {

@@ -102,7 +102,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   }, link_threads);
   Ropes().swap(rope);
   for (size_t i = 0; i < leaves; ++i) {
-    address[i + 1] = address[i] + cell::kHeaderWords + cell::total_neighbors(counts[i]);
+    address[i + 1] = address[i] + cell::record_words(static_cast<uint32_t>(tree.nodes[order[i]].tris.size()), counts[i]);
     tri_offset[i + 1] += tri_offset[i];
   }
   if (address[leaves] >= kNoCell || tri_offset[leaves] >= 0xFFFFFFFFull)
@@ -131,6 +131,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       cell::encode_box(node.x, node.y, node.z, rec + cell::kBoxCode);
       for (uint32_t j = 0, k = cell::total_neighbors(counts[i]); j < k; ++j)
         rec[cell::kHeaderWords + j] = static_cast<uint32_t>(address[leaf_of[*neighbor++]]);
+      if (!node.tris.empty()) std::fill_n(rec + cell::slab_offset(counts[i]), cell::kSlabWords, 0u);  // derive_arrays() writes the slab
       LeafBlock(mesh, node.tris.data(), static_cast<uint32_t>(node.tris.size()), scratch).write(out.triangles.data() + tri_offset[i]);
       const float size = 1.0f / static_cast<float>(1u << node.level);
       out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};

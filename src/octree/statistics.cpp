@@ -42,7 +42,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
   s.cube_map_bytes = o.cube_map().size() * sizeof(uint32_t);
   s.locator_bytes = o.leaf_keys().size() * sizeof(uint64_t) + o.leaf_cells().size() * sizeof(uint32_t) + o.locate_table().size() * sizeof(uint32_t) +
                     o.bounds_map().size() * sizeof(uint32_t);
-  s.slabs_bytes = o.leaf_slabs().size() * sizeof(LeafSlab);
+  s.slabs_bytes = 0;  // in the cells since .oct version 7 (cell::kSlabWords); the key stays for the bench's JSON
   s.hierarchy_bytes = o.hierarchy().size() * sizeof(HierarchyNode);
   return s;
 }

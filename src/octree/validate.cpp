@@ -79,7 +79,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
   size_t address = 0, reached = 0;
   for (; reached < leaves && address + cell::kHeaderWords <= o.cells.size(); ++reached) {
     start[reached] = static_cast<uint32_t>(address);
-    address += cell::kHeaderWords + cell::total_neighbors(o.cells[address + cell::kNeighborCounts] & 0xFFFFFFu);
+    address += cell::record_words(o.cells[address + cell::kTriCount], o.cells[address + cell::kNeighborCounts] & 0xFFFFFFu);
   }
   check_all(reached, [&](size_t k) {
     const uint32_t* rec = o.cells.data() + start[k];

@@ -4,8 +4,10 @@
 // surface, where a wrong skip would show, still get exactly the brute force's answers.
 #include <filesystem>
 
+#include "../fuzz/oct_checksums.h"
 #include "helpers.h"
 #include "octrace/device/traverse_octree.h"
+#include "octrace/file_io.h"
 
 namespace octrace::test {
 namespace {
@@ -13,10 +15,9 @@ namespace {
 constexpr double kSlabPad = 1.0 / (1 << 16);
 
 void expect_slabs_hold_their_triangles(const Octree& o, const std::string& label) {
-  ASSERT_EQ(o.leaf_slabs().size(), o.leaf_count()) << label;
   size_t with_normal = 0;
   for (uint32_t k = 0; k < o.leaf_count(); ++k) {
-    const LeafSlab& slab = o.leaf_slabs()[k];
+    const LeafSlab slab = o.leaf_slab(k);
     const TriangleRun run = o.view().leaf_triangles(o.cells().data() + o.leaf_cells()[k]);
     const double length = std::sqrt(double(slab.n[0]) * slab.n[0] + double(slab.n[1]) * slab.n[1] + double(slab.n[2]) * slab.n[2]);
     if (length == 0.0) {
@@ -48,9 +49,21 @@ TEST(PropertySlab, LoadedOctreesDeriveTheSameSlabs) {
   const Octree built = build_octree(make_procedural_scene({20000, 74}));
   const std::string file = testing::TempDir() + "slabs.oct";
   save_octree(built, file);
-  const Octree loaded = load_octree(file);
-  ASSERT_EQ(loaded.leaf_slabs().size(), built.leaf_slabs().size());
-  EXPECT_EQ(std::memcmp(loaded.leaf_slabs().data(), built.leaf_slabs().data(), built.leaf_slabs().size() * sizeof(LeafSlab)), 0);
+  // The file's slab words are replaced by the loader's own: spoiled here, they come back.
+  std::string bytes = io::read_file_bytes(file);
+  const uint32_t* rec = built.cells().data() + built.leaf_cells()[built.leaf_count() / 2];
+  ASSERT_GT(rec[cell::kTriCount], 0u);
+  const size_t slab_at = 184 + 4 * (static_cast<size_t>(rec - built.cells().data()) + cell::slab_offset(rec[cell::kNeighborCounts]));
+  bytes[slab_at + 1] ^= 0x10;
+  fuzz::fix_checksums(bytes);
+  for (const Octree& loaded : {load_octree(file), parse_octree(file, bytes)}) {
+    ASSERT_EQ(loaded.leaf_count(), built.leaf_count());
+    EXPECT_TRUE(std::equal(loaded.cells().begin(), loaded.cells().end(), built.cells().begin()));
+    for (uint32_t k = 0; k < built.leaf_count(); ++k) {
+      const LeafSlab a = loaded.leaf_slab(k), b = built.leaf_slab(k);
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "leaf " << k;
+    }
+  }
 }
 
 /// A flat square at z = 0.3 (and a small triangle above it, so that the plane falls inside
@@ -73,7 +86,7 @@ TEST(PropertySlab, RaysBesideAFlatSurfaceSkipItsLeaves) {
   ASSERT_NE(leaf, kNoCell) << "no leaf with the plane inside";
   ASSERT_GT(o.cells()[o.leaf_cells()[leaf] + cell::kTriCount], 0u);
   const LeafBox& box = v.boxes[leaf];
-  const LeafSlab& slab = v.slabs[leaf];
+  const LeafSlab slab = o.leaf_slab(leaf);
   ASSERT_NEAR(std::fabs(slab.n[2]), 1.0f, 1e-6f);
   const float top = box.lo[2] + box.size;
   // Rays across the leaf along x, from its low side, rising by `rise` over the leaf's width.

@@ -26,7 +26,7 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   const std::string path = ::testing::TempDir() + "scene.oct";
   save_octree(o, path);
   const Octree back = load_octree(path);
-  EXPECT_TRUE(same_bytes(o.cells(), back.cells()));
+  EXPECT_TRUE(same_bytes(o.cells(), back.cells()));  // the records' slab words derived again, the same
   EXPECT_TRUE(same_bytes(o.triangles(), back.triangles()));
   EXPECT_EQ(o.references(), back.references());
   EXPECT_TRUE(same_bytes(o.boxes(), back.boxes()));
@@ -35,7 +35,6 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   EXPECT_TRUE(same_bytes(o.leaf_cells(), back.leaf_cells()));
   // The loader derives these from what its validation found, the build from its own arrays.
   EXPECT_TRUE(same_bytes(o.locate_table(), back.locate_table()));
-  EXPECT_TRUE(same_bytes(o.leaf_slabs(), back.leaf_slabs()));
   EXPECT_TRUE(same_bytes(o.bounds_map(), back.bounds_map()));
   EXPECT_EQ(std::memcmp(o.scene_lo(), back.scene_lo(), sizeof o.scene_lo()), 0);
   EXPECT_EQ(std::memcmp(o.scene_hi(), back.scene_hi(), sizeof o.scene_hi()), 0);

@@ -1,6 +1,6 @@
 // The octree as the walk sees it: plain pointers to the paper's four arrays (§3) plus arrays
 // derived from them at build or load time: the locator for rays that start inside the root,
-// and the leaves' slabs.
+// the bounds map and the hierarchy. The leaves' slabs are derived too, into their records.
 #pragma once
 #include <cstdint>
 
@@ -47,6 +47,18 @@ OCTRACE_HD inline U neighbor_offset(U counts, Face face) {
   return (((below * U(0x010101u)) >> 16) & U(0xFFu)) + (((sixteens * U(0x111111u)) >> 20) & U(0xFu));
 }
 OCTRACE_HD inline uint32_t total_neighbors(uint32_t counts) { return neighbor_offset(counts, 6); }
+/// A leaf with triangles ends its record with their slab (LeafSlab: n, lo, hi as float words),
+/// derived at build and at load like the other derived arrays, and read with the record.
+constexpr uint32_t kSlabWords = 5;
+/// Where the slab starts in a record: after the neighbors.
+template <class U>
+OCTRACE_HD inline U slab_offset(U counts) {
+  return U(kHeaderWords) + neighbor_offset(counts, 6);
+}
+/// The words of a record with these counts and this many triangles.
+OCTRACE_HD inline uint32_t record_words(uint32_t tri_count, uint32_t counts) {
+  return kHeaderWords + total_neighbors(counts) + (tri_count ? kSlabWords : 0u);
+}
 }  // namespace cell
 OCTRACE_ISA_END
 
@@ -102,17 +114,21 @@ OCTRACE_ISA_END
 /// The slab that holds a leaf's triangles, in the local frame: every vertex of every triangle
 /// the leaf references has lo <= n . p <= hi (n of unit length, the bounds padded for the
 /// walk's rounding; leaf_misses_slab in traverse_octree.h). A ray whose stretch through the
-/// leaf stays on one side of the slab can hit none of them there. Derived at build or load;
-/// n = 0 and infinite bounds for a leaf without triangles or without a usable normal.
+/// leaf stays on one side of the slab can hit none of them there. The last words of the record
+/// of a leaf with triangles (cell::kSlabWords), derived at build and again at load (a file's
+/// are not trusted); n = 0 and infinite bounds where the triangles' normals cancel.
 struct LeafSlab {
   float n[3];
   float lo, hi;
 };
+static_assert(sizeof(LeafSlab) == 4 * cell::kSlabWords, "a slab is its record's last words");
 
 OCTRACE_ISA_BEGIN
-OCTRACE_HD inline LeafSlab load_slab(const LeafSlab* p) {
-  const float* f = &p->n[0];
-  return {{read_only(f), read_only(f + 1), read_only(f + 2)}, read_only(f + 3), read_only(f + 4)};
+/// The slab of a leaf with triangles, from its record (cell::kSlabWords).
+OCTRACE_HD inline LeafSlab record_slab(const uint32_t* rec) {
+  const uint32_t* w = rec + cell::slab_offset(read_only(rec + cell::kNeighborCounts));
+  return {{bits_to_float(read_only(w)), bits_to_float(read_only(w + 1)), bits_to_float(read_only(w + 2))}, bits_to_float(read_only(w + 3)),
+          bits_to_float(read_only(w + 4))};
 }
 OCTRACE_ISA_END
 
@@ -176,8 +192,6 @@ struct OctreeView {
   /// first leaf whose key is not below the cell's; it narrows the binary search to one cell.
   const uint32_t* locate_table = nullptr;
   uint32_t locate_level = 0;
-  /// Derived: one slab per leaf, indexed like `boxes`.
-  const LeafSlab* slabs = nullptr;
   /// Derived: §4.1's cube map again, on the six faces of the scene's bounds, where the walk of a
   /// ray that meets them after the root's face begins. A texel holds the leaf whose box holds
   /// the whole texel on the face's plane, or kNoCell where leaves finer than the grid share it

@@ -474,7 +474,7 @@ OCTRACE_HD Hit trace_octree(const OctreeView& v, const Ray& ray, Stats& stats, i
     const uint32_t* rec = v.cells + address;
     stats.cell();
     const LeafBox box = record_box(rec);
-    if (read_only(rec + cell::kTriCount) && !leaf_misses_slab(w.org, w.dir, w.inv, box, load_slab(v.slabs + read_only(rec + cell::kLeafIndex))) &&
+    if (read_only(rec + cell::kTriCount) && !leaf_misses_slab(w.org, w.dir, w.inv, box, record_slab(rec)) &&
         Leaf::template triangles<Q>(shear, v.leaf_triangles(rec), ray, best, stats)) {
       if (Q == Query::Any) return best.hit;
       tau_stop = stop_tau(best.t, w.t_start, w.scale, w.tau_end);
