@@ -143,17 +143,17 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
       }
   }
 
-  md += "\n## Table 4: memory (MB)\n\n| mesh | cube map | cells (with the slabs) | triangles | boxes | octree total | octree bytes/triangle | locator (derived) | hierarchy (derived) |";
+  md += "\n## Table 4: memory (MB)\n\n| mesh | cube map | cells (with the boxes and slabs) | triangles | octree total | octree bytes/triangle | locator (derived) | hierarchy (derived) |";
   for (size_t k = 1; k < backends.size(); ++k) md += " " + backends[k] + " |";
-  md += "\n|---|---:|---:|---:|---:|---:|---:|---:|---:|";
+  md += "\n|---|---:|---:|---:|---:|---:|---:|---:|";
   for (size_t k = 1; k < backends.size(); ++k) md += "---:|";
   md += "\n";
   for (const auto& m : mesh_names) {
     const BenchRecord* oct = find(records, m, workloads.front(), "octree");
     if (!oct) continue;
     const uint64_t paper = memory_total(*oct) - memory_of(*oct, "locator") - memory_of(*oct, "hierarchy");
-    md += fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.2f} |", m, memory_of(*oct, "cube_map") / 1e6,
-                      memory_of(*oct, "cells") / 1e6, memory_of(*oct, "triangles") / 1e6, memory_of(*oct, "boxes") / 1e6, paper / 1e6,
+    md += fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.2f} |", m, memory_of(*oct, "cube_map") / 1e6,
+                      memory_of(*oct, "cells") / 1e6, memory_of(*oct, "triangles") / 1e6, paper / 1e6,
                       static_cast<double>(paper) / std::max<uint64_t>(1, oct->triangles), memory_of(*oct, "locator") / 1e6,
                       memory_of(*oct, "hierarchy") / 1e6);
     for (size_t k = 1; k < backends.size(); ++k) {

@@ -41,7 +41,7 @@ void add_build_command(CLI::App& app) {
     const Octree o = load_octree_scene(args->scene);
     save_octree(o, args->output);
     fmt::print("wrote {} ({} leaves, {:.1f} MB)\n", args->output, o.leaf_count(),
-               (o.cells().size() * 4 + o.triangles().size() * 4 + o.boxes().size() * sizeof(LeafBox) + o.cube_map().size() * 4) / 1e6);
+               (o.cells().size() * 4 + o.triangles().size() * 4 + o.cube_map().size() * 4) / 1e6);
   });
 }
 

@@ -59,10 +59,10 @@ void add_info_command(CLI::App& app) {
     fmt::print("\nreferences/triangle:  {:.2f} ({} references)\n", s.references_per_triangle, s.references);
     fmt::print("triangle blocks:      {:.2f} vertices per reference kept (3 without sharing), {} of {} leaves wide\n",
                s.references ? static_cast<double>(s.block_vertices) / s.references : 0.0, s.wide_leaves, s.leaves - s.empty_leaves);
-    fmt::print("memory (MB):          cube map {:.2f}, cells {:.2f} (with the slabs), triangles {:.2f}, boxes {:.2f}, total {:.2f} "
+    fmt::print("memory (MB):          cube map {:.2f}, cells {:.2f} (with the boxes and slabs), triangles {:.2f}, total {:.2f} "
                "(+ {:.2f} derived locator, {:.2f} derived hierarchy), {:.1f} bytes/triangle\n",
-               mb(s.cube_map_bytes), mb(s.cells_bytes), mb(s.tris_bytes), mb(s.boxes_bytes),
-               mb(s.cube_map_bytes + s.cells_bytes + s.tris_bytes + s.boxes_bytes), mb(s.locator_bytes), mb(s.hierarchy_bytes),
+               mb(s.cube_map_bytes), mb(s.cells_bytes), mb(s.tris_bytes),
+               mb(s.cube_map_bytes + s.cells_bytes + s.tris_bytes), mb(s.locator_bytes), mb(s.hierarchy_bytes),
                o.source_triangles() ? static_cast<double>(s.total_bytes()) / o.source_triangles() : 0.0);
     fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats().subdivide_ms,
                o.stats().balance_ms, o.stats().link_ms, o.stats().pack_ms);

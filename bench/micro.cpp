@@ -79,7 +79,7 @@ void BM_ExitFaceStep(benchmark::State& state) {
   for (auto _ : state) {
     const StepCase& c = cases[i];
     const uint32_t* rec = f.octree.cells().data() + c.address;
-    benchmark::DoNotOptimize(HostLeaf::exit(c.w, f.octree.boxes()[rec[cell::kLeafIndex]], kInf));
+    benchmark::DoNotOptimize(HostLeaf::exit(c.w, record_box(rec), kInf));
     i = i + 1 == cases.size() ? 0 : i + 1;
   }
   state.SetItemsProcessed(state.iterations());
@@ -89,7 +89,7 @@ void BM_NeighborStep(benchmark::State& state) {
   const Fixture& f = fixture();
   const auto cases = step_cases(f);
   std::vector<LeafExit> exits;
-  auto box_of = [&](const StepCase& c) -> const LeafBox& { return f.octree.boxes()[f.octree.cells()[c.address + cell::kLeafIndex]]; };
+  auto box_of = [&](const StepCase& c) { return record_box(f.octree.cells().data() + c.address); };
   for (const auto& c : cases) exits.push_back(HostLeaf::exit(c.w, box_of(c), kInf));
   size_t i = 0;
   for (auto _ : state) {
@@ -113,7 +113,7 @@ void BM_LeafVisit(benchmark::State& state) {
     NoStats none;
     intersect_each<Query::Closest>(shear, v.leaf_triangles(rec), ray, best, none);
     tris += rec[cell::kTriCount];
-    const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
+    const LeafBox box = record_box(rec);
     const LeafExit e = HostLeaf::exit(c.w, box, kInf);
     benchmark::DoNotOptimize(next_leaf(rec, e, c.w, box));
     benchmark::DoNotOptimize(best);

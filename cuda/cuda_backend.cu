@@ -89,14 +89,12 @@ __global__ void bvh_persistent_kernel(BvhView v, const Ray* rays, const int32_t*
 /// The device's copy of each array behind a host view, and the view over them.
 struct DeviceOctree {
   DeviceBuffer<uint32_t> cells, triangles, cube_map, leaf_cells, locate_table, bounds_map;
-  DeviceBuffer<LeafBox> boxes;
   DeviceBuffer<uint64_t> leaf_keys;
   OctreeView view;
 
   explicit DeviceOctree(const Octree& o) : view(o.view()) {  // the scalars; each pointer then names the device's copy
     upload(cells, o.cells(), view.cells);
     upload(triangles, o.triangles(), view.triangles);
-    upload(boxes, o.boxes(), view.boxes);
     upload(cube_map, o.cube_map(), view.cube_map);
     upload(leaf_keys, o.leaf_keys(), view.leaf_keys);
     upload(leaf_cells, o.leaf_cells(), view.leaf_cells);

@@ -1,7 +1,8 @@
 // Recomputes an .oct file's checksums over whatever bytes it holds, so that fuzzed files reach
-// the structural validation instead of stopping at the checksum. Layout (versions 6 and 7):
-// src/octree/octree_file.cpp (array sizes at 56..87, the five checksum slots at 136..175 (the
-// third unused), the header's at 176 over 0..175; after the arrays, the
+// the structural validation instead of stopping at the checksum. Layout (version 7):
+// src/octree/octree_file.cpp (array sizes at 56..87: cell words, triangle words, leaves (no
+// array since version 7), cube-map entries; the five checksum slots at 136..175 (the third and
+// fourth unused), the header's at 176 over 0..175; after the three arrays, the
 // geometry table: counts at 8..23, the checksums of its two arrays at 24..39 and its own at 40
 // over 0..39).
 #pragma once
@@ -16,12 +17,13 @@ namespace octrace::fuzz {
 inline void fix_checksums(std::string& b) {
   constexpr size_t kHeader = 184, kSums = 136, kHeaderSum = 176;
   if (b.size() < kHeader) return;
-  uint64_t counts[4];  // cell words, triangle words, leaves, cube-map entries
-  std::memcpy(counts, b.data() + 56, 32);
-  const uint64_t item[4] = {4, 4, 16, 4};
-  const int slot[4] = {0, 1, 3, 4};  // the checksums' places (the third is unused since version 6)
+  uint64_t sizes[4];  // cell words, triangle words, leaves, cube-map entries
+  std::memcpy(sizes, b.data() + 56, 32);
+  const uint64_t counts[3] = {sizes[0], sizes[1], sizes[3]};  // the arrays': cells, triangles, cube map
+  const uint64_t item[3] = {4, 4, 4};
+  const int slot[3] = {0, 1, 4};  // the checksums' places
   size_t pos = kHeader;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 3; ++k) {
     if (counts[k] > (b.size() - pos) / item[k]) return;
     const uint64_t sum = file_checksum::of_array(b.data() + pos, counts[k] * item[k]);
     std::memcpy(b.data() + kSums + 8 * slot[k], &sum, 8);

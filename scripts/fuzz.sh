@@ -17,7 +17,7 @@ mkdir -p build-fuzz/artifacts
 fuzz_one() {
   local target=$1 scratch max_len=4096
   scratch=$(mktemp -d)
-  [ "$target" = oct ] && max_len=20480  # the seed with faces of sixteen neighbors is 16.3 KB
+  [ "$target" = oct ] && max_len=16384  # the seed with faces of sixteen neighbors is 12.7 KB
   local status=0
   ./build-fuzz/fuzz/fuzz_${target} -max_total_time="$seconds" -max_len=$max_len -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
     -artifact_prefix=build-fuzz/artifacts/${target}- "$scratch" fuzz/corpus/${target} >build-fuzz/fuzz_${target}.log 2>&1 || status=$?

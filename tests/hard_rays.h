@@ -18,7 +18,7 @@ inline std::vector<Vec3> boundary_points(const Octree& o, size_t count, std::mt1
   std::vector<Vec3> pts;
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   for (size_t i = 0; i < count; ++i) {
-    const LeafBox& b = o.boxes()[rng() % o.boxes().size()];
+    const LeafBox b = o.leaf_box(static_cast<uint32_t>(rng() % o.leaf_count()));
     float p[3];
     const int kind = static_cast<int>(i % 3);  // 0: on a face, 1: on an edge, 2: a corner
     for (int a = 0; a < 3; ++a) {

@@ -63,7 +63,7 @@ struct OctreeData {
   /// The paper's array 2, the triangle references in leaf order, as one block per leaf: the
   /// mesh indices and the triangles over the leaf's shared vertices (triangle_run.h).
   LargeArray<uint32_t> triangles;
-  LargeArray<LeafBox> boxes;      ///< one box per leaf
+  uint32_t leaf_count = 0;        ///< leaves (records in `cells`); each holds its box (cell::kBoxCode)
   LargeArray<uint32_t> cube_map;  ///< 6 x (2^map_level)^2 entry addresses
   LargeArray<uint64_t> leaf_keys;   ///< derived: Morton key of each leaf (for inside rays)
   LargeArray<uint32_t> leaf_cells;  ///< derived: record address of each leaf
@@ -89,7 +89,7 @@ struct OctreeData {
 
   /// The build's: recomputes the derived arrays (leaf_keys, leaf_cells, the locate table, the
   /// bounds map), the slab words of the records (cell::kSlabWords) and the scene bounds and
-  /// k-DOP from cells, boxes and tris.
+  /// k-DOP from cells and tris.
   void derive_arrays();
   /// The loader's: the same from leaf_keys and leaf_cells already set (its checks find them as
   /// they check the records and the boxes). Returns false, and derives no bounds map, when a
@@ -108,7 +108,8 @@ class Octree {
 
   const LargeArray<uint32_t>& cells() const { return d_.cells; }
   const LargeArray<uint32_t>& triangles() const { return d_.triangles; }
-  const LargeArray<LeafBox>& boxes() const { return d_.boxes; }
+  /// Leaf k's box, from its record (cell::decode_box).
+  LeafBox leaf_box(uint32_t k) const { return record_box(d_.cells.data() + d_.leaf_cells[k]); }
   const LargeArray<uint32_t>& cube_map() const { return d_.cube_map; }
   const LargeArray<uint64_t>& leaf_keys() const { return d_.leaf_keys; }
   const LargeArray<uint32_t>& leaf_cells() const { return d_.leaf_cells; }
@@ -137,7 +138,7 @@ class Octree {
   const LargeArray<uint32_t>& faces() const { return d_.faces; }
   const BuildStats& stats() const { return d_.stats; }
 
-  uint32_t leaf_count() const { return static_cast<uint32_t>(d_.boxes.size()); }
+  uint32_t leaf_count() const { return d_.leaf_count; }
   size_t references() const { return d_.references; }
   OctreeView view() const;
 

@@ -42,7 +42,7 @@ void derive_bounds_map(OctreeData& o) {
   o.bounds_map.clear();
   o.bounds_level = 0;
   for (BoundsFace& f : o.bounds_faces) f = BoundsFace{};
-  if (o.references == 0 || o.boxes.empty()) return;
+  if (o.references == 0 || o.leaf_count == 0) return;
   auto plane_of = [&](int face) { return face & 1 ? o.scene_hi[face >> 1] : o.scene_lo[face >> 1]; };
   // The faces' area by the level of the leaves that hold it (each point once: boxes half-open
   // along the face's axis).
@@ -51,8 +51,9 @@ void derive_bounds_map(OctreeData& o) {
     const int b = axis_b(face), c = axis_c(face);
     area += (double{o.scene_hi[b]} - o.scene_lo[b]) * (double{o.scene_hi[c]} - o.scene_lo[c]);
   }
-  for (const LeafBox& box : o.boxes)
+  for (size_t i = 0; i < o.leaf_count; ++i)
     for (int face = 0; face < 6; ++face) {
+      const LeafBox box = record_box(o.cells.data() + o.leaf_cells[i]);
       const int a = face / 2, b = axis_b(face), c = axis_c(face);
       const float plane = plane_of(face);
       if (!(box.lo[a] <= plane && plane < box.lo[a] + box.size)) continue;
@@ -76,8 +77,8 @@ void derive_bounds_map(OctreeData& o) {
   // A leaf that meets a face's plane (closed box: either of two leaves that share the plane
   // will do) and is no finer than the grid covers whole texels there. Texels of finer leaves
   // stay kNoCell.
-  for (size_t i = 0; i < o.boxes.size(); ++i) {
-    const LeafBox& box = o.boxes[i];
+  for (size_t i = 0; i < o.leaf_count; ++i) {
+    const LeafBox box = record_box(o.cells.data() + o.leaf_cells[i]);
     if (level_of(box) > level) continue;
     for (int face = 0; face < 6; ++face) {
       const int a = face / 2, b = axis_b(face), c = axis_c(face);

@@ -188,7 +188,6 @@ OctreeView Octree::view() const {
   OctreeView v;
   v.cells = o.cells.data();
   v.triangles = o.triangles.data();
-  v.boxes = o.boxes.data();
   v.cube_map = o.cube_map.data();
   v.leaf_keys = o.leaf_keys.data();
   v.leaf_cells = o.leaf_cells.data();

@@ -138,7 +138,7 @@ OCTRACE_AVX2_CLONES bool derive_leaves(OctreeData& o, size_t begin, size_t end, 
 }  // namespace
 
 void OctreeData::derive_arrays() {
-  const size_t n = boxes.size();
+  const size_t n = leaf_count;
   leaf_keys.resize(n);
   leaf_cells.resize(n);
   size_t address = 0;
@@ -149,7 +149,7 @@ void OctreeData::derive_arrays() {
   const float res = static_cast<float>(1u << key_level);
   parallel_for(n, 4096, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      const LeafBox& b = boxes[i];
+      const LeafBox b = record_box(cells.data() + leaf_cells[i]);
       leaf_keys[i] = morton3(static_cast<uint32_t>(b.lo[0] * res), static_cast<uint32_t>(b.lo[1] * res), static_cast<uint32_t>(b.lo[2] * res));
     }
   });
@@ -157,7 +157,7 @@ void OctreeData::derive_arrays() {
 }
 
 bool OctreeData::derive_from_index() {
-  const size_t n = boxes.size();
+  const size_t n = leaf_count;
   references = 0;
   for (uint32_t address : leaf_cells) references += cells[address + cell::kTriCount];
   // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.

@@ -40,7 +40,7 @@ struct Builder {
 
 void derive_hierarchy(OctreeData& o) {
   o.hierarchy.clear();
-  o.hierarchy_root = o.boxes.empty() ? kNoCell : Builder{o}.cube(0, o.boxes.size(), 0);
+  o.hierarchy_root = o.leaf_count == 0 ? kNoCell : Builder{o}.cube(0, o.leaf_count, 0);
 }
 
 }  // namespace octrace

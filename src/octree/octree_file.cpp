@@ -1,6 +1,7 @@
 // The `.oct` file: a fixed header (magic, version, sizes, frame, build statistics, checksums of
-// the header and of each array: file_checksum.h) followed by the paper's four arrays,
-// little-endian; the triangle array as each leaf's block of triangles (triangle_run.h).
+// the header and of each array: file_checksum.h) followed by the paper's arrays (the cells,
+// each record with its leaf's box; the triangles, as each leaf's block: triangle_run.h; the
+// cube map), little-endian.
 // Loading trusts nothing: sizes are checked against the file's length before anything is
 // allocated, checksums before anything is parsed, and then every record, address, box,
 // neighbor and cube-map entry is validated (validate.cpp), so a corrupt file is rejected
@@ -34,9 +35,9 @@ constexpr char kMagic[8] = {'O', 'C', 'T', 'R', 'A', 'C', 'E', '\x1a'};
 // neighbors). 4: XXH3 checksums instead of CRC-32 (three times faster to load). 5: the
 // geometry table after the arrays (GeometryTable). 6: a block per leaf, its triangles over
 // its shared vertices, instead of a copy of each triangle per reference (triangle_run.h). 7:
-// each record holds its leaf's box (cell::kBoxCode, octree_view.h) and, for a leaf with
-// triangles, their slab (cell::kSlabWords: derived again at load, never trusted). A file
-// older than 7 is refused with the command that rebuilds it.
+// each record holds its leaf's box (cell::kBoxCode, octree_view.h: the box array is gone)
+// and, where the leaf has triangles, their slab (cell::kSlabWords: derived again at load,
+// never trusted). A file older than 7 is refused with the command that rebuilds it.
 constexpr uint32_t kVersion = 7, kOldestVersion = 7;
 
 struct FileHeader {
@@ -49,7 +50,7 @@ struct FileHeader {
   uint64_t cell_words, triangle_words, leaf_count, map_entries;
   uint64_t leaves_unbalanced, skipped_triangles;
   double subdivide_ms, balance_ms, link_ms, pack_ms;
-  uint64_t sum_cells, sum_triangles, unused_sum, sum_boxes, sum_map;  ///< unused_sum: 0 (the references' before version 6)
+  uint64_t sum_cells, sum_triangles, unused_sum, unused_box_sum, sum_map;  ///< unused: 0 (the references' before version 6, the boxes' before 7)
   uint64_t sum_header;  ///< over every byte above
 };
 static_assert(sizeof(FileHeader) == 184, "the .oct header layout is part of the file format");
@@ -128,7 +129,7 @@ void write_octree(const Octree& octree, std::ostream& out) {
   h.leaf_size = o.stats.leaf_size;
   h.cell_words = o.cells.size();
   h.triangle_words = o.triangles.size();
-  h.leaf_count = o.boxes.size();
+  h.leaf_count = o.leaf_count;
   h.map_entries = o.cube_map.size();
   h.leaves_unbalanced = o.stats.leaves_unbalanced;
   h.skipped_triangles = o.stats.skipped_triangles;
@@ -138,7 +139,6 @@ void write_octree(const Octree& octree, std::ostream& out) {
   h.pack_ms = o.stats.pack_ms;
   h.sum_cells = sum_of(o.cells);
   h.sum_triangles = sum_of(o.triangles);
-  h.sum_boxes = sum_of(o.boxes);
   h.sum_map = sum_of(o.cube_map);
   h.sum_header = header_sum(h);
   GeometryTable g{};
@@ -151,7 +151,6 @@ void write_octree(const Octree& octree, std::ostream& out) {
   out.write(reinterpret_cast<const char*>(&h), sizeof h);
   append(out, o.cells);
   append(out, o.triangles);
-  append(out, o.boxes);
   append(out, o.cube_map);
   out.write(reinterpret_cast<const char*>(&g), sizeof g);
   append(out, o.geometry_first);
@@ -235,9 +234,9 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   if (h.header_bytes != sizeof h) fail("corrupt header (header size " + std::to_string(h.header_bytes) + ")");
   if (header_sum(h) != h.sum_header) fail("corrupt header (checksum mismatch)");
   const uint64_t avail = src.size - sizeof h;
-  constexpr int kArrays = 4;
-  const uint64_t sizes[kArrays] = {h.cell_words, h.triangle_words, h.leaf_count, h.map_entries};
-  const uint64_t item[kArrays] = {4, 4, sizeof(LeafBox), 4};
+  constexpr int kArrays = 3;
+  const uint64_t sizes[kArrays] = {h.cell_words, h.triangle_words, h.map_entries};
+  const uint64_t item[kArrays] = {4, 4, 4};
   uint64_t need = 0;
   for (int k = 0; k < kArrays; ++k) {
     if (sizes[k] > avail / item[k]) fail("array sizes exceed the file's length (truncated or corrupt)");
@@ -251,8 +250,11 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   if (h.key_level > kMaxDepthLimit) fail("corrupt header (depth " + std::to_string(h.key_level) + ")");
   if (h.leaf_count == 0 || h.leaf_count >= 0xFFFFFFFFull || h.cell_words >= 0xFFFFFFFFull || h.triangle_words > 0xFFFFFFFFull)
     fail("corrupt header (counts)");
-  const char* names[kArrays] = {"cells", "triangles", "boxes", "cube map"};
-  const uint64_t sums[kArrays] = {h.sum_cells, h.sum_triangles, h.sum_boxes, h.sum_map};
+  // Every leaf has a record of at least kHeaderWords in the cells, whose size the file's
+  // length bounds: so does the count the checks allocate by.
+  if (h.leaf_count > h.cell_words / cell::kHeaderWords) fail("corrupt header (" + std::to_string(h.leaf_count) + " leaves in " + std::to_string(h.cell_words) + " cell words)");
+  const char* names[kArrays] = {"cells", "triangles", "cube map"};
+  const uint64_t sums[kArrays] = {h.sum_cells, h.sum_triangles, h.sum_map};
   // Each array is checked as soon as it is read, before the next is allocated.
   Octree octree;
   OctreeData& o = OctreeAccess::data(octree);
@@ -262,14 +264,14 @@ Octree parse_source(const std::string& path, const ByteSource& src) {
   };
   check(0, take(src, pos, h.cell_words, o.cells));
   check(1, take(src, pos, h.triangle_words, o.triangles));
-  check(2, take(src, pos, h.leaf_count, o.boxes));
-  check(3, take(src, pos, h.map_entries, o.cube_map));
+  check(2, take(src, pos, h.map_entries, o.cube_map));
   read_geometry_table(src, pos, h.source_triangles, o, fail);
   for (int a = 0; a < 3; ++a) o.root_lo[a] = h.root_lo[a];
   o.root_size = h.root_size;
   o.map_level = h.map_level;
   o.key_level = h.key_level;
   o.source_triangles = h.source_triangles;
+  o.leaf_count = static_cast<uint32_t>(h.leaf_count);
   o.stats = {h.subdivide_ms, h.balance_ms, h.link_ms, h.pack_ms, h.leaves_unbalanced, h.skipped_triangles, h.max_depth, h.leaf_size};
   validate_and_derive(o, path);
   return octree;

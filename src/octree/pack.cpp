@@ -117,7 +117,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
   out.cells.resize(address[leaves]);
   out.triangles.resize(tri_offset[leaves] + 1);
   out.triangles.back() = 0;  // the pad word of triangle_run.h
-  out.boxes.resize(leaves);
+  out.leaf_count = static_cast<uint32_t>(leaves);
   parallel_for_workers(leaves, kGrain, [&](size_t begin, size_t end, unsigned worker) {
     const uint32_t* neighbor = neighbor_nodes[begin / kGrain].data();
     VertexNumbering& scratch = numberings[worker];
@@ -133,8 +133,6 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
         rec[cell::kHeaderWords + j] = static_cast<uint32_t>(address[leaf_of[*neighbor++]]);
       if (!node.tris.empty()) std::fill_n(rec + cell::slab_offset(counts[i]), cell::kSlabWords, 0u);  // derive_arrays() writes the slab
       LeafBlock(mesh, node.tris.data(), static_cast<uint32_t>(node.tris.size()), scratch).write(out.triangles.data() + tri_offset[i]);
-      const float size = 1.0f / static_cast<float>(1u << node.level);
-      out.boxes[i] = {{node.x * size, node.y * size, node.z * size}, size};
     }
     std::vector<uint32_t>().swap(neighbor_nodes[begin / kGrain]);
   }, link_threads);

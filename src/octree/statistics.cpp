@@ -15,7 +15,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
   for (uint32_t k = 0; k < o.leaf_count(); ++k) {
     const uint32_t* rec = o.cells().data() + o.leaf_cells()[k];
     const uint32_t n = rec[cell::kTriCount];
-    const auto depth = static_cast<size_t>(std::lround(-std::log2(o.boxes()[k].size)));
+    const auto depth = static_cast<size_t>(rec[cell::kNeighborCounts] >> cell::kLevelShift & cell::kLevelMask);
     ++s.leaves_per_depth[std::min(depth, s.leaves_per_depth.size() - 1)];
     s.empty_leaves += n == 0;
     if (n > 0) {
@@ -38,7 +38,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
   s.references_per_triangle = placed ? static_cast<double>(s.references) / placed : 0;
   s.cells_bytes = o.cells().size() * sizeof(uint32_t);
   s.tris_bytes = o.triangles().size() * sizeof(uint32_t);
-  s.boxes_bytes = o.boxes().size() * sizeof(LeafBox);
+  s.boxes_bytes = 0;  // in the cells since .oct version 7 (cell::kBoxCode); the key stays for the bench's JSON
   s.cube_map_bytes = o.cube_map().size() * sizeof(uint32_t);
   s.locator_bytes = o.leaf_keys().size() * sizeof(uint64_t) + o.leaf_cells().size() * sizeof(uint32_t) + o.locate_table().size() * sizeof(uint32_t) +
                     o.bounds_map().size() * sizeof(uint32_t);

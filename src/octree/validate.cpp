@@ -69,7 +69,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
                   const std::function<bool()>& derive) {
   auto fail = [&](const std::string& what) -> void { throw Error(name + ": invalid octree: " + what); };
   if (!is_finite(o.root_lo) || !(o.root_size > 0.0f) || !is_finite_f(o.root_size)) fail("bad root frame");
-  const size_t leaves = o.boxes.size();
+  const size_t leaves = o.leaf_count;
   if (leaves == 0) fail("no leaves");
 
   // Records: contiguous, in leaf order, counts of 0, 1 or 4, triangle ranges in bounds. Where
@@ -96,40 +96,32 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
   if (reached < leaves) fail("leaf " + std::to_string(reached) + " record past the end of cells");
   if (address != o.cells.size()) fail("cells array has " + std::to_string(o.cells.size() - std::min(address, o.cells.size())) + " stray words");
 
-  // Boxes: dyadic cells that tile the root exactly, in Morton order. Each box is read on every
-  // core, and the order checked after it on one, leaf by leaf, so the first fault is named.
+  // Boxes (each record's level and coordinates, cell::kBoxCode): cells no deeper than the
+  // deepest level that tile the root exactly, in Morton order. Each is read on every core, and
+  // the order checked after it on one, leaf by leaf, so the first fault is named.
   std::vector<Cell> cells(leaves);
   const uint32_t K = o.key_level;
   keys.resize(leaves);
-  enum BoxFault : uint8_t { kBoxOk, kNotDyadic, kOffGrid, kCodeDiffers };
+  enum BoxFault : uint8_t { kBoxOk, kTooDeep, kOffGrid };
   std::vector<uint8_t> box_fault(leaves);
   parallel_for(leaves, 4096, [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) {
-      const LeafBox& b = o.boxes[k];
-      int exponent = 0;  // size = m 2^exponent, m in [0.5, 1): a power of two when m = 0.5
-      const bool dyadic = b.size > 0.0f && is_finite_f(b.size) && std::frexp(b.size, &exponent) == 0.5f && exponent <= 1 &&
-                          static_cast<uint32_t>(1 - exponent) <= K;
-      box_fault[k] = dyadic ? kBoxOk : kNotDyadic;
-      if (!dyadic) continue;
+      const uint32_t* rec = o.cells.data() + start[k];
       Cell& c = cells[k];
-      c.level = static_cast<uint32_t>(1 - exponent);
-      for (int a = 0; a < 3; ++a) {
-        const float x = b.lo[a] / b.size;
-        if (!(x >= 0.0f) || x != std::floor(x) || x >= static_cast<float>(1u << c.level)) box_fault[k] = kOffGrid;
-        c.q[a] = box_fault[k] == kBoxOk ? static_cast<uint32_t>(x) : 0;
-      }
+      c.level = cell::level_of(rec[cell::kNeighborCounts]);
+      cell::box_coordinates(rec[cell::kBoxCode], rec[cell::kBoxCode + 1], c.q);
+      box_fault[k] = c.level > K ? kTooDeep : kBoxOk;
+      for (int a = 0; a < 3 && box_fault[k] == kBoxOk; ++a)
+        if (c.q[a] >> c.level) box_fault[k] = kOffGrid;
+      if (box_fault[k] != kBoxOk) continue;
       const uint32_t shift = K - c.level;
       keys[k] = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
-      // The record's copy of the box, which the walks read (octree_view.h), bit for bit.
-      const LeafBox r = record_box(o.cells.data() + start[k]);
-      if (std::memcmp(&r, &b, sizeof r) != 0 && box_fault[k] == kBoxOk) box_fault[k] = kCodeDiffers;
     }
   });
   uint64_t next_key = 0;
   for (size_t k = 0; k < leaves; ++k) {
-    if (box_fault[k] == kNotDyadic) fail("leaf " + std::to_string(k) + " box size is not 2^-level");
+    if (box_fault[k] == kTooDeep) fail("leaf " + std::to_string(k) + " is at level " + std::to_string(cells[k].level) + ", deeper than the octree's deepest, " + std::to_string(K));
     if (box_fault[k] == kOffGrid) fail("leaf " + std::to_string(k) + " box is off the grid");
-    if (box_fault[k] == kCodeDiffers) fail("leaf " + std::to_string(k) + " record's box code is not its box");
     if (keys[k] != next_key) fail("leaves do not tile the root in Morton order at leaf " + std::to_string(k));
     next_key += 1ull << (3 * (K - cells[k].level));
   }

@@ -11,7 +11,7 @@
 namespace octrace::test {
 namespace {
 
-const LeafBox& box_of(const Octree& o, uint32_t address) { return o.boxes()[o.cells()[address + cell::kLeafIndex]]; }
+LeafBox box_of(const Octree& o, uint32_t address) { return record_box(o.cells().data() + address); }
 
 bool holds(const LeafBox& b, const float p[3]) {
   for (int a = 0; a < 3; ++a)
@@ -32,7 +32,7 @@ void expect_texels_inside_their_leaves(const Octree& o, const std::string& label
         const uint32_t address = o.bounds_map()[f.first + y * f.n[0] + x];
         if (address == kNoCell) continue;
         ++known;
-        const LeafBox& box = box_of(o, address);
+        const LeafBox box = box_of(o, address);
         const float b0 = static_cast<float>(f.lo[0] + x) / res, c0 = static_cast<float>(f.lo[1] + y) / res;
         ASSERT_TRUE(box.lo[a] <= plane && plane <= box.lo[a] + box.size) << label << " face " << face;
         ASSERT_TRUE(box.lo[b] <= b0 && b0 + 1.0f / res <= box.lo[b] + box.size) << label << " face " << face << " texel " << x;

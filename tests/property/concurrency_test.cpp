@@ -21,7 +21,7 @@ TEST(PropertyConcurrency, ThreadsAgreeAndTheSceneStaysImmutable) {
   for (Backend b : available_backends()) {
     const auto accel = make_accelerator(b, mesh);
     const Octree* o = accel->octree();
-    const uint64_t before = o ? fingerprint(o->cells()) ^ fingerprint(o->triangles()) ^ fingerprint(o->boxes()) ^ fingerprint(o->cube_map()) : 0;
+    const uint64_t before = o ? fingerprint(o->cells()) ^ fingerprint(o->triangles()) ^ fingerprint(o->cube_map()) : 0;
     std::vector<Hit> one(rays.size());
     accel->trace(rays.data(), one.data(), rays.size(), {Query::Closest, 1});
     // Eight callers at once, each over all rays with its own thread pool of three.
@@ -35,7 +35,7 @@ TEST(PropertyConcurrency, ThreadsAgreeAndTheSceneStaysImmutable) {
         ASSERT_EQ(out[i].t, one[i].t) << backend_name(b) << " ray " << i;
       }
     if (o) {
-      EXPECT_EQ(before, fingerprint(o->cells()) ^ fingerprint(o->triangles()) ^ fingerprint(o->boxes()) ^ fingerprint(o->cube_map()));
+      EXPECT_EQ(before, fingerprint(o->cells()) ^ fingerprint(o->triangles()) ^ fingerprint(o->cube_map()));
     }
   }
 }

@@ -25,7 +25,7 @@ std::vector<Ray> rays_through_sixteen(const Octree& octree, const std::vector<Ra
     uint32_t address = w.cell;
     for (uint32_t step = 0; address != kNoCell && step < v.leaf_count; ++step) {
       const uint32_t* rec = v.cells + address;
-      const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
+      const LeafBox box = record_box(rec);
       const LeafExit e = leaf_exit(w, box, w.tau_end);
       if (e.stop) break;
       const uint32_t next = next_leaf(rec, e, w, box);
@@ -35,7 +35,7 @@ std::vector<Ray> rays_through_sixteen(const Octree& octree, const std::vector<Ra
         const int a = e.face >> 1;
         const double plane = box.lo[a] + ((e.face & 1) ? box.size : 0.0f);
         const double tau = (plane - w.org[a]) / w.dir[a];
-        const LeafBox& picked = v.boxes[v.cells[next + cell::kLeafIndex]];
+        const LeafBox picked = record_box(v.cells + next);
         for (int k = 0; k < 3; ++k) {
           const double p = w.org[k] + tau * w.dir[k];
           EXPECT_GE(p, picked.lo[k] - kSlack) << "axis " << k << " of the crossing, face " << e.face;

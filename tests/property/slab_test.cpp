@@ -73,19 +73,18 @@ TEST(PropertySlab, RaysBesideAFlatSurfaceSkipItsLeaves) {
                                       {{0, 0, 0.3f}, {1, 1, 0.3f}, {0, 1, 0.3f}, 1},
                                       {{0.9f, 0.9f, 1.0f}, {1.0f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}, 2}};
   const Octree o = build_octree(mesh_of(tris), {6, 1, 0, 0, false});
-  const OctreeView v = o.view();
   // A leaf with triangles that the plane crosses well inside, near the square's center.
   const float plane = (0.3f - o.root_lo().z) / o.root_size();
   const float center[2] = {(0.5f - o.root_lo().x) / o.root_size(), (0.5f - o.root_lo().y) / o.root_size()};
   uint32_t leaf = kNoCell;
   for (uint32_t k = 0; k < o.leaf_count() && leaf == kNoCell; ++k) {
-    const LeafBox& b = o.boxes()[k];
+    const LeafBox b = o.leaf_box(k);
     const bool holds_center = center[0] >= b.lo[0] && center[0] <= b.lo[0] + b.size && center[1] >= b.lo[1] && center[1] <= b.lo[1] + b.size;
     if (holds_center && plane > b.lo[2] + 0.02f * b.size && plane < b.lo[2] + 0.98f * b.size) leaf = k;
   }
   ASSERT_NE(leaf, kNoCell) << "no leaf with the plane inside";
   ASSERT_GT(o.cells()[o.leaf_cells()[leaf] + cell::kTriCount], 0u);
-  const LeafBox& box = v.boxes[leaf];
+  const LeafBox box = o.leaf_box(leaf);
   const LeafSlab slab = o.leaf_slab(leaf);
   ASSERT_NEAR(std::fabs(slab.n[2]), 1.0f, 1e-6f);
   const float top = box.lo[2] + box.size;
@@ -170,7 +169,7 @@ TEST(PropertySlab, RaysSkipMostLeavesTheyCross) {
     for (uint32_t step = 0; address != kNoCell && step < stats.cells; ++step) {
       const uint32_t* rec = v.cells + address;
       held += rec[cell::kTriCount];
-      const LeafBox& box = v.boxes[rec[cell::kLeafIndex]];
+      const LeafBox box = record_box(rec);
       address = next_leaf(rec, leaf_exit(w, box, kInf), w, box);
     }
   }

@@ -161,7 +161,7 @@ TEST(PropertyTileDescent, HierarchyHoldsEveryLeafWithTrianglesOnceInItsCube) {
         const uint32_t address = c.ref & ~kLeafRef;
         const uint32_t leaf = octree.cells()[address + cell::kLeafIndex];
         ASSERT_LT(leaf, octree.leaf_count());
-        const LeafBox& b = octree.boxes()[leaf];
+        const LeafBox b = octree.leaf_box(leaf);
         EXPECT_EQ(octree.leaf_cells()[leaf], address);
         EXPECT_GT(octree.cells()[address + cell::kTriCount], 0u);
         for (int a = 0; a < 3; ++a) EXPECT_EQ(b.lo[a], c.lo[a]);

@@ -177,7 +177,7 @@ TEST(PropertyWalkLanes, LocateWithAGuessIsTheSearch) {
   std::uniform_int_distribution<uint32_t> any_leaf(0, octree.leaf_count() - 1);
   for (int i = 0; i < 20000; ++i) {
     float p[3];
-    const LeafBox& b = octree.boxes()[any_leaf(rng)];
+    const LeafBox b = octree.leaf_box(any_leaf(rng));
     for (int a = 0; a < 3; ++a) {
       const int where = (i >> (2 * a)) & 3;  // inside, on the low face, on the high face, anywhere
       p[a] = where == 0 ? b.lo[a] + unit(rng) * b.size : where == 1 ? b.lo[a] : where == 2 ? b.lo[a] + b.size : unit(rng);

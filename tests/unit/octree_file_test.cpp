@@ -29,7 +29,6 @@ TEST(OctreeFile, SaveLoadIsIdentity) {
   EXPECT_TRUE(same_bytes(o.cells(), back.cells()));  // the records' slab words derived again, the same
   EXPECT_TRUE(same_bytes(o.triangles(), back.triangles()));
   EXPECT_EQ(o.references(), back.references());
-  EXPECT_TRUE(same_bytes(o.boxes(), back.boxes()));
   EXPECT_TRUE(same_bytes(o.cube_map(), back.cube_map()));
   EXPECT_TRUE(same_bytes(o.leaf_keys(), back.leaf_keys()));
   EXPECT_TRUE(same_bytes(o.leaf_cells(), back.leaf_cells()));
@@ -75,6 +74,13 @@ TEST(OctreeFile, RejectsDamagedFiles) {
   version[8] = 6;  // the format before this one (records without their box): named, with the fix
   expect_rejected("version6.oct", version, "this octrace reads version 7: rebuild it with `octrace build`");
   expect_rejected("header.oct", flipped(40), "checksum");
+  // An absurd leaf count with right checksums: refused by the cells' size, before any allocation
+  // by it (the leaves have no array of their own since version 7).
+  std::string leaves = good;
+  const uint64_t absurd = 0xFFFFFFF0u;
+  std::memcpy(leaves.data() + 72, &absurd, 8);
+  fuzz::fix_checksums(leaves);
+  expect_rejected("leaves.oct", leaves, "corrupt header (4294967280 leaves in");
   expect_rejected("truncated.oct", good.substr(0, good.size() - 4), "bytes, its header describes " + std::to_string(good.size()) + " (truncated or corrupt)");
   expect_rejected("longer.oct", good + "xxxx", "truncated or corrupt");
   expect_rejected("cells.oct", flipped(kHeader + 10), "corrupt cells");

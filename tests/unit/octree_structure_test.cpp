@@ -57,7 +57,7 @@ void expect_exact_leaf_lists(const Mesh& mesh) {
   }
   for (uint32_t k = 0; k < o.leaf_count(); ++k) {
     const uint32_t* rec = o.cells().data() + o.leaf_cells()[k];
-    const LeafBox& b = o.boxes()[k];
+    const LeafBox b = o.leaf_box(k);
     std::vector<uint8_t> listed(mesh.triangle_count(), 0);
     const TriangleRun run = o.view().leaf_triangles(rec);
     for (uint32_t i = 0; i < run.n; ++i) {
@@ -238,17 +238,13 @@ TEST(OctreeStructure, CorruptLinksAreRejected) {
   expect_invalid("count of 3", [&](OctreeData& o) { o.cells[rec + cell::kNeighborCounts] = (o.cells[rec + cell::kNeighborCounts] & ~0xFu) | 3u; });
   expect_invalid("wrong leaf index", [&](OctreeData& o) { o.cells[rec + cell::kLeafIndex] += 1; });
   expect_invalid("triangles out of range", [&](OctreeData& o) { o.cells[rec + cell::kTriOffset] = 0xFFFFFFF0u; });
-  expect_invalid("box off grid", [&](OctreeData& o) { o.boxes[3].lo[0] += 1e-3f; });
-  // The record's copy of its box (cell::kBoxCode), which the walks read instead of `boxes`.
+  // The box in the record (cell::kBoxCode).
+  expect_invalid("box off grid", [&](OctreeData& o) { o.cells[rec + cell::kBoxCode] |= 1u << 19; });
   expect_invalid("box code off by one", [&](OctreeData& o) { o.cells[rec + cell::kBoxCode] ^= 1u; });
   expect_invalid("box code's z", [&](OctreeData& o) { o.cells[rec + cell::kBoxCode + 1] ^= 1u << 8; });
   expect_invalid("box code's level", [&](OctreeData& o) { o.cells[rec + cell::kNeighborCounts] += 1u << cell::kLevelShift; });
   expect_invalid("box code's stray bits", [&](OctreeData& o) { o.cells[rec + cell::kBoxCode + 1] |= 1u << 30; });
   expect_invalid("counts' stray bits", [&](OctreeData& o) { o.cells[rec + cell::kNeighborCounts] |= 1u << 29; });
-  for (uint32_t k = 0; k < good.leaf_count(); ++k) {
-    const LeafBox want = good.boxes()[k], got = record_box(good.cells().data() + good.leaf_cells()[k]);
-    ASSERT_TRUE(got.lo[0] == want.lo[0] && got.lo[1] == want.lo[1] && got.lo[2] == want.lo[2] && got.size == want.size) << "leaf " << k;
-  }
   // The triangle blocks (triangle_run.h) of a grid's leaves, which share vertices.
   const Octree grid = build_octree(flat_grid(20, 7, 2.0f));
   const uint32_t narrow = leaf_with_block(grid, false);

@@ -82,14 +82,22 @@ inline void encode_box(uint32_t x, uint32_t y, uint32_t z, uint32_t code[2]) {
 /// The leaf's box (LeafBox) from its record's words, for one lane (F = float, U = uint32_t) or
 /// many (src/cpu/lane_types.h): size 2^-level made from its exponent bits, lo = coordinate x
 /// size, both exact in float, and so equal to the box pack.cpp stores.
+template <class U>
+OCTRACE_HD inline void box_coordinates(U code0, U code1, U q[3]) {
+  q[0] = code0 & U(kCoordinateMask);
+  q[1] = (code0 >> 20) | ((code1 & U(0xFFu)) << 12);
+  q[2] = (code1 >> 8) & U(kCoordinateMask);
+}
+template <class U>
+OCTRACE_HD inline U level_of(U counts) {
+  return (counts >> kLevelShift) & U(kLevelMask);
+}
 template <class F, class U>
 OCTRACE_HD inline void decode_box(U code0, U code1, U counts, F lo[3], F& size) {
-  const U level = (counts >> kLevelShift) & U(kLevelMask);
-  size = bits_to_float((U(127u) - level) << 23);
-  const U x = code0 & U(kCoordinateMask), y = (code0 >> 20) | ((code1 & U(0xFFu)) << 12), z = (code1 >> 8) & U(kCoordinateMask);
-  lo[0] = to_float(x) * size;
-  lo[1] = to_float(y) * size;
-  lo[2] = to_float(z) * size;
+  size = bits_to_float((U(127u) - level_of(counts)) << 23);
+  U q[3];
+  box_coordinates(code0, code1, q);
+  for (int a = 0; a < 3; ++a) lo[a] = to_float(q[a]) * size;
 }
 }  // namespace cell
 
@@ -183,7 +191,6 @@ struct OctreeView {
   // Paper §3, the four arrays.
   const uint32_t* cells = nullptr;  ///< leaf records, addressed by word offset
   const uint32_t* triangles = nullptr;  ///< each leaf's triangle block (triangle_run.h)
-  const LeafBox* boxes = nullptr;   ///< one per leaf, indexed by a record's `i`
   const uint32_t* cube_map = nullptr;  ///< 6 faces x map_res^2 cell addresses, or kNoCell
   // Derived: leaves in Morton order, for locating the leaf of a point inside the root.
   const uint64_t* leaf_keys = nullptr;    ///< Morton key at `key_level` of each leaf's low corner
