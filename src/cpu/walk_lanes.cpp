@@ -179,8 +179,14 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   // The next leaf's record, the head of the next step's chain of loads, on its way during the
   // triangle round: 5-8% of `octrace trace` on the Dragon's bounces and rays from inside, at
   // one thread (docs/results.md, eighteenth session). Fetching the leaf's triangles here too
-  // gained nothing.
-  for (int m = s.may_go; m; m &= m - 1) __builtin_prefetch(v.cells + s.next[__builtin_ctz(static_cast<unsigned>(m))]);
+  // gained nothing. Since the record holds its box and slab (6 + neighbors + 5 words) most
+  // records span two cache lines: word 15 is in the second unless the record starts a line
+  // (rays from inside 1.13x on both meshes, nineteenth session).
+  for (int m = s.may_go; m; m &= m - 1) {
+    const uint32_t* rec = v.cells + s.next[__builtin_ctz(static_cast<unsigned>(m))];
+    __builtin_prefetch(rec);
+    __builtin_prefetch(rec + 15);
+  }
 }
 
 /// The second half, once the leaf's triangles are tested: the stop test of leaf_exit()
