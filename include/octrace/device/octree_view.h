@@ -12,18 +12,20 @@
 namespace octrace {
 
 OCTRACE_ISA_BEGIN
-/// Words of a leaf record in `cells` (paper eq. 3, with the box): tCount | tOffset | i | nCount |
-/// box code (2 words) | N... nCount packs the neighbor count of face f in bits [4f, 4f+4): 0, 1,
-/// 4, or kSixteen for sixteen, and the leaf's level in bits [24, 29); the neighbor addresses
-/// follow face by face, four in quadrant order, sixteen in quadrant order within quadrant order
-/// (tables.h). The box is in the record, not only in `boxes`, so that a leaf step's box arrives
-/// with its record instead of one cache miss after it (docs/results.md, nineteenth session).
+/// Words of a leaf record in `cells` (paper eq. 3, with the box and slab): tCount | tOffset | i |
+/// nCount | box code (2 words) | N... | slab (5 words, where tCount > 0). nCount packs the
+/// neighbor count of face f in bits [4f, 4f+4): 0, 1, 4, or kSixteen for sixteen, and the leaf's
+/// level in bits [24, 29); the neighbor addresses follow face by face, four in quadrant order,
+/// sixteen in quadrant order within quadrant order (tables.h). The box and slab are in the
+/// record, where the paper has a box array by `i`, so that a leaf step reads one record instead
+/// of the record and then, one cache miss later, the arrays (docs/design.md, "The leaf record's
+/// box").
 namespace cell {
 constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3, kBoxCode = 4;
 constexpr uint32_t kHeaderWords = 6;
 constexpr uint32_t kLevelShift = 24;  ///< the leaf's level in nCount, 5 bits (levels 0 to 20)
 constexpr uint32_t kLevelMask = 31;
-constexpr uint32_t kCoordinateMask = (1u << 20) - 1u;  ///< a cell coordinate at level 20 or above
+constexpr uint32_t kCoordinateMask = (1u << 20) - 1u;  ///< a cell coordinate: below 2^20 at levels up to 20
 /// Leaves across a face differ by at most this many levels: the paper's 2:1 balance (§2.2)
 /// has one, octrace has two (4:1), so that the walk crosses fewer of the small empty leaves
 /// that grade down to the surface (docs/results.md). A face then has 0, 1, 4 or 16 neighbors.
@@ -79,19 +81,21 @@ inline void encode_box(uint32_t x, uint32_t y, uint32_t z, uint32_t code[2]) {
   code[0] = x | (y << 20);
   code[1] = (y >> 12) | (z << 8);
 }
-/// The leaf's box (LeafBox) from its record's words, for one lane (F = float, U = uint32_t) or
-/// many (src/cpu/lane_types.h): size 2^-level made from its exponent bits, lo = coordinate x
-/// size, both exact in float, and so equal to the box pack.cpp stores.
+/// The leaf's integer coordinates at its level, from its box code.
 template <class U>
 OCTRACE_HD inline void box_coordinates(U code0, U code1, U q[3]) {
   q[0] = code0 & U(kCoordinateMask);
   q[1] = (code0 >> 20) | ((code1 & U(0xFFu)) << 12);
   q[2] = (code1 >> 8) & U(kCoordinateMask);
 }
+/// The leaf's level, from its nCount word.
 template <class U>
 OCTRACE_HD inline U level_of(U counts) {
   return (counts >> kLevelShift) & U(kLevelMask);
 }
+/// The leaf's box (LeafBox) from its record's words, for one lane (F = float, U = uint32_t) or
+/// many (src/cpu/lane_types.h): size 2^-level made from its exponent bits, lo = coordinate x
+/// size, both exact in float (the cell the subdivision made, exactly).
 template <class F, class U>
 OCTRACE_HD inline void decode_box(U code0, U code1, U counts, F lo[3], F& size) {
   size = bits_to_float((U(127u) - level_of(counts)) << 23);
@@ -108,15 +112,6 @@ OCTRACE_HD inline LeafBox record_box(const uint32_t* rec) {
   return b;
 }
 
-/// A leaf's box, in one 16-byte read-only load on the device (read_only, config.h).
-OCTRACE_HD inline LeafBox load_box(const LeafBox* p) {
-#if defined(__CUDA_ARCH__)
-  const float4 b = __ldg(reinterpret_cast<const float4*>(p));
-  return {{b.x, b.y, b.z}, b.w};
-#else
-  return *p;
-#endif
-}
 OCTRACE_ISA_END
 
 /// The slab that holds a leaf's triangles, in the local frame: every vertex of every triangle
@@ -188,7 +183,7 @@ struct BoundsFace {
 static_assert(sizeof(BoundsFace) == 20, "five words, gathered by the lanes");
 
 struct OctreeView {
-  // Paper §3, the four arrays.
+  // Paper §3, its arrays (its box array is in the records: cell::kBoxCode).
   const uint32_t* cells = nullptr;  ///< leaf records, addressed by word offset
   const uint32_t* triangles = nullptr;  ///< each leaf's triangle block (triangle_run.h)
   const uint32_t* cube_map = nullptr;  ///< 6 faces x map_res^2 cell addresses, or kNoCell
