@@ -4,6 +4,7 @@
 #if OCTRACE_TILE_DESCENT
 
 #include <algorithm>
+#include <type_traits>
 
 #include "coherence.h"
 #include "host_leaf.h"
@@ -15,8 +16,9 @@ OCTRACE_ISA_BEGIN
 
 namespace {
 
-/// The rays of one register in the local frame (root = [0,1]^3), t in the rays' own units.
-template <class W>
+/// The rays of one register in the local frame (root = [0,1]^3), t in the rays' own units;
+/// S counts the work (RayStats) or nothing (NoStats, when the caller asks for no statistics).
+template <class W, class S>
 struct Register {
   static constexpr int kN = W::kWidth;
   alignas(64) float org[3][kN];
@@ -28,7 +30,7 @@ struct Register {
   Nearest best[kN];
   RayShear shear[kN];  ///< made when the lane first tests a triangle: most rays of a frame never do
   int sheared = 0;
-  RayStats stats[kN];
+  S stats[kN];
 };
 
 /// Directions whose largest component (over the root size) lies outside [2^-20, 2^20], and
@@ -37,8 +39,8 @@ constexpr float kSmallest = 9.5367432e-7f, kLargest = 1048576.0f;
 
 /// Sets lanes [0, n) from rays[0, n), in lanes (start_lanes.cpp loads them the same way).
 /// Returns the lanes that descend; the others must take the one-ray walk.
-template <class W>
-int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, size_t first, Register<W>& s) {
+template <class W, class S>
+int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, size_t first, Register<W, S>& s) {
   using F = lanes::Float<W>;
   using U = lanes::Uint<W>;
   using M = lanes::Mask<W>;
@@ -78,7 +80,7 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
     const int l = __builtin_ctz(static_cast<unsigned>(m));
     s.best[l] = Nearest{};
     s.best[l].skip = skip_of(skip, first + l);
-    s.stats[l] = RayStats{};
+    s.stats[l] = S{};
   }
   s.sheared = 0;
   return lanes;
@@ -89,8 +91,8 @@ int set_lanes(const OctreeView& v, const Ray* rays, int n, const int32_t* skip, 
 /// slab, then the walk's triangle test, on the leaf's blocks made by the first lane of the tile
 /// that tests it (`blocks`, count 0 until then). Returns the lanes still looking (any-hit lanes
 /// leave with a hit).
-template <Query Q, class W>
-int enter_leaf(const OctreeView& v, const Ray* rays, Register<W>& s, int mask, uint32_t ref, const LeafBox& box, LeafBlocks& blocks) {
+template <Query Q, class W, class S>
+int enter_leaf(const OctreeView& v, const Ray* rays, Register<W, S>& s, int mask, uint32_t ref, const LeafBox& box, LeafBlocks& blocks) {
   using F = lanes::Float<W>;
   const uint32_t* rec = v.cells + (ref & ~kLeafRef);
   F o[3], d[3], inv[3];
@@ -136,8 +138,8 @@ struct Frusta {
   alignas(32) float o_lo[3][8], o_hi[3][8], i_lo[3][8], i_hi[3][8], tmin[8], stop[8];
 
   /// Register r's bounds over the lanes of `mask` (not empty).
-  template <class W>
-  void take(int r, const Register<W>& s, int mask) {
+  template <class W, class S>
+  void take(int r, const Register<W, S>& s, int mask) {
     for (int a = 0; a < 3; ++a) o_lo[a][r] = i_lo[a][r] = kInf, o_hi[a][r] = i_hi[a][r] = -kInf;
     tmin[r] = kInf;
     for (int m = mask; m; m &= m - 1) {
@@ -151,8 +153,8 @@ struct Frusta {
     take_stop(r, s, mask);
   }
   /// Register r's latest stop over the lanes of `mask`: after its lanes found nearer hits.
-  template <class W>
-  void take_stop(int r, const Register<W>& s, int mask) {
+  template <class W, class S>
+  void take_stop(int r, const Register<W, S>& s, int mask) {
     stop[r] = -kInf;
     for (int m = mask; m; m &= m - 1) stop[r] = max_f(stop[r], s.stop[__builtin_ctz(static_cast<unsigned>(m))]);
   }
@@ -178,8 +180,8 @@ struct Cube {
 /// The lanes of `masks` (one per register of the tile), all of one octant (`flip`), down the
 /// hierarchy, front to back: the inner cubes against each register's frustum, side by side,
 /// the leaves against each lane of the registers that reach them (enter_leaf).
-template <Query Q, class W>
-void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count, int* masks, uint32_t flip) {
+template <Query Q, class W, class S>
+void descend(const OctreeView& v, const Ray* rays, Register<W, S>* regs, int count, int* masks, uint32_t flip) {
   using V = Frusta::V;
   constexpr int kN = W::kWidth;
   static_assert(kTileRays / kN <= Frusta::kMaxRegisters, "a register per lane of the frusta");
@@ -247,7 +249,7 @@ void descend(const OctreeView& v, const Ray* rays, Register<W>* regs, int count,
   }
 }
 
-template <Query Q, class W>
+template <Query Q, class W, class S>
 void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
   constexpr int kN = W::kWidth;
   constexpr int kRegisters = static_cast<int>(kTileRays) / kN;
@@ -256,7 +258,7 @@ void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, siz
     if (stats) std::fill(stats + begin, stats + end, RayStats{});
     return;
   }
-  Register<W> regs[kRegisters];
+  Register<W, S> regs[kRegisters];
   for (size_t first = begin; first < end; first += kTileRays) {
     const Ray* r = rays + first;
     // The rays stream through once, 32 bytes each: fetched a tile ahead of their use.
@@ -290,7 +292,7 @@ void tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, siz
       for (int m = all[k]; m; m &= m - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(m));
         hits[first + k * kN + l] = regs[k].best[l].hit;
-        if (stats) stats[first + k * kN + l] = regs[k].stats[l];
+        if constexpr (std::is_same_v<S, RayStats>) stats[first + k * kN + l] = regs[k].stats[l];
       }
   }
 }
@@ -301,10 +303,10 @@ template <Query Q, int Width>
 void trace_octree_tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
 #if OCTRACE_LANES16
   static_assert(Width == 16, "the width of this instruction set");
-  tiles<Q, lanes::Ops16>(v, rays, hits, stats, begin, end, skip);
+  stats ? tiles<Q, lanes::Ops16, RayStats>(v, rays, hits, stats, begin, end, skip) : tiles<Q, lanes::Ops16, NoStats>(v, rays, hits, stats, begin, end, skip);
 #else
   static_assert(Width == 8, "the width of this instruction set");
-  tiles<Q, lanes::Ops8>(v, rays, hits, stats, begin, end, skip);
+  stats ? tiles<Q, lanes::Ops8, RayStats>(v, rays, hits, stats, begin, end, skip) : tiles<Q, lanes::Ops8, NoStats>(v, rays, hits, stats, begin, end, skip);
 #endif
 }
 
