@@ -119,7 +119,7 @@ class Octree {
   /// without triangles.
   LeafSlab leaf_slab(uint32_t k) const {
     const uint32_t* rec = d_.cells.data() + d_.leaf_cells[k];
-    return rec[cell::kTriCount] ? record_slab(rec) : LeafSlab{{0.0f, 0.0f, 0.0f}, -kInf, kInf};
+    return rec[cell::kTriCount] ? record_slab(rec) : kNoSlab;
   }
   const LargeArray<uint32_t>& bounds_map() const { return d_.bounds_map; }
   const LargeArray<HierarchyNode>& hierarchy() const { return d_.hierarchy; }

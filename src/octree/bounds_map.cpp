@@ -51,15 +51,16 @@ void derive_bounds_map(OctreeData& o) {
     const int b = axis_b(face), c = axis_c(face);
     area += (double{o.scene_hi[b]} - o.scene_lo[b]) * (double{o.scene_hi[c]} - o.scene_lo[c]);
   }
-  for (size_t i = 0; i < o.leaf_count; ++i)
+  for (size_t i = 0; i < o.leaf_count; ++i) {
+    const LeafBox box = record_box(o.cells.data() + o.leaf_cells[i]);
     for (int face = 0; face < 6; ++face) {
-      const LeafBox box = record_box(o.cells.data() + o.leaf_cells[i]);
       const int a = face / 2, b = axis_b(face), c = axis_c(face);
       const float plane = plane_of(face);
       if (!(box.lo[a] <= plane && plane < box.lo[a] + box.size)) continue;
       by_level[std::min<uint32_t>(level_of(box), 31)] +=
           overlap(box.lo[b], box.size, o.scene_lo[b], o.scene_hi[b]) * overlap(box.lo[c], box.size, o.scene_lo[c], o.scene_hi[c]);
     }
+  }
   uint32_t level = 0;
   for (double covered = by_level[0]; level < kMaxLevel && covered < (1.0 - kUncovered) * area; covered += by_level[++level]) {
   }

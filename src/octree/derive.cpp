@@ -90,7 +90,6 @@ struct LaneBounds {
 /// bounds are padded by 2^-16 of the root, like the scene bounds, beyond the walk's rounding
 /// (leaf_misses_slab). Computed in double, rounded outwards.
 OCTRACE_CLONE_INLINE LeafSlab slab_of(const LocalRun& r) {
-  const LeafSlab none = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
   double sum[3] = {0, 0, 0};
   for (uint32_t i = 0; i < r.run->n; ++i) {  // in order: the same normal for the same run, always
     double e[2][3];
@@ -101,7 +100,7 @@ OCTRACE_CLONE_INLINE LeafSlab slab_of(const LocalRun& r) {
     sum[2] += e[0][0] * e[1][1] - e[0][1] * e[1][0];
   }
   const double length = std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
-  if (!(length > 0.0) || !std::isfinite(length)) return none;  // no triangles, or their normals cancel
+  if (!(length > 0.0) || !std::isfinite(length)) return kNoSlab;  // no triangles, or their normals cancel
   LeafSlab slab;
   for (int a = 0; a < 3; ++a) slab.n[a] = static_cast<float>(sum[a] / length);
   const double n[3] = {slab.n[0], slab.n[1], slab.n[2]};
@@ -127,8 +126,8 @@ OCTRACE_AVX2_CLONES bool derive_leaves(OctreeData& o, size_t begin, size_t end, 
     const uint32_t at = o.leaf_cells[leaf];
     const TriangleRun run = triangle_run(o.triangles.data(), o.cells[at + cell::kTriOffset], o.cells[at + cell::kTriCount]);
     inside &= local.assign(run, o.root_lo, o.root_size, inv_size);
-    if (run.n > 0) part.add(local);
     if (run.n == 0) continue;
+    part.add(local);
     const LeafSlab slab = slab_of(local);  // the record's last words (cell::kSlabWords)
     std::memcpy(o.cells.data() + at + cell::slab_offset(o.cells[at + cell::kNeighborCounts]), &slab, sizeof slab);
   }

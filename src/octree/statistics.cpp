@@ -15,7 +15,7 @@ OctreeStatistics compute_statistics(const Octree& o) {
   for (uint32_t k = 0; k < o.leaf_count(); ++k) {
     const uint32_t* rec = o.cells().data() + o.leaf_cells()[k];
     const uint32_t n = rec[cell::kTriCount];
-    const auto depth = static_cast<size_t>(rec[cell::kNeighborCounts] >> cell::kLevelShift & cell::kLevelMask);
+    const auto depth = static_cast<size_t>(cell::level_of(rec[cell::kNeighborCounts]));
     ++s.leaves_per_depth[std::min(depth, s.leaves_per_depth.size() - 1)];
     s.empty_leaves += n == 0;
     if (n > 0) {

@@ -1,7 +1,6 @@
 #include "validate.h"
 
 #include <algorithm>
-#include <cstring>
 #include <cmath>
 #include <functional>
 
@@ -85,7 +84,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
     const uint32_t* rec = o.cells.data() + start[k];
     if (rec[cell::kLeafIndex] != k) fail("leaf " + std::to_string(k) + " record has index " + std::to_string(rec[cell::kLeafIndex]));
     const uint32_t counts = rec[cell::kNeighborCounts];
-    if (counts >> (cell::kLevelShift + 5) || rec[cell::kBoxCode + 1] >> 28) fail("leaf " + std::to_string(k) + " neighbor counts or box code have stray bits");
+    if (counts >> (cell::kLevelShift + cell::kLevelBits) || rec[cell::kBoxCode + 1] >> cell::kCodeHighBits) fail("leaf " + std::to_string(k) + " neighbor counts or box code have stray bits");
     for (int f = 0; f < 6; ++f) {
       const uint32_t n = cell::neighbor_count(counts, f);
       if (n != 0 && n != 1 && n != 4 && n != 16) fail("leaf " + std::to_string(k) + " has " + std::to_string(n) + " neighbors on face " + std::to_string(f));

@@ -23,8 +23,9 @@ OCTRACE_ISA_BEGIN
 namespace cell {
 constexpr uint32_t kTriCount = 0, kTriOffset = 1, kLeafIndex = 2, kNeighborCounts = 3, kBoxCode = 4;
 constexpr uint32_t kHeaderWords = 6;
-constexpr uint32_t kLevelShift = 24;  ///< the leaf's level in nCount, 5 bits (levels 0 to 20)
-constexpr uint32_t kLevelMask = 31;
+constexpr uint32_t kLevelShift = 24, kLevelBits = 5;  ///< the leaf's level in nCount (levels 0 to 20)
+constexpr uint32_t kLevelMask = (1u << kLevelBits) - 1u;
+constexpr uint32_t kCodeHighBits = 28;  ///< the second box word's bits in use: y's high 8, z's 20
 constexpr uint32_t kCoordinateMask = (1u << 20) - 1u;  ///< a cell coordinate: below 2^20 at levels up to 20
 /// Leaves across a face differ by at most this many levels: the paper's 2:1 balance (§2.2)
 /// has one, octrace has two (4:1), so that the walk crosses fewer of the small empty leaves
@@ -125,6 +126,8 @@ struct LeafSlab {
   float lo, hi;
 };
 static_assert(sizeof(LeafSlab) == 4 * cell::kSlabWords, "a slab is its record's last words");
+/// No slab: a leaf without triangles, or whose triangles' normals cancel (no ray misses it).
+constexpr LeafSlab kNoSlab = {{0.0f, 0.0f, 0.0f}, -kInf, kInf};
 
 OCTRACE_ISA_BEGIN
 /// The slab of a leaf with triangles, from its record (cell::kSlabWords).
