@@ -76,9 +76,15 @@ SortedTop sort_top(BuildTree& tree, uint32_t top, unsigned threads) {
       bool inside = true;
       for (int a = 0; a < 3; ++a) {
         const float lo = (std::min({c[a], c[3 + a], c[6 + a]}) - lo_root[a]) * inv, hi = (std::max({c[a], c[3 + a], c[6 + a]}) - lo_root[a]) * inv;
-        const float first = std::floor((lo - margin) * res), last = std::floor((hi + margin) * res);
-        inside &= first == last && first >= 0.0f && first < res;
-        cell[a] = inside ? static_cast<uint32_t>(first) : 0u;
+        // floor(first) == floor(last) in [0, res), by truncation: std::floor is a call into libm
+        // on the x86-64 baseline, six a triangle, most of this pass's time (17 of 20 ms on the
+        // Dragon). Where first >= 0 and last < res truncation is the floor; elsewhere the floor
+        // is negative or at least res, outside the range either way.
+        const float first = (lo - margin) * res, last = (hi + margin) * res;
+        const bool in_range = first >= 0.0f && last < res;
+        const uint32_t k = in_range ? static_cast<uint32_t>(first) : 0u;
+        inside &= in_range && k == (in_range ? static_cast<uint32_t>(last) : 1u);
+        cell[a] = inside ? k : 0u;
       }
       code[i] = inside ? static_cast<uint32_t>(morton3(cell[0], cell[1], cell[2])) : kNone;
     }
