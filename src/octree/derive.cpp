@@ -159,8 +159,14 @@ bool OctreeData::derive_from_index() {
   const size_t n = leaf_count;
   references = 0;
   for (uint32_t address : leaf_cells) references += cells[address + cell::kTriCount];
-  // The coarse grid of the locator: 8^6 cells (1 MiB) at most, one entry more as a sentinel.
+  // The coarse grid of the locator, one entry more as a sentinel: 8^6 cells (1 MiB) at most, and
+  // no more than twice as many cells as leaves. A table larger than that brackets the search no
+  // tighter and misses the cache more: at level 5 instead of 6 (a 128 KiB table instead of 1 MiB,
+  // 13 bytes a triangle less on the Bunny) the Bunny's 57k leaves trace rays from inside and
+  // bounces, and the built-in scene's 101k rays from inside, no slower (0.98-1.06x, twentieth
+  // session in docs/results.md); the Dragon's 256k were 1-6% slower, and keep level 6.
   locate_level = std::min<uint32_t>(key_level, 6);
+  while (locate_level > 0 && (1ull << (3 * locate_level)) > 2ull * n) --locate_level;
   const uint64_t cells_coarse = 1ull << (3 * locate_level), shift = 3 * (key_level - locate_level);
   locate_table.assign(cells_coarse + 1, static_cast<uint32_t>(n));
   for (size_t i = n; i-- > 0;) locate_table[leaf_keys[i] >> shift] = static_cast<uint32_t>(i);
