@@ -30,8 +30,9 @@ struct OctreeOptions {
   uint32_t max_depth = 0;
   /// A node holding more triangles than this is split. 0: automatic_leaf_size().
   uint32_t leaf_size = 0;
-  /// Cube map resolution 2^map_level texels per root face. 0: automatic (as fine as the
-  /// finest boundary leaf, at most 2^9 so the map stays at most 6 MiB).
+  /// Cube map resolution 2^map_level texels per root face (no finer than the finest boundary
+  /// leaf). 0: automatic, 2^4: the walk starts rays from outside on the scene bounds' map
+  /// instead, so the root's map is a fallback no valid ray reaches (build.cpp).
   uint32_t map_level = 0;
   uint32_t threads = 0;   ///< 0: every core
   bool progress = false;  ///< report stages on stderr as they run

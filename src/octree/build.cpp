@@ -19,6 +19,7 @@ namespace octrace {
 
 namespace {
 
+constexpr uint32_t kAutomaticMapLevel = 4;
 constexpr double kMinExtent = 1e-35, kMaxExtent = 1e35;  // floats hold 1.2e-38 .. 3.4e38  // leaf keys hold 21 bits per axis; cells stay exact
 
 struct Prepared {
@@ -90,7 +91,12 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
     p.options.max_depth = static_cast<uint32_t>(std::clamp(1.0 + std::ceil(0.5 * std::log2(tris)), 4.0, 16.0));
   if (p.options.max_depth > kMaxDepthLimit)
     throw Error("--max-depth " + std::to_string(p.options.max_depth) + " is above the limit of " + std::to_string(kMaxDepthLimit));
-  if (p.options.map_level == 0) p.options.map_level = 9;
+  // The cube map (§4.1) starts a ray from outside where it enters the root, but the walk starts
+  // such a ray on the triangles' padded box instead (the bounds map, bounds_map.cpp), which lies
+  // 2^-7 of the root inside every root face: no valid ray reaches the cube map (0 of 840,885
+  // rays from outside on the Bunny, docs/results.md). So it is kept coarse by default, 2^4
+  // texels a side (6 KiB instead of 0.4-6 MiB), and as fine as asked with --map-level.
+  if (p.options.map_level == 0) p.options.map_level = kAutomaticMapLevel;
   if (p.options.max_memory == 0) p.options.max_memory = default_memory_budget();
   if (estimated_build_bytes(n, n, 1) > p.options.max_memory)
     throw Error(mesh.name + ": " + std::to_string(n) + " triangles need more than " + std::to_string(p.options.max_memory >> 20) +
