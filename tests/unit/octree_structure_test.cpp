@@ -311,5 +311,27 @@ TEST(OctreeStructure, StatisticsAddUp) {
   EXPECT_EQ(s.cells_bytes, o.cells().size() * 4);
 }
 
+// The derived sizes follow the scene: the locator's coarse table has at most twice as many cells
+// as leaves (8^6 at most), and the root's cube map, which rays from outside never reach (they
+// start on the scene bounds' map), is 2^4 a side unless asked finer.
+TEST(OctreeStructure, LocatorAndCubeMapAreSizedToTheScene) {
+  for (const uint32_t triangles : {10000u, 100000u}) {
+    const Octree o = build_octree(make_procedural_scene({triangles, 2}));
+    const uint64_t cells = o.locate_table().size() - 1, leaves = o.leaf_count();
+    uint32_t level = 0;
+    while ((1ull << (3 * (level + 1))) <= cells) ++level;
+    ASSERT_EQ(cells, 1ull << (3 * level)) << triangles << " triangles";
+    EXPECT_LE(level, std::min(o.key_level(), 6u)) << triangles;
+    EXPECT_LE(cells, 2 * leaves) << triangles << ": level " << level << ", " << leaves << " leaves";
+    EXPECT_TRUE(level == std::min(o.key_level(), 6u) || 8 * cells > 2 * leaves) << triangles << ": a level finer would do";
+    EXPECT_LE(o.map_level(), 4u) << triangles;
+    EXPECT_EQ(o.cube_map().size(), 6ull << (2 * o.map_level()));
+  }
+  OctreeOptions fine;
+  fine.map_level = 7;
+  const Octree o = build_octree(make_procedural_scene({100000, 2}), fine);
+  EXPECT_GT(o.map_level(), 4u) << "--map-level 7 (as fine as the finest boundary leaf)";
+}
+
 }  // namespace
 }  // namespace octrace::test
