@@ -21,13 +21,13 @@ struct OctreeStatistics {
   /// The leaves' triangle blocks (device/triangle_run.h): vertices kept, and leaves that keep
   /// three per reference (no vertex shared, or more than 1024).
   uint64_t block_vertices = 0, wide_leaves = 0;
-  uint64_t cells_bytes = 0, tris_bytes = 0, boxes_bytes = 0, cube_map_bytes = 0;
+  uint64_t cells_bytes = 0, tris_bytes = 0, cube_map_bytes = 0;  ///< the boxes and slabs are in the cells
   /// Derived at build or load, not stored in files. The locator is what finds a ray's first
   /// leaf besides the cube map: Morton keys, record addresses, coarse table, bounds map.
   /// The hierarchy: the inner cubes a camera's rays descend (HierarchyNode).
-  uint64_t locator_bytes = 0, slabs_bytes = 0, hierarchy_bytes = 0;
+  uint64_t locator_bytes = 0, hierarchy_bytes = 0;
   uint64_t total_bytes() const {
-    return cells_bytes + tris_bytes + boxes_bytes + cube_map_bytes + locator_bytes + slabs_bytes + hierarchy_bytes;
+    return cells_bytes + tris_bytes + cube_map_bytes + locator_bytes + hierarchy_bytes;
   }
 };
 

@@ -18,9 +18,10 @@ namespace octrace {
 
 std::vector<MemoryUse> memory_use(const Octree& octree) {
   const OctreeStatistics s = compute_statistics(octree);
-  return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes},
-          {"boxes", s.boxes_bytes},       {"locator", s.locator_bytes}, {"slabs", s.slabs_bytes},
-          {"hierarchy", s.hierarchy_bytes}};
+  // "boxes" and "slabs" stay in the bench's records at 0 (their arrays went into the cells in
+  // .oct version 7), so that readers of older records find the same keys.
+  return {{"cube_map", s.cube_map_bytes}, {"cells", s.cells_bytes}, {"triangles", s.tris_bytes}, {"boxes", 0},
+          {"locator", s.locator_bytes},    {"slabs", 0},                {"hierarchy", s.hierarchy_bytes}};
 }
 
 std::vector<MemoryUse> memory_use(const Bvh& bvh) {

@@ -303,11 +303,13 @@ template <Query Q, int Width>
 void trace_octree_tiles(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
 #if OCTRACE_LANES16
   static_assert(Width == 16, "the width of this instruction set");
-  stats ? tiles<Q, lanes::Ops16, RayStats>(v, rays, hits, stats, begin, end, skip) : tiles<Q, lanes::Ops16, NoStats>(v, rays, hits, stats, begin, end, skip);
+  using W = lanes::Ops16;
 #else
   static_assert(Width == 8, "the width of this instruction set");
-  stats ? tiles<Q, lanes::Ops8, RayStats>(v, rays, hits, stats, begin, end, skip) : tiles<Q, lanes::Ops8, NoStats>(v, rays, hits, stats, begin, end, skip);
+  using W = lanes::Ops8;
 #endif
+  if (stats) tiles<Q, W, RayStats>(v, rays, hits, stats, begin, end, skip);
+  else tiles<Q, W, NoStats>(v, rays, hits, stats, begin, end, skip);
 }
 
 #if OCTRACE_LANES16

@@ -145,12 +145,8 @@ void OctreeData::derive_arrays() {
     leaf_cells[i] = static_cast<uint32_t>(address);
     address += cell::record_words(cells[address + cell::kTriCount], cells[address + cell::kNeighborCounts]);
   }
-  const float res = static_cast<float>(1u << key_level);
   parallel_for(n, 4096, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const LeafBox b = record_box(cells.data() + leaf_cells[i]);
-      leaf_keys[i] = morton3(static_cast<uint32_t>(b.lo[0] * res), static_cast<uint32_t>(b.lo[1] * res), static_cast<uint32_t>(b.lo[2] * res));
-    }
+    for (size_t i = begin; i < end; ++i) leaf_keys[i] = record_key(cells.data() + leaf_cells[i], key_level);
   });
   if (!derive_from_index()) throw Error("octree: a triangle vertex lies outside the root (an internal error)");
 }

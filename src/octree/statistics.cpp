@@ -38,11 +38,9 @@ OctreeStatistics compute_statistics(const Octree& o) {
   s.references_per_triangle = placed ? static_cast<double>(s.references) / placed : 0;
   s.cells_bytes = o.cells().size() * sizeof(uint32_t);
   s.tris_bytes = o.triangles().size() * sizeof(uint32_t);
-  s.boxes_bytes = 0;  // in the cells since .oct version 7 (cell::kBoxCode); the key stays for the bench's JSON
   s.cube_map_bytes = o.cube_map().size() * sizeof(uint32_t);
   s.locator_bytes = o.leaf_keys().size() * sizeof(uint64_t) + o.leaf_cells().size() * sizeof(uint32_t) + o.locate_table().size() * sizeof(uint32_t) +
                     o.bounds_map().size() * sizeof(uint32_t);
-  s.slabs_bytes = 0;  // in the cells since .oct version 7 (cell::kSlabWords); the key stays for the bench's JSON
   s.hierarchy_bytes = o.hierarchy().size() * sizeof(HierarchyNode);
   return s;
 }

@@ -81,10 +81,8 @@ SortedTop sort_top(BuildTree& tree, uint32_t top, unsigned threads) {
         // without, at 2 threads). Where first >= 0 and last < res truncation is the floor;
         // elsewhere the floor is negative or at least res, outside the range either way.
         const float first = (lo - margin) * res, last = (hi + margin) * res;
-        const bool in_range = first >= 0.0f && last < res;
-        const uint32_t k = in_range ? static_cast<uint32_t>(first) : 0u;
-        inside &= in_range && k == (in_range ? static_cast<uint32_t>(last) : 1u);
-        cell[a] = inside ? k : 0u;
+        inside &= first >= 0.0f && last < res && static_cast<uint32_t>(first) == static_cast<uint32_t>(last);
+        cell[a] = inside ? static_cast<uint32_t>(first) : 0u;
       }
       code[i] = inside ? static_cast<uint32_t>(morton3(cell[0], cell[1], cell[2])) : kNone;
     }

@@ -113,8 +113,7 @@ void check_octree(const OctreeData& o, const std::string& name, LargeArray<uint3
       for (int a = 0; a < 3 && box_fault[k] == kBoxOk; ++a)
         if (c.q[a] >> c.level) box_fault[k] = kOffGrid;
       if (box_fault[k] != kBoxOk) continue;
-      const uint32_t shift = K - c.level;
-      keys[k] = morton3(c.q[0] << shift, c.q[1] << shift, c.q[2] << shift);
+      keys[k] = cell_key(c.q, c.level, K);
     }
   });
   uint64_t next_key = 0;

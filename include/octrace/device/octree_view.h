@@ -240,6 +240,19 @@ OCTRACE_HD inline uint64_t morton3(uint32_t x, uint32_t y, uint32_t z) {
   };
   return spread(x) | spread(y) << 1 | spread(z) << 2;
 }
+
+/// The Morton key at `key_level` of the low corner of the cell (q, level), level <= key_level:
+/// leaf_keys' entries.
+OCTRACE_HD inline uint64_t cell_key(const uint32_t q[3], uint32_t level, uint32_t key_level) {
+  const uint32_t shift = key_level - level;
+  return morton3(q[0] << shift, q[1] << shift, q[2] << shift);
+}
+/// cell_key() of a leaf, from its record's box code.
+OCTRACE_HD inline uint64_t record_key(const uint32_t* rec, uint32_t key_level) {
+  uint32_t q[3];
+  cell::box_coordinates(read_only(rec + cell::kBoxCode), read_only(rec + cell::kBoxCode + 1), q);
+  return cell_key(q, cell::level_of(read_only(rec + cell::kNeighborCounts)), key_level);
+}
 OCTRACE_ISA_END
 
 }  // namespace octrace
