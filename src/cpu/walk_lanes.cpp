@@ -206,6 +206,32 @@ template <class W>
   return go.bits();
 }
 
+/// The triangle blocks of the last few leaves tested (LeafBlocks), by the word where the
+/// leaf's triangle block starts. Any-hit rays in a caller's order (ambient occlusion from a
+/// frame's hits) start on the same surface as their neighbours and stay near it: a consecutive
+/// batch of 8 such rays starts in 3 distinct leaves on the Bunny, so a leaf's vertices are
+/// gathered and transposed once for several lanes. Measured (docs/results.md, twenty-first
+/// session): ambient occlusion 1.04-1.05x at one thread; closest-hit rays from random points
+/// were 0.95-0.98x with it (they rarely share a leaf), shadow rays 1.00x, so only any-hit
+/// rays use it.
+class RecentLeaves {
+ public:
+  /// The blocks of the run whose block starts at word `at` (LeafBlocks::fits(run)).
+  const LeafBlocks& blocks(uint32_t at, const TriangleRun& run) {
+    Entry& e = entry_[(at * 2654435761u) >> (32 - kBits)];  // Fibonacci hashing
+    if (e.at != at) e.blocks.make(run), e.at = at;
+    return e.blocks;
+  }
+
+ private:
+  static constexpr int kBits = 3;  // 4 and 16 entries measured alike
+  struct Entry {
+    uint64_t at = ~0ull;  // no 32-bit word offset: empty
+    LeafBlocks blocks;
+  };
+  Entry entry_[1 << kBits];
+};
+
 /// trace_octree_lanes with the operations of W.
 template <Query Q, class W>
 void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size_t begin, size_t end, const int32_t* skip) {
@@ -254,6 +280,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
   };
   for (Group& g : groups)
     for (int l = 0; l < kN; ++l) fill(g, l);
+  RecentLeaves recent;
   for (;;) {
     bool any = false;
     for (Group& g : groups)
@@ -267,9 +294,11 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       int found = 0;  // any-hit lanes done: they do not go on
       for (int todo = s.test; todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
-        if (!intersect_leaf<Q>(s.shear[l], triangle_run(v.triangles, s.tri_offset[l], s.tri_count[l]), rays[s.ray[l]],
-                               s.best[l], s.stats[l]))
-          continue;
+        const TriangleRun run = triangle_run(v.triangles, s.tri_offset[l], s.tri_count[l]);
+        const bool changed = Q == Query::Any && LeafBlocks::fits(run)
+                                 ? intersect_blocks<Q>(s.shear[l], recent.blocks(s.tri_offset[l], run), rays[s.ray[l]], s.best[l], s.stats[l])
+                                 : intersect_leaf<Q>(s.shear[l], run, rays[s.ray[l]], s.best[l], s.stats[l]);
+        if (!changed) continue;
         if (Q == Query::Any) found |= 1 << l;
         s.tau_stop[l] = stop_tau(s.best[l].t, s.t_start[l], s.scale[l], s.tau_end[l]);
       }

@@ -6,7 +6,9 @@
 // may differ: the AVX sets take eight triangles at a time). Rays that miss the root, invalid
 // rays and chunks shorter than the lanes are mixed in so that lanes finish and refill at every
 // point of the walk. (trace() runs the widest set; the brute-force property tests check it too.)
+#include <cmath>
 #include <filesystem>
+#include <random>
 
 #include "cpu/coherence.h"
 #include "cpu/kernels.h"
@@ -214,6 +216,40 @@ TEST(PropertyWalkLanes, BuiltInSceneFromTheCameraAndFromInside) {
   mesh.bounds(lo, hi);
   expect_lanes_match_one_ray_walk(octree, primary_rays(frame_box(lo, hi, 40.0f, 200, 150)), "built-in primary");
   expect_lanes_match_one_ray_walk(octree, with_misses(random_rays(mesh, 30000, 44)), "built-in random");
+}
+
+// Ambient-occlusion rays from a frame's hits, in pixel order: neighbouring rays start in the
+// same leaf and meet the same leaves, so the any-hit walk takes a leaf's triangle blocks from
+// its recent leaves (RecentLeaves, walk_lanes.cpp) for lane after lane, of this group and of
+// the others. The answers must not change.
+TEST(PropertyWalkLanes, OcclusionRaysFromAFramesHits) {
+  const Mesh mesh = make_procedural_scene({60000, 5});
+  const Octree octree = build_octree(mesh);
+  Vec3 lo, hi;
+  mesh.bounds(lo, hi);
+  const std::vector<Ray> frame = primary_rays(frame_box(lo, hi, 40.0f, 320, 240));
+  std::vector<Hit> hits(frame.size());
+  trace(octree, frame.data(), hits.data(), frame.size());
+  const float size = std::sqrt(dot(hi - lo, hi - lo));
+  std::mt19937 rng(49);
+  std::normal_distribution<float> normal;
+  std::vector<Ray> rays;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    if (!hits[i].hit()) continue;
+    const Triangle t = mesh.triangle(static_cast<uint32_t>(hits[i].prim));
+    Vec3 n = cross(t.v1 - t.v0, t.v2 - t.v0);
+    n = n * (1.0f / std::sqrt(dot(n, n)));
+    if (dot(n, frame[i].dir) > 0.0f) n = n * -1.0f;  // the side the camera sees
+    const Vec3 d = n * 0.3f + Vec3{normal(rng), normal(rng), normal(rng)};  // mostly grazing: more of them hit
+    rays.push_back({frame[i].org + frame[i].dir * hits[i].t, 1e-4f * size, d, i % 2 ? kInf : 0.1f * size});
+  }
+  ASSERT_GT(rays.size(), frame.size() / 8);
+  // That the rays do share leaves: a ray often starts in the leaf of the ray before it.
+  const OctreeView v = octree.view();
+  size_t same_start = 0;
+  for (size_t i = 1; i < rays.size(); ++i) same_start += start_walk(v, rays[i]).cell == start_walk(v, rays[i - 1]).cell;
+  EXPECT_GT(same_start, rays.size() / 4);
+  expect_lanes_match_one_ray_walk(octree, rays, "built-in occlusion");
 }
 
 TEST(PropertyWalkLanes, ChunksShorterThanTheLanes) {
