@@ -67,10 +67,16 @@ void add_info_command(CLI::App& app) {
     fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats().subdivide_ms,
                o.stats().balance_ms, o.stats().link_ms, o.stats().pack_ms);
     const auto mib = [](uint64_t b) { return b / double(1 << 20); };
-    if (o.stats().peak_pack)
-      fmt::print("peak memory (MiB):    {:.0f} before the build (the mesh read), after subdivide {:.0f}, balance {:.0f}, link and pack {:.0f}\n",
-                 mib(o.stats().peak_start), mib(o.stats().peak_subdivide), mib(o.stats().peak_balance), mib(o.stats().peak_pack));
-    else
+    const BuildStats& b = o.stats();
+    if (b.peak_pack) {
+      fmt::print("peak memory (MiB):    {:.0f} resident when the build began (peak {:.0f} before it: reading or making the mesh), after subdivide "
+                 "{:.0f}, balance {:.0f}, link and pack {:.0f}\n",
+                 mib(b.resident_start), mib(b.peak_start), mib(b.peak_subdivide), mib(b.peak_balance), mib(b.peak_pack));
+      // What issue 13's target weighs: the build's own peak against the structure it makes.
+      if (b.resident_start && b.peak_pack > b.resident_start)
+        fmt::print("                      the build's own peak {:.0f}, {:.2f}x the structure with its derived arrays\n",
+                   mib(b.peak_pack - b.resident_start), static_cast<double>(b.peak_pack - b.resident_start) / static_cast<double>(s.total_bytes()));
+    } else
       fmt::print("peak memory (MiB):    not recorded (an .oct file keeps no build memory)\n");
     print_cpu_kernels();
   });

@@ -51,10 +51,16 @@ struct BuildStats {
   /// stage, in bytes: the step from one to the next is what that stage raised the peak by.
   /// 0 where unknown (an .oct file does not keep them; other systems).
   uint64_t peak_start = 0, peak_subdivide = 0, peak_balance = 0, peak_pack = 0;
+  /// The process's resident memory (VmRSS) when the build began: peak_pack minus it is what the
+  /// build itself held at its peak, the mesh and the process aside. peak_start can lie above it
+  /// (a mesh file's read holds its buffers for a while), and hides the first stages' raise.
+  uint64_t resident_start = 0;
 };
 
 /// The process's peak resident memory so far (VmHWM), in bytes; 0 where unknown.
 uint64_t peak_resident_bytes();
+/// The process's resident memory now (VmRSS), in bytes; 0 where unknown.
+uint64_t resident_bytes();
 
 /// What an octree holds: the four arrays of §3 and the frame they live in, plus arrays derived
 /// from them. Only the build and the loader write one (src/octree/octree_access.h); everyone

@@ -109,6 +109,7 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
 }  // namespace
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
+  const uint64_t resident_start = resident_bytes(), peak_start = peak_resident_bytes();  // before prepare's corners
   Prepared p = prepare(mesh, options);
   Octree built;
   OctreeData& out = OctreeAccess::data(built);
@@ -127,7 +128,8 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
     if (p.options.progress) std::fprintf(stderr, line, values...);
   };
   const double mb = 1.0 / (1 << 20);
-  out.stats.peak_start = peak_resident_bytes();
+  out.stats.peak_start = peak_start;
+  out.stats.resident_start = resident_start;
   auto t0 = Clock::now();
   BuildTree tree(std::move(p.corners), p.root_lo, p.root_size, p.valid);
   subdivide(tree, p.options.max_depth, p.options.leaf_size, p.options.threads, p.options.progress, p.options.max_memory);
@@ -166,16 +168,24 @@ uint64_t count_unbalanced_leaves(const Mesh& mesh, const OctreeOptions& options)
 
 uint64_t count_leaves_2to1(const Mesh& mesh, const OctreeOptions& options) { return count_subdivided_leaves(mesh, options, 1); }
 
-uint64_t peak_resident_bytes() {
+namespace {
+/// A field of Linux's /proc/self/status given in kB (`format`: "VmHWM: %llu kB"), in bytes; 0
+/// where there is none.
+uint64_t status_bytes(const char* format) {
   std::FILE* f = std::fopen("/proc/self/status", "r");
   if (!f) return 0;
   char line[256];
   unsigned long long kib = 0;
   while (std::fgets(line, sizeof line, f))
-    if (std::sscanf(line, "VmHWM: %llu kB", &kib) == 1) break;
+    if (std::sscanf(line, format, &kib) == 1) break;
   std::fclose(f);
   return static_cast<uint64_t>(kib) << 10;
 }
+}  // namespace
+
+uint64_t peak_resident_bytes() { return status_bytes("VmHWM: %llu kB"); }
+
+uint64_t resident_bytes() { return status_bytes("VmRSS: %llu kB"); }
 
 uint64_t default_memory_budget() {
   // OCTRACE_MAX_MEMORY_MIB overrides it for every command (and lets tests shrink it).

@@ -219,6 +219,14 @@ TEST(Cli, RenderAndInfoReport) {
   ASSERT_EQ(info.code, 0) << info.out;
   for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time", "peak memory (MiB)"})
     EXPECT_NE(info.out.find(field), std::string::npos) << field;
+  // The build's own peak against the structure (issue 13's measure), in a fresh process: the
+  // structure is all written, so resident, at the build's end.
+  const size_t own = info.out.find("x the structure");
+  if (own != std::string::npos) {  // where /proc/self/status exists
+    const size_t from = info.out.rfind(", ", own);
+    ASSERT_NE(from, std::string::npos) << info.out;
+    EXPECT_GE(std::stod(info.out.substr(from + 2, own - from - 2)), 1.0) << info.out;
+  }
   const CliResult table1 = run("build builtin --triangles 10000 --no-balance");
   ASSERT_EQ(table1.code, 0) << table1.out;
   for (const char* field : {"leaves without balance", "leaves with 2:1 (paper)", "leaves with 4:1"})

@@ -311,6 +311,22 @@ TEST(OctreeStructure, StatisticsAddUp) {
   EXPECT_EQ(s.cells_bytes, o.cells().size() * 4);
 }
 
+// The build's memory as `info` reports it: the resident memory at its start, then the peak
+// after each stage, which can only grow. (Linux: /proc/self/status. How far the peak rises above
+// the start is checked in a fresh process, cli_test.cpp: here earlier tests' freed memory may be
+// reused.)
+TEST(OctreeStructure, BuildMemoryIsRecordedInOrder) {
+  if (resident_bytes() == 0) GTEST_SKIP() << "no /proc/self/status here";
+  const Octree o = build_octree(make_procedural_scene({200000, 2}));
+  const BuildStats& b = o.stats();
+  EXPECT_GT(b.resident_start, 0u);
+  EXPECT_LE(b.resident_start, b.peak_start);
+  EXPECT_LE(b.peak_start, b.peak_subdivide);
+  EXPECT_LE(b.peak_subdivide, b.peak_balance);
+  EXPECT_LE(b.peak_balance, b.peak_pack);
+  EXPECT_GE(b.peak_pack, resident_bytes());  // the octree is still held
+}
+
 // The derived sizes follow the scene: the locator's coarse table has at most twice as many cells
 // as leaves (8^6 at most), and the root's cube map, which rays from outside never reach (they
 // start on the scene bounds' map), is 2^4 a side unless asked finer.
