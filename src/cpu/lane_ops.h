@@ -79,6 +79,24 @@ struct Ops8 {
   static void load_rays(const float* rays, int n, F (&field)[8]) {
     F r[8];
     for (int l = 0; l < 8; ++l) r[l] = l < n ? _mm256_loadu_ps(rays + 8 * l) : _mm256_setzero_ps();
+    transpose(r, field);
+  }
+  /// Words [0, words) of the record at base + at in each lane of m, transposed as load_rays
+  /// transposes rays: word k of lane l's record in lane l of field[k], 0 in lanes outside m and
+  /// in fields from `words` on. Masked loads read no word past a record, nor any for a lane
+  /// outside m. Eight loads and a transpose instead of a gather per word.
+  static void load_rows(M m, const int* base, I at, int words, I (&field)[8]) {
+    alignas(32) int32_t from[8], on[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(from), _mm256_and_si256(at, m));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(on), m);
+    const __m256i first = _mm256_cmpgt_epi32(_mm256_set1_epi32(words), lane_index());
+    F r[8], f[8];
+    for (int l = 0; l < 8; ++l) r[l] = _mm256_castsi256_ps(_mm256_maskload_epi32(base + from[l], _mm256_and_si256(first, _mm256_set1_epi32(on[l]))));
+    transpose(r, f);
+    for (int k = 0; k < 8; ++k) field[k] = _mm256_castps_si256(f[k]);
+  }
+  /// The 8 x 8 transpose in registers: word k of r[l] to lane l of field[k].
+  static void transpose(const F (&r)[8], F (&field)[8]) {
     F t[8], q[8];
     for (int h = 0; h < 2; ++h) {  // rays 4h .. 4h + 3: words k and k + 4 of each in q[4h + k]
       const F* x = r + 4 * h;
@@ -157,6 +175,10 @@ struct Ops16 {
   static F bits_to_float(I x) { return _mm512_castsi512_ps(x); }
   static I min(I a, I b) { return _mm512_maskz_min_epu32(kAll, a, b); }
   static I lane_index() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
+  /// Ops8::load_rows's fields, by a gather per word.
+  static void load_rows(M m, const int* base, I at, int words, I (&field)[8]) {
+    for (int k = 0; k < 8; ++k) field[k] = k < words ? gather(m, base + k, at) : _mm512_setzero_si512();
+  }
   /// Ops8::load_rays for n <= 16 rays: eight at a time, the halves joined.
   static void load_rays(const float* rays, int n, F (&field)[8]) {
     Ops8::F low[8], high[8];

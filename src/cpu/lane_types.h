@@ -121,6 +121,16 @@ Uint<W> gather(Mask<W> m, const uint32_t* base, Uint<W> at) {
   return Uint<W>(W::gather(m.m, reinterpret_cast<const int*>(base), at.v));
 }
 
+/// Words [0, K) of the record at base + at in each lane of m (0 in the others): word k in
+/// out[k], as K gathers of base + k would give them (W::load_rows).
+template <int K, class W>
+void load_records(Mask<W> m, const uint32_t* base, Uint<W> at, Uint<W> (&out)[K]) {
+  static_assert(K <= 8, "a transpose of eight words");
+  typename W::I field[8];
+  W::load_rows(m.m, reinterpret_cast<const int*>(base), at.v, K, field);
+  for (int k = 0; k < K; ++k) out[k] = Uint<W>(field[k]);
+}
+
 /// The ISA's lanes by width: Ops8 (AVX2), Ops16 (AVX-512).
 template <int N>
 struct OpsOf;

@@ -104,28 +104,37 @@ void look_ahead(const OctreeView& v, Lanes<W>& s, lanes::Mask<W> active) {
   using U = lanes::Uint<W>;
   using M = lanes::Mask<W>;
   const U addr = U::load(s.cell);
-  const U counts = gather(active, v.cells + cell::kNeighborCounts, addr);
-  // The leaf's triangles from the record just gathered: read here and not with the next leaf's
+  // The record's header, each lane's six words loaded and transposed (load_records), and
+  // below its slab's five: two transposes instead of ten gathers, the step's dearest
+  // instructions here (about 40% of look_ahead's samples on ambient occlusion). Measured at one
+  // thread (docs/results.md, twenty-first session): rays from inside and bounces 1.02-1.06x,
+  // ambient occlusion 1.03x, a camera's frame (which descends) unchanged.
+  static_assert(cell::kHeaderWords == 6 && cell::kBoxCode + 1 < cell::kHeaderWords, "the header's words");
+  U header[cell::kHeaderWords];
+  load_records(active, v.cells, addr, header);
+  const U counts = header[cell::kNeighborCounts];
+  // The leaf's triangles from the record just loaded: read here and not with the next leaf's
   // address in the previous step, where they were a second cache miss in the step's chain.
-  const U tri_count = gather(active, v.cells + cell::kTriCount, addr);
+  const U tri_count = header[cell::kTriCount];
   tri_count.store(s.tri_count);
-  gather(active, v.cells + cell::kTriOffset, addr).store(s.tri_offset);
+  header[cell::kTriOffset].store(s.tri_offset);
   // The leaf's box from its record's words (cell::decode_box): no load after the record's.
   F lo[3], size, o[3], d[3], high[3], r[3], m[3];
-  cell::decode_box(gather(active, v.cells + cell::kBoxCode, addr), gather(active, v.cells + cell::kBoxCode + 1, addr), counts, lo, size);
+  cell::decode_box(header[cell::kBoxCode], header[cell::kBoxCode + 1], counts, lo, size);
   for (int k = 0; k < 3; ++k) {
     o[k] = F::load(s.org[k]);
     d[k] = F::load(s.dir[k]);
     high[k] = F::load(s.high[k]);
   }
   // leaf_misses_slab()'s slab, for the lanes with triangles, from the record's last words
-  // (cell::kSlabWords): gathered before the exit face's arithmetic.
+  // (cell::kSlabWords): loaded before the exit face's arithmetic.
   const M with_triangles = active & !(tri_count == U(0u));
-  const float* words = reinterpret_cast<const float*>(v.cells);
-  const U slab_at = addr + cell::slab_offset(counts);
+  static_assert(cell::kSlabWords == 5, "n, lo, hi");
+  U slab[cell::kSlabWords];
+  load_records(with_triangles, v.cells, addr + cell::slab_offset(counts), slab);
   F n[3];
-  for (int k = 0; k < 3; ++k) n[k] = gather(with_triangles, words + k, slab_at);
-  const F slab_lo = gather(with_triangles, words + 3, slab_at), slab_hi = gather(with_triangles, words + 4, slab_at);
+  for (int k = 0; k < 3; ++k) n[k] = bits_to_float(slab[k]);
+  const F slab_lo = bits_to_float(slab[3]), slab_hi = bits_to_float(slab[4]);
 
   // leaf_exit: the exit face from three signs (§4.2.1), a lookup in the ray's packed row of
   // the table (3 bits an entry), and the median signs of the three candidate faces (§4.2.2).
