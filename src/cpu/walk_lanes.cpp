@@ -216,13 +216,12 @@ template <class W>
 }
 
 /// The triangle blocks of the last few leaves tested (LeafBlocks), by the word where the
-/// leaf's triangle block starts. Any-hit rays in a caller's order (ambient occlusion from a
-/// frame's hits) start on the same surface as their neighbours and stay near it: a consecutive
-/// batch of 8 such rays starts in 3 distinct leaves on the Bunny, so a leaf's vertices are
-/// gathered and transposed once for several lanes. Measured (docs/results.md, twenty-first
-/// session): ambient occlusion 1.04-1.05x at one thread; closest-hit rays from random points
-/// were 0.95-0.98x with it (they rarely share a leaf), shadow rays 1.00x, so only any-hit
-/// rays use it.
+/// leaf's triangle block starts. Secondary rays in a caller's order (ambient occlusion and
+/// bounces from a frame's hits) start on the same surface as their neighbours and stay near it:
+/// a consecutive batch of 8 such rays starts in 3 distinct leaves on the Bunny, so a leaf's
+/// vertices are gathered and transposed once for several lanes. Measured at one thread
+/// (docs/results.md, twenty-first session): ambient occlusion 1.04x, bounces 1.03-1.04x, rays
+/// from random points (which rarely share a leaf) 0.96-1.03x, shadow rays in rows 1.00x.
 class RecentLeaves {
  public:
   /// The blocks of the run whose block starts at word `at` (LeafBlocks::fits(run)).
@@ -304,7 +303,7 @@ void walk(const OctreeView& v, const Ray* rays, Hit* hits, RayStats* stats, size
       for (int todo = s.test; todo; todo &= todo - 1) {
         const int l = __builtin_ctz(static_cast<unsigned>(todo));
         const TriangleRun run = triangle_run(v.triangles, s.tri_offset[l], s.tri_count[l]);
-        const bool changed = Q == Query::Any && LeafBlocks::fits(run)
+        const bool changed = LeafBlocks::fits(run)
                                  ? intersect_blocks<Q>(s.shear[l], recent.blocks(s.tri_offset[l], run), rays[s.ray[l]], s.best[l], s.stats[l])
                                  : intersect_leaf<Q>(s.shear[l], run, rays[s.ray[l]], s.best[l], s.stats[l]);
         if (!changed) continue;

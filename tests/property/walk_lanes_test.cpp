@@ -218,10 +218,10 @@ TEST(PropertyWalkLanes, BuiltInSceneFromTheCameraAndFromInside) {
   expect_lanes_match_one_ray_walk(octree, with_misses(random_rays(mesh, 30000, 44)), "built-in random");
 }
 
-// Ambient-occlusion rays from a frame's hits, in pixel order: neighbouring rays start in the
-// same leaf and meet the same leaves, so the any-hit walk takes a leaf's triangle blocks from
-// its recent leaves (RecentLeaves, walk_lanes.cpp) for lane after lane, of this group and of
-// the others. The answers must not change.
+// Secondary rays from a frame's hits, in pixel order: neighbouring rays start in the same leaf
+// and meet the same leaves, so the walk takes a leaf's triangle blocks from its recent leaves
+// (RecentLeaves, walk_lanes.cpp) for lane after lane, of this group and of the others. The
+// answers must not change, for either query.
 TEST(PropertyWalkLanes, OcclusionRaysFromAFramesHits) {
   const Mesh mesh = make_procedural_scene({60000, 5});
   const Octree octree = build_octree(mesh);
