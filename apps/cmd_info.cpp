@@ -64,10 +64,10 @@ void add_info_command(CLI::App& app) {
                mb(s.cube_map_bytes), mb(s.cells_bytes), mb(s.tris_bytes),
                mb(s.cube_map_bytes + s.cells_bytes + s.tris_bytes), mb(s.locator_bytes), mb(s.hierarchy_bytes),
                o.source_triangles() ? static_cast<double>(s.total_bytes()) / o.source_triangles() : 0.0);
-    fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", o.stats().subdivide_ms,
-               o.stats().balance_ms, o.stats().link_ms, o.stats().pack_ms);
-    const auto mib = [](uint64_t b) { return b / double(1 << 20); };
     const BuildStats& b = o.stats();
+    fmt::print("build time (ms):      subdivide {:.0f}, balance {:.0f}, link {:.0f}, pack {:.0f}\n", b.subdivide_ms, b.balance_ms,
+               b.link_ms, b.pack_ms);
+    const auto mib = [](uint64_t bytes) { return bytes / double(1 << 20); };
     if (b.peak_pack) {
       fmt::print("peak memory (MiB):    {:.0f} resident when the build began (peak {:.0f} before it: reading or making the mesh), after subdivide "
                  "{:.0f}, balance {:.0f}, link and pack {:.0f}\n",

@@ -222,7 +222,7 @@ TEST(PropertyWalkLanes, BuiltInSceneFromTheCameraAndFromInside) {
 // and meet the same leaves, so the walk takes a leaf's triangle blocks from its recent leaves
 // (RecentLeaves, walk_lanes.cpp) for lane after lane, of this group and of the others. The
 // answers must not change, for either query.
-TEST(PropertyWalkLanes, OcclusionRaysFromAFramesHits) {
+TEST(PropertyWalkLanes, SecondaryRaysFromAFramesHits) {
   const Mesh mesh = make_procedural_scene({60000, 5});
   const Octree octree = build_octree(mesh);
   Vec3 lo, hi;
@@ -249,7 +249,7 @@ TEST(PropertyWalkLanes, OcclusionRaysFromAFramesHits) {
   size_t same_start = 0;
   for (size_t i = 1; i < rays.size(); ++i) same_start += start_walk(v, rays[i]).cell == start_walk(v, rays[i - 1]).cell;
   EXPECT_GT(same_start, rays.size() / 4);
-  expect_lanes_match_one_ray_walk(octree, rays, "built-in occlusion");
+  expect_lanes_match_one_ray_walk(octree, rays, "built-in secondary");
 }
 
 TEST(PropertyWalkLanes, ChunksShorterThanTheLanes) {
