@@ -143,9 +143,9 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
       }
   }
 
-  md += "\n## Table 4: memory (MB)\n\n| mesh | cube map | cells (with the boxes and slabs) | triangles | octree total | octree bytes/triangle | locator (derived) | hierarchy (derived) |";
+  md += "\n## Table 4: memory (MB)\n\n| mesh | cube map | cells (with the boxes and slabs) | triangles | octree total | octree bytes/triangle | locator (derived) | hierarchy (derived) | the build's own peak, and x the whole |";
   for (size_t k = 1; k < backends.size(); ++k) md += " " + backends[k] + " |";
-  md += "\n|---|---:|---:|---:|---:|---:|---:|---:|";
+  md += "\n|---|---:|---:|---:|---:|---:|---:|---:|---:|";
   for (size_t k = 1; k < backends.size(); ++k) md += "---:|";
   md += "\n";
   for (const auto& m : mesh_names) {
@@ -156,6 +156,10 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
                       memory_of(*oct, "cells") / 1e6, memory_of(*oct, "triangles") / 1e6, paper / 1e6,
                       static_cast<double>(paper) / std::max<uint64_t>(1, oct->triangles), memory_of(*oct, "locator") / 1e6,
                       memory_of(*oct, "hierarchy") / 1e6);
+    // Issue 13's measure: the peak resident memory the build raised, against everything it made.
+    md += oct->build_peak_bytes ? fmt::format(" {:.2f} ({:.2f}x) |", oct->build_peak_bytes / 1e6,
+                                              static_cast<double>(oct->build_peak_bytes) / std::max<uint64_t>(1, memory_total(*oct)))
+                                : " |";
     for (size_t k = 1; k < backends.size(); ++k) {
       const BenchRecord* r = find(records, m, workloads.front(), backends[k]);
       md += r ? fmt::format(" {:.2f} |", memory_total(*r) / 1e6) : " |";
@@ -222,11 +226,12 @@ void write_json(const std::string& path, const std::vector<BenchRecord>& records
     out += fmt::format(
         R"(  {{"mesh": {}, "triangles": {}, "backend": {}, "workload": {}, "rays": {}, "hits": {}, "build_ms": {}, "build_stages_ms": {{{}}}, )"
         R"("trace_ms": {}, "trace_ms_min": {}, "trace_ms_max": {}, "mrays_per_s": {}, "kernel_ms": {}, "end_to_end_ms": {}, )"
-        R"("memory_bytes": {{{}}}, "memory_total_bytes": {}, )"
+        R"("memory_bytes": {{{}}}, "memory_total_bytes": {}, "build_peak_bytes": {}, )"
         R"("cells_per_ray": {}, "tris_per_ray": {}, "exact_tris_per_ray": {}, "disagreements": {}, "config": {}, "searched": [{}], "machine": {}}}{})",
         json_string(r.mesh), r.triangles, json_string(r.backend), json_string(r.workload), r.rays, r.hits, json_number(r.build_ms), stages,
         json_number(r.trace_ms), json_number(r.trace_ms_min), json_number(r.trace_ms_max), json_number(r.mrays_per_s),
         r.kernel_ms > 0 ? json_number(r.kernel_ms) : "null", json_number(r.end_to_end_ms), memory, memory_total(r),
+        r.build_peak_bytes ? std::to_string(r.build_peak_bytes) : "null",
         r.counted ? json_number(r.cells_per_ray) : "null", r.counted ? json_number(r.tris_per_ray) : "null",
         r.counted ? json_number(r.exact_tris_per_ray) : "null", r.disagreements,
         r.config.empty() ? "null" : json_string(r.config), searched, machine_json,

@@ -30,6 +30,7 @@ struct BenchRecord {
   double kernel_ms = 0;      ///< median kernel time by the device's clock (CUDA events); 0 on the host
   double end_to_end_ms = 0;  ///< median of the round trip: the rays' conversion or upload, the traversal, the answers back
   std::vector<MemoryUse> memory;
+  uint64_t build_peak_bytes = 0;  ///< octree: the build's own peak resident memory above its start; 0: not known
   bool counted = false;  ///< cells_per_ray and tris_per_ray are known
   double cells_per_ray = 0, tris_per_ray = 0;
   double exact_tris_per_ray = 0;  ///< triangles per ray that the float filter left to the double test

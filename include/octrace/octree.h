@@ -61,6 +61,10 @@ struct BuildStats {
 uint64_t peak_resident_bytes();
 /// The process's resident memory now (VmRSS), in bytes; 0 where unknown.
 uint64_t resident_bytes();
+/// Hands freed heap pages back to the kernel and lowers the process's recorded peak (VmHWM) to
+/// its resident memory then (Linux: "5" written to /proc/self/clear_refs), so that the next build's BuildStats see that build's peak and not an
+/// earlier one's; false where the system does not allow it (the peaks then stay the process's).
+bool reset_peak_resident_bytes();
 
 /// What an octree holds: the four arrays of §3 and the frame they live in, plus arrays derived
 /// from them. Only the build and the loader write one (src/octree/octree_access.h); everyone

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "../cpu/clock.h"
+#include "../cpu/heap.h"
 #include "../cpu/parallel.h"
 #include "build_tree.h"
 #include "octree_access.h"
@@ -109,6 +110,9 @@ Prepared prepare(const Mesh& mesh, const OctreeOptions& options) {
 }  // namespace
 
 Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
+  // Freed pages first handed back, so that the build's own peak counts every page it touches
+  // and none that an earlier stage (reading or making the mesh) freed but left resident.
+  return_freed_memory();
   const uint64_t resident_start = resident_bytes(), peak_start = peak_resident_bytes();  // before prepare's corners
   Prepared p = prepare(mesh, options);
   Octree built;
@@ -186,6 +190,14 @@ uint64_t status_bytes(const char* format) {
 uint64_t peak_resident_bytes() { return status_bytes("VmHWM: %llu kB"); }
 
 uint64_t resident_bytes() { return status_bytes("VmRSS: %llu kB"); }
+
+bool reset_peak_resident_bytes() {
+  return_freed_memory();  // else the build would reuse freed pages still resident, unseen by its peak
+  std::FILE* f = std::fopen("/proc/self/clear_refs", "w");
+  if (!f) return false;
+  const bool written = std::fputs("5", f) >= 0;
+  return std::fclose(f) == 0 && written;
+}
 
 uint64_t default_memory_budget() {
   // OCTRACE_MAX_MEMORY_MIB overrides it for every command (and lets tests shrink it).

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "../cpu/clock.h"
+#include "../cpu/heap.h"
 #include "../cpu/parallel.h"
 #include "../scene/leaf_blocks.h"
 #include "octrace/error.h"
@@ -61,7 +62,7 @@ int face_neighbors(const BuildTree& tree, uint32_t m, int face, uint32_t out[16]
 
 }  // namespace
 
-void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
+void link_and_pack(BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
                    OctreeData& out, double* link_ms, double* pack_ms) {
   auto t0 = Clock::now();
   const std::vector<uint32_t> order = leaves_in_morton_order(tree);
@@ -101,6 +102,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
     }
   }, link_threads);
   Ropes().swap(rope);
+  return_freed_memory();  // the ropes' pages, 24 bytes a node: the records and blocks come next
   for (size_t i = 0; i < leaves; ++i) {
     address[i + 1] = address[i] + cell::record_words(static_cast<uint32_t>(tree.nodes[order[i]].tris.size()), counts[i]);
     tri_offset[i + 1] += tri_offset[i];
@@ -122,7 +124,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
     const uint32_t* neighbor = neighbor_nodes[begin / kGrain].data();
     VertexNumbering& scratch = numberings[worker];
     for (size_t i = begin; i < end; ++i) {
-      const BuildNode& node = tree.nodes[order[i]];
+      BuildNode& node = tree.nodes[order[i]];
       uint32_t* rec = out.cells.data() + address[i];
       rec[cell::kTriCount] = static_cast<uint32_t>(node.tris.size());
       rec[cell::kTriOffset] = static_cast<uint32_t>(tri_offset[i]);
@@ -133,6 +135,7 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
         rec[cell::kHeaderWords + j] = static_cast<uint32_t>(address[leaf_of[*neighbor++]]);
       if (!node.tris.empty()) std::fill_n(rec + cell::slab_offset(counts[i]), cell::kSlabWords, 0u);  // derive_arrays() writes the slab
       LeafBlock(mesh, node.tris.data(), static_cast<uint32_t>(node.tris.size()), scratch).write(out.triangles.data() + tri_offset[i]);
+      std::vector<uint32_t>().swap(node.tris);  // read for the last time: freed on both cores
     }
     std::vector<uint32_t>().swap(neighbor_nodes[begin / kGrain]);
   }, link_threads);
@@ -166,6 +169,9 @@ void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_c
       }
     }
   }, threads);
+  // The tree is spent: its nodes and lists (about 60 bytes a node and 4 a reference) go before
+  // the derived arrays are made, which would otherwise raise the peak above the pass's.
+  LargeArray<BuildNode>().swap(tree.nodes);
   out.derive_arrays();
   if (pack_ms) *pack_ms = ms_since(t0);
 }

@@ -9,8 +9,8 @@ namespace octrace {
 /// cube map into `out` (whose frame, root_lo and root_size, is already set). The triangles'
 /// coordinates come from `mesh`, indexed like the tree's triangles (the tree keeps no copy of
 /// them: 40 bytes a triangle, 380 MiB at 10M triangles), and go into the leaves' blocks
-/// (triangle_run.h).
-void link_and_pack(const BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
+/// (triangle_run.h). The tree's nodes are freed once they are read, before the derived arrays.
+void link_and_pack(BuildTree& tree, const Mesh& mesh, uint32_t map_level_cap, unsigned threads,
                    OctreeData& out, double* link_ms, double* pack_ms);
 
 }  // namespace octrace

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <string>
 
 #include "cli_run.h"
 #include "helpers.h"
@@ -259,6 +261,18 @@ TEST(Cli, BenchChecksAnswersAndWritesTheRecords) {
   size_t records = 0;
   for (size_t p = json.find("\"backend\""); p != std::string::npos; p = json.find("\"backend\"", p + 1)) ++records;
   EXPECT_EQ(records, 15u);  // (octree on rows, octree on tiles, bvh) x 5 workloads
+  // The octree's build peak is measured (issue 13: at most 2x the structure; only reported) on
+  // Linux, where the process's earlier peak can be reset; the BVH has none.
+  const std::regex peak(R"rx("backend": "octree",[^\n]*"memory_total_bytes": ([0-9]+), "build_peak_bytes": ([0-9]+|null))rx");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(json, m, peak));
+#if defined(__linux__)
+  ASSERT_NE(m[2].str(), "null");
+  EXPECT_GT(std::stoull(m[2].str()), std::stoull(m[1].str()) / 4);  // at least the records and blocks it wrote
+#endif
+  EXPECT_NE(json.find(R"("backend": "bvh")"), std::string::npos);
+  const std::regex bvh_peak(R"rx("backend": "bvh",[^\n]*"build_peak_bytes": null)rx");
+  EXPECT_TRUE(std::regex_search(json, bvh_peak));
   EXPECT_GT(std::filesystem::file_size(tmp("bench.png")), 1000u);
   EXPECT_EQ(run("bench --backends octree,kdtree " + tmp("blob_bench.ply")).code, 1);
 }
