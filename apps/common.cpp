@@ -13,7 +13,7 @@ void note(const std::string& line) { fmt::print(stderr, "{}\n", line); }
 void add_build_options(CLI::App* cmd, OctreeOptions& o) {
   cmd->add_option("--max-depth", o.max_depth, "Deepest octree level (0 = automatic: 1 + log4(triangles))")
       ->capture_default_str()->check(CLI::Range(0u, kMaxDepthLimit));
-  cmd->add_option("--leaf-size", o.leaf_size, "Split nodes holding more triangles than this (0 = automatic: 16, or 32 from 262144 triangles)")->capture_default_str();
+  cmd->add_option("--leaf-size", o.leaf_size, "Split nodes holding more triangles than this (0 = automatic: 24, or 32 from 262144 triangles)")->capture_default_str();
   cmd->add_option("--map-level", o.map_level, "Cube map resolution 2^L per root face (0 = automatic: 4; rays from outside start on the scene bounds' own map)")
       ->capture_default_str()->check(CLI::Range(0u, kMaxMapLevel));
   cmd->add_option("--threads", o.threads, "Worker threads (0 = every core)")->capture_default_str();

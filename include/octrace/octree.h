@@ -13,12 +13,13 @@
 
 namespace octrace {
 
-/// The leaf size for a mesh of this many triangles: 16 (leaves of about 7 triangles on
-/// average, the paper's about 6), and 32 from 2^18 triangles, where the structure outgrows the
-/// caches and fewer, larger leaves win: leaf 32 makes the Dragon's octree 42% smaller and its
-/// primary rays 25% faster, while on the Bunny it slows shadow rays by about 10% and leaves
-/// primary rays unchanged (docs/results.md).
-inline uint32_t automatic_leaf_size(double triangles) { return triangles < 262144.0 ? 16 : 32; }
+/// The leaf size for a mesh of this many triangles: 24, and 32 from 2^18 triangles, where the
+/// structure outgrows the caches and fewer, larger leaves win (leaf 32 made the Dragon's octree
+/// 42% smaller and its primary rays 25% faster than 16). Small meshes had 16 until the
+/// twenty-second session: 24 halves the Bunny's bytes a triangle (151 -> 79 with the derived
+/// arrays, under Embree's 85) at the same speed within 2-4% either way, rays from inside 10% faster
+/// (docs/results.md).
+inline uint32_t automatic_leaf_size(double triangles) { return triangles < 262144.0 ? 24 : 32; }
 
 /// The deepest level a build may be asked for, and the finest cube map (600 MiB at 12).
 constexpr uint32_t kMaxDepthLimit = 20;
