@@ -146,6 +146,7 @@ Octree build_octree(const Mesh& mesh, const OctreeOptions& options) {
   t0 = Clock::now();
   balance(tree, cell::kMaxLevelStep, p.options.threads);
   tree.release_corners();
+  return_freed_memory();  // the corners' 36 bytes a triangle, freed on the heap where large frees raised glibc's mmap threshold
   out.stats.balance_ms = ms_since(t0);
   out.stats.peak_balance = peak_resident_bytes();
   report("  balance: %llu -> %llu leaves in %.1f s (peak memory %.0f MiB)\n", static_cast<unsigned long long>(out.stats.leaves_unbalanced),
