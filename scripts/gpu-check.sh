@@ -5,8 +5,8 @@
 #                                 CUDA backends and copies the binaries, with every shared
 #                                 library they load that is not the C library's, into
 #                                 gpu-bundle/ (ignored by git; carry it to the GPU machine).
-#   scripts/gpu-check.sh run      there: the CPU kernel tests on that host's CPU (AVX-512, which
-#                                 the development machine lacks), the GPU tests (CUDA against CPU, ray by ray), the
+#   scripts/gpu-check.sh run      there: the CPU kernel tests on that host's CPU (AVX-512 where it
+#                                 has it, which a development machine may lack), the GPU tests (CUDA against CPU, ray by ray), the
 #                                 kernels under compute-sanitizer's memcheck on a small scene,
 #                                 and `octrace bench` with the CPU octree and the CUDA kernels on
 #                                 the Stanford meshes (when ../shared/meshes or gpu-bundle/meshes
@@ -43,8 +43,8 @@ case "${1:-}" in
     export LD_LIBRARY_PATH="$PWD/$bundle/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
     octrace="$bundle/octrace"
     nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$out/gpu.txt"
-    # 0. The CPU kernels of that host, every set it runs (AVX-512 there, most likely, which the
-    #    development machine lacks), against the brute force and each other.
+    # 0. The CPU kernels of that host, every set it runs (AVX-512 there, most likely, which a
+    #    development machine may lack), against the brute force and each other.
     "$octrace" info builtin --triangles 10000 | grep "CPU kernels" | tee "$out/cpu-kernels.txt"
     { (cd "$bundle" && OCTRACE_MESH_DIR=meshes ./octrace_tests --gtest_filter='PropertyKernels.*:PropertyWalkLanes.*:PropertyTileDescent.*:PropertySixteen.*:TriangleFilter.*:LeafBlocks.*') 2>&1 ||
       echo "octrace: the CPU kernel tests FAILED"; } | tail -5 | tee "$out/cpu-kernel-tests.txt"
