@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "helpers.h"
 #include "octree/triangle_box.h"
@@ -325,6 +326,23 @@ TEST(OctreeStructure, BuildMemoryIsRecordedInOrder) {
   EXPECT_LE(b.peak_subdivide, b.peak_balance);
   EXPECT_LE(b.peak_balance, b.peak_pack);
   EXPECT_GE(b.peak_pack, resident_bytes());  // the octree is still held
+}
+
+// What bench does before each octree build: the process's earlier peak is forgotten, so the
+// build's stats see its own. A large block touched and freed first must not stay the peak.
+TEST(OctreeStructure, PeakCanBeResetBeforeABuild) {
+  if (resident_bytes() == 0) GTEST_SKIP() << "no /proc/self/status here";
+  const uint64_t before = resident_bytes();
+  {
+    std::vector<char> big(size_t{256} << 20, 1);  // 256 MiB touched, then freed
+    ASSERT_GE(peak_resident_bytes(), before + (size_t{200} << 20)) << "the block was not touched";
+  }
+  ASSERT_TRUE(reset_peak_resident_bytes());
+  const uint64_t after = peak_resident_bytes();
+  EXPECT_LT(after, resident_bytes() + (size_t{64} << 20)) << "the 256 MiB block still counts as the peak";
+  const Octree o = build_octree(make_procedural_scene({20000, 2}));
+  EXPECT_LT(o.stats().peak_start, after + (size_t{64} << 20));
+  EXPECT_GT(o.stats().peak_pack, o.stats().resident_start);  // the build's own pages are seen
 }
 
 // The derived sizes follow the scene: the locator's coarse table has at most twice as many cells
