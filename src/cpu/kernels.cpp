@@ -80,7 +80,14 @@ void lanes_start(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out,
   start_walk_lanes<kWidestLanes>(v, rays, n, out, locate_guess);
 }
 uint32_t lanes_filter(const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n, float limit) {
-  return filter_lanes(make_shear(ray), ray, TriangleBlock(run, first, n), limit);
+  const RayShear s = make_shear(ray);
+  if (n <= kFilterGroup) return filter_lanes(s, ray, TriangleBlock(run, first, n), limit);
+  const TriangleBlock a(run, first, kFilterGroup), b(run, first + kFilterGroup, n - kFilterGroup);
+#if OCTRACE_LANES16
+  return filter_pair(s, ray, a, b, limit);  // what intersect_blocks asks of an any-hit ray's block pairs
+#else
+  return filter_lanes(s, ray, a, limit) | filter_lanes(s, ray, b, limit) << kFilterGroup;
+#endif
 }
 constexpr Kernels kKernels{OCTRACE_ISA_NAME, kWidestLanes, octree_rays, octree_tile_rays, bvh_rays, brute_force_rays, lanes_start, lanes_filter};
 #else

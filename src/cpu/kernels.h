@@ -43,7 +43,7 @@ struct Kernels {
   /// l < n <= lanes, computed in lanes (locate_guess as detail::locate_leaf takes it)...
   void (*start_lanes)(const OctreeView& v, const Ray* rays, uint32_t n, WalkRay* out, uint32_t& locate_guess);
   /// ... and the float filter's verdicts in lanes for references [first, first + n) of `run`,
-  /// n <= 8, and the window [ray.tmin, limit]: bit i set where reference first + i may be hit
+  /// n <= 16 (two blocks of eight, in one register where the set has sixteen lanes), and the window [ray.tmin, limit]: bit i set where reference first + i may be hit
   /// (triangle_filter.h).
   uint32_t (*filter)(const Ray& ray, const TriangleRun& run, uint32_t first, uint32_t n, float limit);
 };

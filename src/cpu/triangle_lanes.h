@@ -77,6 +77,26 @@ inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleBl
   return on_edges & static_cast<uint32_t>(~filter::surely_outside(s, q, e, vfloat<8>(ray.tmin), vfloat<8>(limit)).bits());
 }
 
+#if OCTRACE_LANES16
+/// filter_lanes for two blocks in one register of sixteen lanes (AVX-512) and one window: bits
+/// 0-7 are block a's verdicts, bits 8-15 block b's, each lane's made by the operations
+/// filter_lanes performs (one IEEE operation a lane, in its order), so each bit is the one
+/// filter_lanes gives.
+inline uint32_t filter_pair(const RayShear& s, const Ray& ray, const TriangleBlock& a, const TriangleBlock& b, float limit) {
+  vfloat<16> q[3][3];
+  for (int k = 0; k < 3; ++k)
+    for (int axis = 0; axis < 3; ++axis) {
+      const __m512 row = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_load_ps(a.c[3 * k + axis])), _mm256_load_ps(b.c[3 * k + axis]), 1);
+      q[k][axis] = vfloat<16>(row) - vfloat<16>(ray.org[axis]);
+    }
+  const filter::EdgeFunctions<vfloat<16>> e = filter::edge_functions(s, q);
+  const uint32_t present = ((1u << a.n) - 1u) | ((1u << b.n) - 1u) << kFilterGroup;
+  const uint32_t on_edges = static_cast<uint32_t>(~filter::surely_missed(e).bits()) & present;
+  if (!on_edges) return 0;  // most pairs: the plane need not be asked
+  return on_edges & static_cast<uint32_t>(~filter::surely_outside(s, q, e, vfloat<16>(ray.tmin), vfloat<16>(limit)).bits());
+}
+#endif
+
 /// Tests references [first, first + n) of block `b` (n <= L::kWidth) as intersect() would, one
 /// after the other; returns true when `best` was replaced.
 template <class L>
@@ -141,15 +161,14 @@ inline bool intersect_lanes(const RayShear& s, const TriangleBlock& b, uint32_t 
   return replaced;
 }
 
-/// One block's triangles against one ray, as intersect_each() tests them (the same answers):
-/// through the float filter, then each group of the double lanes that holds one it did not
-/// rule out. The double test of a whole group gives the same answer as of its survivors alone:
-/// it rejects the others too. True when `best` changed.
+/// The references of `block` that the float filter left (`maybe`, bit i for reference i) in
+/// the exact test: each group of the double lanes that holds one of them. The double test of a
+/// whole group gives the same answer as of its survivors alone: it rejects the others too.
+/// True when `best` changed.
 template <Query Q, class Stats>
-inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, const Ray& ray, Nearest& best, Stats& stats) {
+inline bool test_survivors(const RayShear& shear, const TriangleBlock& block, const Ray& ray, Nearest& best, Stats& stats, uint32_t maybe) {
   using Lanes = simd::WidestTriangleLanes;
   const uint32_t k = block.n;
-  uint32_t maybe = filter_lanes(shear, ray, block, filter_limit(ray, best));
   if (best.skip != kNoSkip)  // the ray's own surface: not tested (Nearest::skip)
     for (uint32_t j = 0; j < k; ++j) maybe &= static_cast<int32_t>(block.prims[j]) == best.skip ? ~(1u << j) : ~0u;
   for (uint32_t j = 0; j < k; ++j) stats.tri();
@@ -161,6 +180,14 @@ inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, c
     if (Q == Query::Any && found) return true;
   }
   return found;
+}
+
+/// One block's triangles against one ray, as intersect_each() tests them (the same answers):
+/// through the float filter, then the exact test of what it did not rule out. True when `best`
+/// changed.
+template <Query Q, class Stats>
+inline bool intersect_block(const RayShear& shear, const TriangleBlock& block, const Ray& ray, Nearest& best, Stats& stats) {
+  return test_survivors<Q>(shear, block, ray, best, stats, filter_lanes(shear, ray, block, filter_limit(ray, best)));
 }
 
 /// A leaf's run in blocks, made once for every ray that tests the leaf (the tile descent's lanes),
@@ -183,7 +210,22 @@ struct LeafBlocks {
 template <Query Q, class Stats>
 inline bool intersect_blocks(const RayShear& shear, const LeafBlocks& blocks, const Ray& ray, Nearest& best, Stats& stats) {
   bool found = false;
-  for (uint32_t b = 0; b < blocks.count; ++b) {
+  uint32_t b = 0;
+#if OCTRACE_LANES16
+  // Any-hit rays: two blocks a filter (filter_pair). The window stays [tmin, tmax] until a hit
+  // ends the ray, so the second block's verdicts are the ones intersect_block would find.
+  // Measured (docs/results.md): ambient occlusion 1.04-1.07x at one thread; closest-hit rays,
+  // whose window shrinks at each hit and whose second block must then be asked again, 0.95-0.98x
+  // on a camera's and on random rays: they keep one block a filter.
+  if constexpr (Q == Query::Any)
+    for (; b + 1 < blocks.count; b += 2) {
+      const uint32_t both = filter_pair(shear, ray, blocks.block[b], blocks.block[b + 1], filter_limit(ray, best));
+      if (test_survivors<Q>(shear, blocks.block[b], ray, best, stats, both & 0xFFu) ||
+          test_survivors<Q>(shear, blocks.block[b + 1], ray, best, stats, both >> kFilterGroup))
+        return true;
+    }
+#endif
+  for (; b < blocks.count; ++b) {
     found |= intersect_block<Q>(shear, blocks.block[b], ray, best, stats);
     if (Q == Query::Any && found) return true;
   }

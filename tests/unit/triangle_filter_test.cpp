@@ -203,24 +203,26 @@ TEST(TriangleFilter, HugeCoordinatesGetNoVerdict) {
   EXPECT_FALSE(rejected(small, slow, 0.0f, 1e31f));
 }
 
-TEST(TriangleFilter, EightLanesDecideAsOne) {
+// Up to sixteen references: two blocks of eight, in one register where the set has sixteen
+// lanes (filter_pair, what an any-hit ray's block pairs take), each bit as the one-triangle filter's.
+TEST(TriangleFilter, LanesDecideAsOne) {
   std::vector<const Kernels*> sets;
   for (const Kernels* k : runnable_kernels())
     if (k->filter) sets.push_back(k);
   if (sets.empty()) GTEST_SKIP() << "this CPU runs no kernels with lanes (no AVX2)";
   std::mt19937 rng(12);
   for (int round = 0; round < 2000; ++round) {
-    Triangle tris[8];
+    Triangle tris[16];
     const Case first = make_case(rng, 1.0f, 0.0f, 10.0f);
     tris[0] = first.tri;
-    for (int i = 1; i < 8; ++i) tris[i] = make_case(rng, 1.0f, 0.0f, 10.0f).tri;
+    for (int i = 1; i < 16; ++i) tris[i] = make_case(rng, 1.0f, 0.0f, 10.0f).tri;
     // A leaf's block (triangle_run.h) of triangles named out of order, as a leaf's references
     // name triangles anywhere in the mesh; in odd rounds they share a vertex (a narrow block).
-    const uint32_t n = 1 + static_cast<uint32_t>(round % 8);
+    const uint32_t n = 1 + static_cast<uint32_t>(round % 16);
     Mesh mesh;
     std::vector<uint32_t> ids(n);
     for (uint32_t i = 0; i < n; ++i) {
-      ids[i] = (5 * i + 3) % 8;
+      ids[i] = (5 * i + 3) % 16;
       const Vec3 v[3] = {tris[i].v0, tris[i].v1, tris[i].v2};
       for (int k = 0; k < 3; ++k) {
         const bool shared = round % 2 == 1 && k == 0 && i > 0;
@@ -230,7 +232,7 @@ TEST(TriangleFilter, EightLanesDecideAsOne) {
     }
     // Mesh indices in the block are ids[i], triangle i of `mesh` is reference i: renumber.
     Mesh named = mesh;
-    named.indices.assign(24, 0);
+    named.indices.assign(48, 0);
     for (uint32_t i = 0; i < n; ++i)
       for (int k = 0; k < 3; ++k) named.indices[3 * ids[i] + k] = mesh.indices[3 * i + k];
     VertexNumbering scratch(named.vertex_count());
