@@ -1,5 +1,5 @@
 // Several watertight triangle tests at once (host only): the float filter on eight triangles
-// (vfloat<8>, lane_types.h), then the exact test in double lanes, eight with AVX-512, four with
+// (vfloat<8>, lane_types.h; sixteen, two blocks, for any-hit rays under AVX-512), then the exact test in double lanes, eight with AVX-512, four with
 // AVX2 (double_lanes.h), behind it (intersect_leaf). Each lane performs the operations of
 // intersect() in triangle.h in the same order, so its t, u and v are bit-identical to the
 // scalar test's, and the lanes are merged under the same tie rule.
