@@ -3,6 +3,7 @@ end from NumPy: Open3D's RaycastingScene (open3d-cpu), embreex (Embree 4) and tr
 ray.intersects_first, which runs embreex when it is installed).
 
     pip install open3d-cpu embreex trimesh      # into the environment where octrace is installed
+    apt-get install libusb-1.0-0                # open3d-cpu's library loads it (Debian 12)
     python bench/python_peers.py [MESH ...] [--repeat K] [--json FILE]
 
 Without a mesh: the Stanford Bunny and Dragon where ../shared/meshes has them, and the built-in
