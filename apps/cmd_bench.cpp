@@ -134,11 +134,10 @@ void run_bench(const Args& args) {
     };
     std::vector<std::unique_ptr<Accelerator>> owned;
     std::vector<Entry> fixed;
-    bool peak_known = false;
+    // The build's own peak (issue 13 weighs it against the structure): the process's earlier
+    // peaks (other meshes, other backends' rays) forgotten first.
+    const bool peak_known = reset_peak_resident_bytes();
     {
-      // The build's own peak (issue 13 weighs it against the structure): the process's earlier
-      // peaks (other meshes, other backends' rays) forgotten first.
-      peak_known = reset_peak_resident_bytes();
       auto [octree, ms] = timed_build("octree", [&] { return make_accelerator(Backend::Octree, mesh, scene.build); });
       fixed.emplace_back("octree", octree.get(), false, "", ms);  // the reference: rays as generated, as `trace` takes them
       fixed.emplace_back("octree-tiles", octree.get(), true, "", ms);  // the same tree on the rays in tiles, as `render` traces them
@@ -210,8 +209,7 @@ void run_bench(const Args& args) {
         for (const Hit& h : e.hits) rec.hits += h.hit();
         rec.build_ms = e.build_ms;
         rec.build_stages = e.accel->build_ms();
-        if (const Octree* o = e.accel->octree(); o && peak_known && o->stats().peak_pack > o->stats().resident_start)
-          rec.build_peak_bytes = o->stats().peak_pack - o->stats().resident_start;
+        if (const Octree* o = e.accel->octree(); o && peak_known) rec.build_peak_bytes = o->stats().own_peak_bytes();
         std::sort(times[k].begin(), times[k].end());
         rec.trace_ms = times[k][times[k].size() / 2];
         rec.trace_ms_min = times[k].front();

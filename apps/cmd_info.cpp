@@ -73,9 +73,9 @@ void add_info_command(CLI::App& app) {
                  "{:.0f}, balance {:.0f}, link and pack {:.0f}\n",
                  mib(b.resident_start), mib(b.peak_start), mib(b.peak_subdivide), mib(b.peak_balance), mib(b.peak_pack));
       // What issue 13's target weighs: the build's own peak against the structure it makes.
-      if (b.resident_start && b.peak_pack > b.resident_start)
-        fmt::print("                      the build's own peak {:.0f}, {:.2f}x the structure with its derived arrays\n",
-                   mib(b.peak_pack - b.resident_start), static_cast<double>(b.peak_pack - b.resident_start) / static_cast<double>(s.total_bytes()));
+      if (const uint64_t own = b.own_peak_bytes())
+        fmt::print("                      the build's own peak {:.0f}, {:.2f}x the structure with its derived arrays\n", mib(own),
+                   static_cast<double>(own) / static_cast<double>(s.total_bytes()));
     } else
       fmt::print("peak memory (MiB):    not recorded (an .oct file keeps no build memory)\n");
     print_cpu_kernels();

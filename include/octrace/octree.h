@@ -56,6 +56,8 @@ struct BuildStats {
   /// build itself held at its peak, the mesh and the process aside. peak_start can lie above it
   /// (a mesh file's read holds its buffers for a while), and hides the first stages' raise.
   uint64_t resident_start = 0;
+  /// peak_pack - resident_start, what issue 13 weighs against the structure; 0 where unknown.
+  uint64_t own_peak_bytes() const { return resident_start && peak_pack > resident_start ? peak_pack - resident_start : 0; }
 };
 
 /// The process's peak resident memory so far (VmHWM), in bytes; 0 where unknown.

@@ -64,24 +64,30 @@ struct TriangleBlock {
   const float* row(int coordinate, uint32_t first) const { return c[coordinate] + first; }
 };
 
-/// The float filter (triangle_filter.h) for the block's references and the window
-/// [ray.tmin, limit]: bit i set where reference i may be hit, that is, where the filter did not
+/// The float filter (triangle_filter.h) on a register of references (F: vfloat<8> or
+/// vfloat<16>), their corners relative to the ray origin in q, for the window [ray.tmin, limit]:
+/// bit i set where reference i (in `present`) may be hit, that is, where the filter did not
 /// rule it out.
+template <class F>
+inline uint32_t filter_verdicts(const RayShear& s, const Ray& ray, const F (&q)[3][3], uint32_t present, float limit) {
+  const filter::EdgeFunctions<F> e = filter::edge_functions(s, q);
+  const uint32_t on_edges = static_cast<uint32_t>(~filter::surely_missed(e).bits()) & present;
+  if (!on_edges) return 0;  // most blocks: the plane need not be asked
+  return on_edges & static_cast<uint32_t>(~filter::surely_outside(s, q, e, F(ray.tmin), F(limit)).bits());
+}
+
+/// filter_verdicts for the block's references.
 inline uint32_t filter_lanes(const RayShear& s, const Ray& ray, const TriangleBlock& b, float limit) {
   vfloat<8> q[3][3];
   for (int k = 0; k < 3; ++k)
     for (int a = 0; a < 3; ++a) q[k][a] = vfloat<8>::load(b.c[3 * k + a]) - vfloat<8>(ray.org[a]);
-  const filter::EdgeFunctions<vfloat<8>> e = filter::edge_functions(s, q);
-  const uint32_t on_edges = static_cast<uint32_t>(~filter::surely_missed(e).bits()) & ((1u << b.n) - 1u);
-  if (!on_edges) return 0;  // most blocks: the plane need not be asked
-  return on_edges & static_cast<uint32_t>(~filter::surely_outside(s, q, e, vfloat<8>(ray.tmin), vfloat<8>(limit)).bits());
+  return filter_verdicts(s, ray, q, (1u << b.n) - 1u, limit);
 }
 
 #if OCTRACE_LANES16
 /// filter_lanes for two blocks in one register of sixteen lanes (AVX-512) and one window: bits
-/// 0-7 are block a's verdicts, bits 8-15 block b's, each lane's made by the operations
-/// filter_lanes performs (one IEEE operation a lane, in its order), so each bit is the one
-/// filter_lanes gives.
+/// 0-7 are block a's verdicts, bits 8-15 block b's. Each lane performs the operations of
+/// filter_lanes (one IEEE operation a lane, in its order), so each bit is the one it gives.
 inline uint32_t filter_pair(const RayShear& s, const Ray& ray, const TriangleBlock& a, const TriangleBlock& b, float limit) {
   vfloat<16> q[3][3];
   for (int k = 0; k < 3; ++k)
@@ -89,11 +95,7 @@ inline uint32_t filter_pair(const RayShear& s, const Ray& ray, const TriangleBlo
       const __m512 row = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_load_ps(a.c[3 * k + axis])), _mm256_load_ps(b.c[3 * k + axis]), 1);
       q[k][axis] = vfloat<16>(row) - vfloat<16>(ray.org[axis]);
     }
-  const filter::EdgeFunctions<vfloat<16>> e = filter::edge_functions(s, q);
-  const uint32_t present = ((1u << a.n) - 1u) | ((1u << b.n) - 1u) << kFilterGroup;
-  const uint32_t on_edges = static_cast<uint32_t>(~filter::surely_missed(e).bits()) & present;
-  if (!on_edges) return 0;  // most pairs: the plane need not be asked
-  return on_edges & static_cast<uint32_t>(~filter::surely_outside(s, q, e, vfloat<16>(ray.tmin), vfloat<16>(limit)).bits());
+  return filter_verdicts(s, ray, q, ((1u << a.n) - 1u) | ((1u << b.n) - 1u) << kFilterGroup, limit);
 }
 #endif
 
