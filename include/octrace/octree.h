@@ -60,6 +60,15 @@ struct BuildStats {
   uint64_t own_peak_bytes() const { return resident_start && peak_pack > resident_start ? peak_pack - resident_start : 0; }
 };
 
+/// A build's own peak (BuildStats::own_peak_bytes) over the structure it made; 0 where the peak
+/// is unknown, and below 1 MiB of structure, where the resident counts' 4 KiB pages and the
+/// allocator's arenas are most of the peak (a two-triangle mesh's build "peaked" at 1690x its
+/// 160 bytes).
+inline double build_peak_ratio(uint64_t own_peak_bytes, uint64_t structure_bytes) {
+  constexpr uint64_t kSmallest = uint64_t{1} << 20;
+  return structure_bytes >= kSmallest && own_peak_bytes ? static_cast<double>(own_peak_bytes) / static_cast<double>(structure_bytes) : 0.0;
+}
+
 /// The process's peak resident memory so far (VmHWM), in bytes; 0 where unknown.
 uint64_t peak_resident_bytes();
 /// The process's resident memory now (VmRSS), in bytes; 0 where unknown.

@@ -217,7 +217,7 @@ TEST(Cli, RenderAndInfoReport) {
   const CliResult heat = run("render builtin --triangles 10000 --width 64 --height 48 --shade cells -o " + tmp("heat.png"));
   ASSERT_EQ(heat.code, 0) << heat.out;
   EXPECT_NE(heat.out.find("leaves visited per ray"), std::string::npos) << heat.out;
-  const CliResult info = run("info builtin --triangles 10000");
+  const CliResult info = run("info builtin --triangles 20000");  // a structure over 1 MiB: the peak's ratio is given
   ASSERT_EQ(info.code, 0) << info.out;
   for (const char* field : {"leaves:", "leaves per depth", "triangles per leaf", "neighbors per leaf", "references/triangle", "memory (MB)", "build time", "peak memory (MiB)"})
     EXPECT_NE(info.out.find(field), std::string::npos) << field;
@@ -228,6 +228,15 @@ TEST(Cli, RenderAndInfoReport) {
     const size_t from = info.out.rfind(", ", own);
     ASSERT_NE(from, std::string::npos) << info.out;
     EXPECT_GE(std::stod(info.out.substr(from + 2, own - from - 2)), 1.0) << info.out;
+  }
+  // Under 1 MiB of structure the resident counts' pages are most of the peak: no ratio (a
+  // two-triangle mesh's was 1690x).
+  std::ofstream(tmp("two.obj")) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n";
+  const CliResult tiny = run("info " + tmp("two.obj"));
+  ASSERT_EQ(tiny.code, 0) << tiny.out;
+  EXPECT_EQ(tiny.out.find("x the structure"), std::string::npos) << tiny.out;
+  if (tiny.out.find("own peak") != std::string::npos) {  // where /proc/self/status exists
+    EXPECT_NE(tiny.out.find("no ratio"), std::string::npos) << tiny.out;
   }
   const CliResult table1 = run("build builtin --triangles 10000 --no-balance");
   ASSERT_EQ(table1.code, 0) << table1.out;
