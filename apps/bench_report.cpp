@@ -157,10 +157,12 @@ std::string markdown_report(const std::vector<BenchMesh>& meshes, const std::vec
                       static_cast<double>(paper) / std::max<uint64_t>(1, oct->triangles), memory_of(*oct, "locator") / 1e6,
                       memory_of(*oct, "hierarchy") / 1e6);
     // Issue 13's measure: the peak resident memory the build raised, against everything it made.
-    const double peak_ratio = build_peak_ratio(oct->build_peak_bytes, memory_total(*oct));
-    md += peak_ratio             ? fmt::format(" {:.2f} ({:.2f}x) |", oct->build_peak_bytes / 1e6, peak_ratio)
-          : oct->build_peak_bytes ? fmt::format(" {:.2f} (no ratio: a structure under 1 MiB) |", oct->build_peak_bytes / 1e6)
-                                  : " |";
+    if (!oct->build_peak_bytes)
+      md += " |";
+    else if (const double ratio = build_peak_ratio(oct->build_peak_bytes, memory_total(*oct)))
+      md += fmt::format(" {:.2f} ({:.2f}x) |", oct->build_peak_bytes / 1e6, ratio);
+    else
+      md += fmt::format(" {:.2f} (no ratio: a structure under 1 MiB) |", oct->build_peak_bytes / 1e6);
     for (size_t k = 1; k < backends.size(); ++k) {
       const BenchRecord* r = find(records, m, workloads.front(), backends[k]);
       md += r ? fmt::format(" {:.2f} |", memory_total(*r) / 1e6) : " |";

@@ -73,11 +73,11 @@ void add_info_command(CLI::App& app) {
                  "{:.0f}, balance {:.0f}, link and pack {:.0f}\n",
                  mib(b.resident_start), mib(b.peak_start), mib(b.peak_subdivide), mib(b.peak_balance), mib(b.peak_pack));
       // What issue 13's target weighs: the build's own peak against the structure it makes.
-      if (const double ratio = build_peak_ratio(b.own_peak_bytes(), s.total_bytes()))
-        fmt::print("                      the build's own peak {:.0f}, {:.2f}x the structure with its derived arrays\n", mib(b.own_peak_bytes()), ratio);
-      else if (b.own_peak_bytes())
-        fmt::print("                      the build's own peak {:.1f} (no ratio: the structure is under 1 MiB, below the counts' grain)\n",
-                   mib(b.own_peak_bytes()));
+      const uint64_t own = b.own_peak_bytes();
+      if (const double ratio = build_peak_ratio(own, s.total_bytes()))
+        fmt::print("                      the build's own peak {:.0f}, {:.2f}x the structure with its derived arrays\n", mib(own), ratio);
+      else if (own)
+        fmt::print("                      the build's own peak {:.1f} (no ratio: the structure is under 1 MiB, below the counts' grain)\n", mib(own));
     } else
       fmt::print("peak memory (MiB):    not recorded (an .oct file keeps no build memory)\n");
     print_cpu_kernels();
